@@ -1,0 +1,378 @@
+//! Local features per point (step 1) and global features per contact set (step 3),
+//! as DESIGN §1.1–1.2 define them.
+
+use super::surface::ContourSurface;
+use super::{Vec2, angle_between};
+use serde::{Deserialize, Serialize};
+
+/// Which smoothing scales the features use; stored with every model so that planning computes
+/// exactly the features the trees were trained on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FeatureSettings {
+    /// Half-window of each scale as a fraction of the perimeter L (2D) or diameter (3D).
+    pub scales: Vec<f64>,
+}
+
+impl Default for FeatureSettings {
+    fn default() -> Self {
+        Self {
+            scales: vec![1.0 / 64.0, 1.0 / 32.0, 1.0 / 16.0, 1.0 / 8.0],
+        }
+    }
+}
+
+impl FeatureSettings {
+    /// Checks 1 to 8 scales, each in (0, 0.5).
+    ///
+    /// # Errors
+    /// A reason when the settings are unusable.
+    pub fn check(&self) -> Result<(), String> {
+        if self.scales.is_empty() || self.scales.len() > 8 {
+            return Err(format!("1 to 8 scales are needed, got {}", self.scales.len()));
+        }
+        for (i, f) in self.scales.iter().enumerate() {
+            if !(f.is_finite() && *f > 0.0 && *f < 0.5) {
+                return Err(format!("scales[{i}] = {f} is not in (0, 0.5)"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Names of the local features: `d_com`, `conv_1` … `conv_S`.
+    pub fn local_names(&self) -> Vec<String> {
+        let mut v = vec!["d_com".to_string()];
+        v.extend((1..=self.scales.len()).map(|s| format!("conv_{s}")));
+        v
+    }
+
+    /// Names of the global features for `n` contacts: `d_ref`, `alpha_{i}_{s}`.
+    pub fn global_names(&self, n: usize) -> Vec<String> {
+        let mut v = vec!["d_ref".to_string()];
+        for i in 1..=n {
+            v.extend((1..=self.scales.len()).map(|s| format!("alpha_{i}_{s}")));
+        }
+        v
+    }
+
+    /// The scale whose α orders the contacts canonically.
+    pub fn middle_scale(&self) -> usize {
+        self.scales.len() / 2
+    }
+}
+
+/// Global features of one contact set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GlobalFeatures {
+    /// `[d_ref, α_{1,1..S}, …, α_{n,1..S}]` with contacts in canonical order.
+    pub values: Vec<f64>,
+    /// `order[k]` is the position in the caller's contact list of canonical contact k.
+    pub order: Vec<usize>,
+}
+
+/// `d_com` and `conv_s` for every sample, row-major.
+pub(crate) fn local_features_2d(s: &ContourSurface) -> Vec<f64> {
+    let z = s.points.len();
+    let scales = s.settings.scales.len();
+    let width = 1 + scales;
+    let mut out = vec![0.0; z * width];
+    let c = s.center_of_mass;
+    let r = if s.radius > 0.0 { s.radius } else { 1.0 };
+    for i in 0..z {
+        out[i * width] = (s.points[i] - c).length() / r;
+    }
+    let l = s.contour.perimeter();
+    for (si, (&k, f)) in s.windows.iter().zip(&s.settings.scales).enumerate() {
+        let h = f * l;
+        let count = (2 * k + 1) as f64;
+        // Sliding sum of the 2k+1 samples centred on i.
+        let mut sum = Vec2::ZERO;
+        for j in 0..=2 * k {
+            sum += s.points[(j + z - k) % z];
+        }
+        for i in 0..z {
+            let mean = sum / count;
+            let n = s.normals[1 + si][i];
+            out[i * width + 1 + si] = n.dot(s.points[i] - mean) / h;
+            sum -= s.points[(i + z - k) % z];
+            sum += s.points[(i + k + 1) % z];
+        }
+    }
+    out
+}
+
+/// Centroid of the convex hull of `pts` (midpoint for two, area centroid otherwise; the
+/// midpoint of the farthest pair when they are collinear).
+pub(crate) fn hull_centroid_2d(pts: &[Vec2]) -> Vec2 {
+    match pts.len() {
+        0 => Vec2::ZERO,
+        1 => pts[0],
+        2 => (pts[0] + pts[1]) * 0.5,
+        _ => {
+            let hull = convex_hull_2d(pts);
+            let m = hull.len();
+            let mut a2 = 0.0;
+            let mut cx = Vec2::ZERO;
+            for i in 0..m {
+                let p = hull[i];
+                let q = hull[(i + 1) % m];
+                let cr = p.perp_dot(q);
+                a2 += cr;
+                cx += (p + q) * cr;
+            }
+            let scale = hull.iter().map(|p| p.length()).fold(0.0, f64::max).max(1e-300);
+            if a2.abs() <= 1e-12 * scale * scale {
+                // A degenerate hull is a segment: its centroid is the midpoint of the two
+                // points farthest apart.
+                let mut best = (0.0, pts[0], pts[0]);
+                for (i, &p) in pts.iter().enumerate() {
+                    for &q in &pts[i + 1..] {
+                        let d = (p - q).length();
+                        if d > best.0 {
+                            best = (d, p, q);
+                        }
+                    }
+                }
+                (best.1 + best.2) * 0.5
+            } else {
+                cx / (3.0 * a2)
+            }
+        }
+    }
+}
+
+/// Andrew's monotone chain; collinear points dropped; counter-clockwise.
+pub(crate) fn convex_hull_2d(pts: &[Vec2]) -> Vec<Vec2> {
+    let mut p: Vec<Vec2> = pts.to_vec();
+    p.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    p.dedup();
+    if p.len() < 3 {
+        return p;
+    }
+    let mut hull: Vec<Vec2> = Vec::with_capacity(2 * p.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &Vec2>> =
+            if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
+        for &q in iter {
+            while hull.len() >= start + 2 {
+                let a = hull[hull.len() - 2];
+                let b = hull[hull.len() - 1];
+                if (b - a).perp_dot(q - a) <= 0.0 {
+                    hull.pop();
+                } else {
+                    break;
+                }
+            }
+            hull.push(q);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+/// `d_ref` and `α_{i,s}` for the contact set, contacts in ascending α at the middle scale.
+pub(crate) fn global_features_2d(s: &ContourSurface, contacts: &[usize]) -> GlobalFeatures {
+    let scales = s.settings.scales.len();
+    let pts: Vec<Vec2> = contacts.iter().map(|&i| s.points[i]).collect();
+    let r = hull_centroid_2d(&pts);
+    let radius = if s.radius > 0.0 { s.radius } else { 1.0 };
+    let alphas: Vec<Vec<f64>> = contacts
+        .iter()
+        .zip(&pts)
+        .map(|(&i, &p)| {
+            // A contact at the reference point has no direction to it: call it perpendicular.
+            if (r - p).length() <= 1e-9 * radius {
+                return vec![std::f64::consts::FRAC_PI_2; scales];
+            }
+            (0..scales)
+                .map(|sc| angle_between(-s.normals[1 + sc][i], r - p))
+                .collect()
+        })
+        .collect();
+    let mid = s.settings.middle_scale();
+    let mut order: Vec<usize> = (0..contacts.len()).collect();
+    // Ties at the middle scale are broken by the other scales, so that fully tied contacts
+    // (which contribute identical values) are the only ones whose order is arbitrary.
+    order.sort_by(|&a, &b| {
+        alphas[a][mid]
+            .total_cmp(&alphas[b][mid])
+            .then_with(|| alphas[a].iter().zip(&alphas[b]).fold(std::cmp::Ordering::Equal, |o, (x, y)| o.then(x.total_cmp(y))))
+    });
+    let mut values = Vec::with_capacity(1 + contacts.len() * scales);
+    values.push((s.center_of_mass - r).length() / radius);
+    for &k in &order {
+        values.extend_from_slice(&alphas[k]);
+    }
+    GlobalFeatures { values, order }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{ObjectInput, Sampling, Surface};
+    use proptest::prelude::*;
+
+    fn star(n: usize, spikes: usize, r0: f64, r1: f64) -> Vec<[f64; 2]> {
+        (0..n)
+            .map(|i| {
+                let a = i as f64 / n as f64 * std::f64::consts::TAU;
+                let r = r0 + r1 * (spikes as f64 * a).cos();
+                [r * a.cos() + 0.01, r * a.sin() - 0.02]
+            })
+            .collect()
+    }
+
+    fn surface(pts: Vec<[f64; 2]>, z: usize) -> Surface {
+        Surface::from_input(
+            &ObjectInput { contour: pts, center_of_mass: None },
+            &Sampling::Count(z),
+            &FeatureSettings::default(),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn circle_points_are_convex_and_at_unit_distance() {
+        let pts: Vec<[f64; 2]> = (0..360)
+            .map(|i| {
+                let a = (i as f64).to_radians();
+                [0.04 * a.cos(), 0.04 * a.sin()]
+            })
+            .collect();
+        let s = surface(pts, 360);
+        let f = s.local_features();
+        for row in f.chunks(5) {
+            assert!((row[0] - 1.0).abs() < 1e-9);
+            for c in &row[1..] {
+                assert!(*c > 0.0, "convexity {c}");
+            }
+        }
+    }
+
+    #[test]
+    fn star_has_concave_and_convex_points() {
+        let s = surface(star(400, 5, 0.05, 0.015), 400);
+        let f = s.local_features();
+        let conv: Vec<f64> = f.chunks(5).map(|r| r[2]).collect();
+        assert!(conv.iter().any(|c| *c < -0.01));
+        assert!(conv.iter().any(|c| *c > 0.01));
+    }
+
+    #[test]
+    fn opposite_circle_points_have_zero_alpha_and_d_ref() {
+        let pts: Vec<[f64; 2]> = (0..200)
+            .map(|i| {
+                let a = i as f64 / 200.0 * std::f64::consts::TAU;
+                [0.03 * a.cos(), 0.03 * a.sin()]
+            })
+            .collect();
+        let s = surface(pts, 200);
+        let g = s.global_features(&[10, 110]);
+        assert_eq!(g.values.len(), 9);
+        assert!(g.values[0] < 1e-9);
+        for a in &g.values[1..] {
+            assert!(*a < 1e-6, "alpha {a}");
+        }
+        // Canonical order: swapping the contacts gives the same vector.
+        let g2 = s.global_features(&[110, 10]);
+        for (a, b) in g.values.iter().zip(&g2.values) {
+            assert!((a - b).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn hull_centroid_of_a_triangle_and_collinear_points() {
+        let t = [Vec2::new(0.0, 0.0), Vec2::new(3.0, 0.0), Vec2::new(0.0, 3.0)];
+        assert!((hull_centroid_2d(&t) - Vec2::new(1.0, 1.0)).length() < 1e-12);
+        let l = [Vec2::new(0.0, 0.0), Vec2::new(0.5, 0.0), Vec2::new(2.0, 0.0)];
+        assert!((hull_centroid_2d(&l) - Vec2::new(1.0, 0.0)).length() < 1e-12);
+    }
+
+    /// The outline of a plus sign with arms `arm` long and `thick` wide, one vertex per
+    /// millimetre step, counter-clockwise.
+    fn unit_step_cross(arm: usize, thick: usize) -> Vec<[f64; 2]> {
+        let (a, t) = (arm as i64, thick as i64);
+        // Corners of the cross, counter-clockwise, in steps.
+        let corners = [
+            (t, 0), (t + a, 0), (t + a, t), (t, t), (t, t + a), (0, t + a), (0, t), (-a, t),
+            (-a, 0), (0, 0), (0, -a), (t, -a),
+        ];
+        let mut out = Vec::new();
+        for k in 0..corners.len() {
+            let (x0, y0) = corners[k];
+            let (x1, y1) = corners[(k + 1) % corners.len()];
+            let steps = (x1 - x0).abs().max((y1 - y0).abs());
+            for s in 0..steps {
+                let x = x0 + (x1 - x0).signum() * s;
+                let y = y0 + (y1 - y0).signum() * s;
+                out.push([x as f64 * 1e-3, y as f64 * 1e-3]);
+            }
+        }
+        out
+    }
+
+    fn transform(pts: &[[f64; 2]], angle: f64, scale: f64, tx: f64, ty: f64) -> Vec<[f64; 2]> {
+        let (s, c) = angle.sin_cos();
+        pts.iter()
+            .map(|p| [scale * (c * p[0] - s * p[1]) + tx, scale * (s * p[0] + c * p[1]) + ty])
+            .collect()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+
+        #[test]
+        fn features_are_invariant_to_rotation_translation_and_scale(
+            angle in -3.1f64..3.1, scale in 0.2f64..20.0, tx in -1.0f64..1.0, ty in -1.0f64..1.0,
+            spikes in 3usize..7, depth in 0.1f64..0.4, a in 0usize..300, b in 0usize..300,
+        ) {
+            let base = star(300, spikes, 0.05, 0.05 * depth);
+            let s0 = surface(base.clone(), 300);
+            let s1 = surface(transform(&base, angle, scale, tx, ty), 300);
+            let f0 = s0.local_features();
+            let f1 = s1.local_features();
+            for (x, y) in f0.iter().zip(&f1) {
+                prop_assert!((x - y).abs() < 1e-7, "local {x} vs {y}");
+            }
+            prop_assume!(a != b);
+            let g0 = s0.global_features(&[a, b]);
+            let g1 = s1.global_features(&[a, b]);
+            for (x, y) in g0.values.iter().zip(&g1.values) {
+                prop_assert!((x - y).abs() < 1e-7, "global {x} vs {y}");
+            }
+        }
+
+        #[test]
+        fn features_do_not_depend_on_the_starting_vertex(
+            arm in 3usize..12, thick in 2usize..6, shift in 1usize..400,
+            a in 0usize..400, b in 0usize..400, c in 0usize..400,
+        ) {
+            // A plus-shaped polyomino traced in unit steps: every edge has the same length, so
+            // resampling with as many points returns its vertices, and the same physical point
+            // has index i in one contour and i - shift in the other.
+            let base = unit_step_cross(arm, thick);
+            let z = base.len();
+            let shift = shift % z;
+            let mut rotated = base.clone();
+            rotated.rotate_left(shift);
+            let s0 = surface(base, z);
+            let s1 = surface(rotated, z);
+            let f0 = s0.local_features();
+            let f1 = s1.local_features();
+            let w = 5;
+            let m = |i: usize| (i + z - shift) % z;
+            for i in 0..z {
+                for k in 0..w {
+                    prop_assert!((f0[i * w + k] - f1[m(i) * w + k]).abs() < 1e-9);
+                }
+            }
+            let (a, b, c) = (a % z, b % z, c % z);
+            prop_assume!(a != b && b != c && a != c);
+            let g0 = s0.global_features(&[a, b, c]);
+            let g1 = s1.global_features(&[m(c), m(a), m(b)]);
+            for (x, y) in g0.values.iter().zip(&g1.values) {
+                prop_assert!((x - y).abs() < 1e-9, "global {x} vs {y}");
+            }
+        }
+    }
+}

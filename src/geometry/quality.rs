@@ -1,0 +1,142 @@
+//! Analytic grasp quality in 2D: force closure with Coulomb friction and the Ferrari–Canny ε.
+//!
+//! Each hard-finger contact contributes the two edges of its friction cone, `n ± μ t` (unit
+//! normal component, so the sum of normal forces is bounded: the L1 metric), as wrenches
+//! `(fx, fy, τ / R)` about the center of mass, τ scaled by R so that ε is scale invariant.
+
+use super::Vec2;
+use parry3d_f64::math::Vector as Vec3;
+use serde::{Deserialize, Serialize};
+
+/// Quality of a contact set.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Quality {
+    /// Whether the contacts can resist any external wrench.
+    pub force_closure: bool,
+    /// Ferrari–Canny ε (L1): radius of the largest wrench-space ball around the origin inside
+    /// the hull of the primitive wrenches; 0 when the origin is not strictly inside.
+    pub epsilon: f64,
+}
+
+/// Primitive wrenches of contacts given as (point, inward unit normal).
+pub fn wrenches_2d(contacts: &[(Vec2, Vec2)], com: Vec2, radius: f64, mu: f64) -> Vec<[f64; 3]> {
+    let r = if radius > 0.0 { radius } else { 1.0 };
+    let mut out = Vec::with_capacity(2 * contacts.len());
+    for &(p, n) in contacts {
+        let t = Vec2::new(-n.y, n.x);
+        for sign in [1.0, -1.0] {
+            let f = n + t * (sign * mu);
+            let arm = p - com;
+            out.push([f.x, f.y, arm.perp_dot(f) / r]);
+        }
+    }
+    out
+}
+
+/// Nguyen's test for two contacts: the line between them lies strictly inside both friction
+/// cones (half-angle atan μ).
+pub fn force_closure_antipodal(a: (Vec2, Vec2), b: (Vec2, Vec2), mu: f64) -> bool {
+    let d = b.0 - a.0;
+    if d.length() == 0.0 || mu <= 0.0 {
+        return false;
+    }
+    let half = mu.atan();
+    super::angle_between(a.1, d) < half && super::angle_between(b.1, -d) < half
+}
+
+/// Ferrari–Canny ε of a set of wrenches: the smallest distance from the origin to a facet of
+/// their convex hull (parry's 3D hull), or 0 when the origin is not strictly inside.
+pub fn ferrari_canny_l1(wrenches: &[[f64; 3]]) -> f64 {
+    let pts: Vec<Vec3> = wrenches.iter().map(|w| Vec3::new(w[0], w[1], w[2])).collect();
+    let Ok((vertices, faces)) = parry3d_f64::transformation::try_convex_hull(&pts) else {
+        return 0.0;
+    };
+    if faces.len() < 4 || vertices.len() < 4 {
+        return 0.0;
+    }
+    let interior = vertices.iter().copied().sum::<Vec3>() / vertices.len() as f64;
+    let mut eps = f64::INFINITY;
+    for f in &faces {
+        let a = vertices[f[0] as usize];
+        let b = vertices[f[1] as usize];
+        let c = vertices[f[2] as usize];
+        let mut n = (b - a).cross(c - a);
+        let len = n.length();
+        if len < 1e-14 {
+            continue;
+        }
+        n /= len;
+        if n.dot(interior - a) > 0.0 {
+            n = -n;
+        }
+        // Distance from the origin to the facet plane, positive when the origin is inside.
+        eps = eps.min(n.dot(a));
+    }
+    if eps.is_finite() && eps > 1e-12 { eps } else { 0.0 }
+}
+
+/// Force closure and ε of contacts given as (point, inward unit normal).
+pub fn quality_2d(contacts: &[(Vec2, Vec2)], com: Vec2, radius: f64, mu: f64) -> Quality {
+    let w = wrenches_2d(contacts, com, radius, mu);
+    let epsilon = ferrari_canny_l1(&w);
+    let force_closure = if contacts.len() == 2 {
+        force_closure_antipodal(contacts[0], contacts[1], mu)
+    } else {
+        epsilon > 0.0
+    };
+    Quality { force_closure, epsilon }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn on_circle(a: f64) -> (Vec2, Vec2) {
+        let p = Vec2::new(a.cos(), a.sin()) * 0.05;
+        (p, -p.normalize())
+    }
+
+    #[test]
+    fn opposite_points_of_a_circle_are_force_closure() {
+        let a = on_circle(0.3);
+        let b = on_circle(0.3 + std::f64::consts::PI);
+        let q = quality_2d(&[a, b], Vec2::ZERO, 0.05, 0.5);
+        assert!(q.force_closure);
+        assert!(q.epsilon > 0.0);
+        // The hull criterion agrees with Nguyen's test.
+        assert!(ferrari_canny_l1(&wrenches_2d(&[a, b], Vec2::ZERO, 0.05, 0.5)) > 0.0);
+    }
+
+    #[test]
+    fn two_points_on_one_side_of_a_square_are_not() {
+        let n = Vec2::new(0.0, 1.0);
+        let a = (Vec2::new(-0.01, -0.02), n);
+        let b = (Vec2::new(0.01, -0.02), n);
+        let q = quality_2d(&[a, b], Vec2::ZERO, 0.03, 0.5);
+        assert!(!q.force_closure);
+        assert_eq!(q.epsilon, 0.0);
+    }
+
+    #[test]
+    fn friction_sets_the_antipodal_limit() {
+        // Contacts whose line makes 20° with the normals: closure iff atan μ > 20°.
+        let tilt = 20f64.to_radians();
+        let n = Vec2::new(tilt.cos(), tilt.sin());
+        let a = (Vec2::new(-0.02, 0.0), n);
+        let b = (Vec2::new(0.02, 0.0), -n);
+        assert!(force_closure_antipodal(a, b, 0.5));
+        assert!(!force_closure_antipodal(a, b, 0.3));
+        assert!(!force_closure_antipodal(a, b, 0.0));
+    }
+
+    #[test]
+    fn three_fingers_around_a_circle_close_and_beat_a_crowded_set() {
+        let spread: Vec<_> = (0..3).map(|k| on_circle(k as f64 * 2.094)).collect();
+        let crowded: Vec<_> = [0.0, 0.3, 0.6].iter().map(|&a| on_circle(a)).collect();
+        let q1 = quality_2d(&spread, Vec2::ZERO, 0.05, 0.5);
+        let q2 = quality_2d(&crowded, Vec2::ZERO, 0.05, 0.5);
+        assert!(q1.force_closure);
+        assert!(!q2.force_closure);
+        assert!(q1.epsilon > q2.epsilon);
+    }
+}

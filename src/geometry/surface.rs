@@ -1,0 +1,464 @@
+//! The object surface the planner works on: the contour resampled to equal arc length, with
+//! its center of mass, R, L, outward normals at every smoothing scale and a BVH for queries.
+
+use super::contour::Contour;
+use super::features::{self, FeatureSettings, GlobalFeatures};
+use super::quality::{self, Quality};
+use super::{GeometryError, Vec2};
+use parry2d_f64::query::{PointQuery, Ray, RayCast};
+use parry2d_f64::shape::Polyline;
+use serde::{Deserialize, Serialize};
+
+/// An object as a caller gives it: a 2D contour in metres and an optional center of mass.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectInput {
+    /// Closed polygon `[[x, y], …]`, any orientation.
+    pub contour: Vec<[f64; 2]>,
+    /// Center of mass; the contour's area centroid when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center_of_mass: Option<[f64; 2]>,
+}
+
+/// How a contour is resampled to equal arc length before features are computed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Sampling {
+    /// As many samples as the contour has vertices, clamped to `[min, max]`: a dense camera
+    /// contour keeps its resolution, a 4-vertex CAD outline still gets `min` points.
+    Auto {
+        /// Fewest samples.
+        min: usize,
+        /// Most samples.
+        max: usize,
+    },
+    /// Exactly this many samples.
+    Count(usize),
+    /// About this spacing in metres.
+    Spacing(f64),
+}
+
+impl Default for Sampling {
+    fn default() -> Self {
+        Self::Auto { min: 256, max: 2048 }
+    }
+}
+
+/// The surface S of an object in any dimension the planner supports.
+#[derive(Debug, Clone)]
+#[non_exhaustive]
+pub enum Surface {
+    /// A 2D contour.
+    Contour(ContourSurface),
+}
+
+impl Surface {
+    /// Builds the surface of `object`.
+    ///
+    /// # Errors
+    /// [`GeometryError`] naming the field.
+    pub fn from_input(
+        object: &ObjectInput,
+        sampling: &Sampling,
+        features: &FeatureSettings,
+    ) -> Result<Self, GeometryError> {
+        ContourSurface::new(object, sampling, features).map(Self::Contour)
+    }
+
+    /// Number of points z.
+    pub fn len(&self) -> usize {
+        match self {
+            Self::Contour(c) => c.len(),
+        }
+    }
+
+    /// Whether there are no points (never true for a valid surface).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// 2 or 3.
+    pub fn dims(&self) -> usize {
+        match self {
+            Self::Contour(_) => 2,
+        }
+    }
+
+    /// Coordinates of point `i`.
+    pub fn point(&self, i: usize) -> Vec<f64> {
+        match self {
+            Self::Contour(c) => {
+                let p = c.points[i];
+                vec![p.x, p.y]
+            }
+        }
+    }
+
+    /// Outward unit normal at point `i` (finest scale).
+    pub fn normal(&self, i: usize) -> Vec<f64> {
+        match self {
+            Self::Contour(c) => {
+                let n = c.normal(i);
+                vec![n.x, n.y]
+            }
+        }
+    }
+
+    /// The caller's index of the input point nearest to surface point `i`.
+    pub fn source_index(&self, i: usize) -> usize {
+        match self {
+            Self::Contour(c) => c.source_index(i),
+        }
+    }
+
+    /// The surface point nearest to the caller's input point `index`.
+    pub fn index_of_source(&self, index: usize) -> Option<usize> {
+        match self {
+            Self::Contour(c) => c.index_of_source(index),
+        }
+    }
+
+    /// Number of points the caller gave.
+    pub fn source_len(&self) -> usize {
+        match self {
+            Self::Contour(c) => c.contour.source_len(),
+        }
+    }
+
+    /// R: the largest distance from the center of mass to the surface.
+    pub fn radius(&self) -> f64 {
+        match self {
+            Self::Contour(c) => c.radius,
+        }
+    }
+
+    /// Local features of every point, row-major, `local_feature_names().len()` per point.
+    pub fn local_features(&self) -> Vec<f64> {
+        match self {
+            Self::Contour(c) => features::local_features_2d(c),
+        }
+    }
+
+    /// Global features of a contact set, in canonical contact order.
+    pub fn global_features(&self, contacts: &[usize]) -> GlobalFeatures {
+        match self {
+            Self::Contour(c) => features::global_features_2d(c, contacts),
+        }
+    }
+
+    /// Force closure and Ferrari–Canny ε of a contact set with friction `mu`.
+    pub fn quality(&self, contacts: &[usize], mu: f64) -> Quality {
+        match self {
+            Self::Contour(c) => c.quality(contacts, mu),
+        }
+    }
+
+    /// Points within `radius` metres (along the surface) of point `i`, `i` included.
+    pub fn neighbourhood(&self, i: usize, radius: f64) -> Vec<usize> {
+        match self {
+            Self::Contour(c) => c.arc_neighbourhood(i, radius),
+        }
+    }
+
+    /// Distance along the surface between two points (2D: the shorter arc).
+    pub fn surface_distance(&self, a: usize, b: usize) -> f64 {
+        match self {
+            Self::Contour(c) => c.arc_distance(a, b),
+        }
+    }
+
+    /// Euclidean distance between two points.
+    pub fn distance(&self, a: usize, b: usize) -> f64 {
+        match self {
+            Self::Contour(c) => (c.points[a] - c.points[b]).length(),
+        }
+    }
+}
+
+/// A contour resampled at equal arc length, ready for features and queries.
+#[derive(Debug, Clone)]
+pub struct ContourSurface {
+    pub(crate) contour: Contour,
+    pub(crate) points: Vec<Vec2>,
+    pub(crate) spacing: f64,
+    pub(crate) center_of_mass: Vec2,
+    pub(crate) radius: f64,
+    pub(crate) settings: FeatureSettings,
+    /// Half-window in samples of each scale (`windows[s]`).
+    pub(crate) windows: Vec<usize>,
+    /// `normals[0]`: finest (±1 sample); `normals[1 + s]`: scale s.
+    pub(crate) normals: Vec<Vec<Vec2>>,
+    polyline: Polyline,
+}
+
+impl ContourSurface {
+    /// Validates `object` and builds its surface.
+    ///
+    /// # Errors
+    /// [`GeometryError`] naming the field (`contour[3][1]`, `center_of_mass[0]`, …).
+    pub fn new(
+        object: &ObjectInput,
+        sampling: &Sampling,
+        settings: &FeatureSettings,
+    ) -> Result<Self, GeometryError> {
+        let contour = Contour::new(&object.contour).map_err(|source| {
+            let field = match &source {
+                super::ContourError::NonFinite { index, axis } => format!("contour[{index}][{axis}]"),
+                super::ContourError::SelfIntersection { first, .. } => format!("contour[{first}]"),
+                _ => "contour".to_string(),
+            };
+            GeometryError::Contour { field, source }
+        })?;
+        let center_of_mass = match object.center_of_mass {
+            Some(c) => {
+                for (axis, v) in c.iter().enumerate() {
+                    if !v.is_finite() {
+                        return Err(GeometryError::Invalid {
+                            field: format!("center_of_mass[{axis}]"),
+                            reason: "not a finite number".into(),
+                        });
+                    }
+                }
+                Vec2::new(c[0], c[1])
+            }
+            None => contour.centroid(),
+        };
+        let samples = match *sampling {
+            Sampling::Auto { min, max } => {
+                if min < 3 || max < min {
+                    return Err(GeometryError::Invalid {
+                        field: "sampling".into(),
+                        reason: format!("auto sampling needs 3 <= min <= max, got min {min}, max {max}"),
+                    });
+                }
+                contour.resample_count(contour.len().clamp(min, max))
+            }
+            Sampling::Count(n) => contour.resample_count(n),
+            Sampling::Spacing(s) => contour.resample_spacing(s),
+        }
+        .map_err(|source| GeometryError::Contour {
+            field: "sampling".into(),
+            source,
+        })?;
+        Self::from_parts(contour, samples, center_of_mass, settings)
+    }
+
+    fn from_parts(
+        contour: Contour,
+        points: Vec<Vec2>,
+        center_of_mass: Vec2,
+        settings: &FeatureSettings,
+    ) -> Result<Self, GeometryError> {
+        settings.check().map_err(|reason| GeometryError::Invalid {
+            field: "features".into(),
+            reason,
+        })?;
+        let z = points.len();
+        let spacing = contour.perimeter() / z as f64;
+        let radius = contour
+            .points()
+            .iter()
+            .map(|p| (*p - center_of_mass).length())
+            .fold(0.0, f64::max);
+        let max_window = (z - 1) / 2;
+        let windows: Vec<usize> = settings
+            .scales
+            .iter()
+            // f·L / spacing = f·z: computed from z so that the window does not depend on the scale.
+            .map(|f| ((f * z as f64).round() as usize).clamp(1, max_window.max(1)))
+            .collect();
+        let mut normals = Vec::with_capacity(1 + windows.len());
+        normals.push(normals_at(&points, 1));
+        for &k in &windows {
+            normals.push(normals_at(&points, k));
+        }
+        let n = contour.len() as u32;
+        let indices: Vec<[u32; 2]> = (0..n).map(|i| [i, (i + 1) % n]).collect();
+        let polyline = Polyline::new(contour.points().to_vec(), Some(indices));
+        Ok(Self {
+            contour,
+            points,
+            spacing,
+            center_of_mass,
+            radius,
+            settings: settings.clone(),
+            windows,
+            normals,
+            polyline,
+        })
+    }
+
+    /// Number of samples z.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Never true for a valid surface.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// The samples, counter-clockwise at equal arc length.
+    pub fn points(&self) -> &[Vec2] {
+        &self.points
+    }
+
+    /// The validated contour the samples come from.
+    pub fn contour(&self) -> &Contour {
+        &self.contour
+    }
+
+    /// Arc length between consecutive samples.
+    pub fn spacing(&self) -> f64 {
+        self.spacing
+    }
+
+    /// Center of mass c.
+    pub fn center_of_mass(&self) -> Vec2 {
+        self.center_of_mass
+    }
+
+    /// R = max ‖p − c‖.
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+
+    /// Perimeter L.
+    pub fn perimeter(&self) -> f64 {
+        self.contour.perimeter()
+    }
+
+    /// Outward unit normal at sample `i`, finest scale.
+    pub fn normal(&self, i: usize) -> Vec2 {
+        self.normals[0][i]
+    }
+
+    /// Outward unit normal at sample `i` smoothed at scale `s` (0-based index into the scales).
+    pub fn normal_at_scale(&self, i: usize, s: usize) -> Vec2 {
+        self.normals[1 + s][i]
+    }
+
+    /// The caller's index of the input vertex nearest (along the contour) to sample `i`.
+    pub fn source_index(&self, i: usize) -> usize {
+        self.contour.source_near_arc(i as f64 * self.spacing)
+    }
+
+    /// The sample nearest to the caller's vertex `index`.
+    pub fn index_of_source(&self, index: usize) -> Option<usize> {
+        let s = self.contour.arc_of_source(index)?;
+        Some(((s / self.spacing).round() as usize) % self.points.len())
+    }
+
+    /// Distance along the contour between samples a and b (the shorter way round).
+    pub fn arc_distance(&self, a: usize, b: usize) -> f64 {
+        let z = self.points.len();
+        let d = a.abs_diff(b);
+        d.min(z - d) as f64 * self.spacing
+    }
+
+    /// Samples within `radius` of arc length of sample `i`.
+    pub fn arc_neighbourhood(&self, i: usize, radius: f64) -> Vec<usize> {
+        let z = self.points.len();
+        let k = ((radius / self.spacing).floor() as usize).min((z - 1) / 2);
+        (0..=2 * k).map(|j| (i + z + j - k) % z).collect()
+    }
+
+    /// Whether `p` lies strictly inside the polygon (BVH point projection).
+    pub fn contains(&self, p: Vec2) -> bool {
+        let (proj, _) = self.polyline.project_local_point_assuming_solid_interior_ccw(p);
+        proj.is_inside && (proj.point - p).length() > 1e-12 * self.radius
+    }
+
+    /// Whether the open segment from `a` in unit direction `dir` of length `len` touches the
+    /// contour (BVH ray cast).
+    pub fn segment_hits(&self, a: Vec2, dir: Vec2, len: f64) -> bool {
+        if len <= 0.0 {
+            return false;
+        }
+        let ray = Ray::new(a, dir);
+        self.polyline.cast_local_ray(&ray, len, false).is_some()
+    }
+
+    /// Whether point `p` lies outside the polygon (or on its boundary).
+    pub fn is_outside(&self, p: Vec2) -> bool {
+        let (proj, _) = self.polyline.project_local_point_assuming_solid_interior_ccw(p);
+        !proj.is_inside
+    }
+
+    /// Distance from `p` to the contour.
+    pub fn distance_to_boundary(&self, p: Vec2) -> f64 {
+        self.polyline.distance_to_local_point(p, false)
+    }
+
+    fn quality(&self, contacts: &[usize], mu: f64) -> Quality {
+        let pts: Vec<(Vec2, Vec2)> = contacts
+            .iter()
+            .map(|&i| (self.points[i], -self.normals[0][i]))
+            .collect();
+        quality::quality_2d(&pts, self.center_of_mass, self.radius, mu)
+    }
+}
+
+/// Outward unit normals from the tangent `p[i+k] − p[i−k]` of a counter-clockwise contour.
+fn normals_at(points: &[Vec2], k: usize) -> Vec<Vec2> {
+    let z = points.len();
+    (0..z)
+        .map(|i| {
+            let t = points[(i + k) % z] - points[(i + z - k) % z];
+            let n = Vec2::new(t.y, -t.x);
+            let l = n.length();
+            if l > 0.0 { n / l } else { Vec2::new(1.0, 0.0) }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    pub(crate) fn circle(n: usize, r: f64) -> Vec<[f64; 2]> {
+        (0..n)
+            .map(|i| {
+                let a = i as f64 / n as f64 * std::f64::consts::TAU;
+                [r * a.cos(), r * a.sin()]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn circle_normals_point_away_from_the_center() {
+        let obj = ObjectInput { contour: circle(100, 0.05), center_of_mass: None };
+        let s = ContourSurface::new(&obj, &Sampling::Count(200), &FeatureSettings::default()).unwrap();
+        assert_eq!(s.len(), 200);
+        assert!((s.radius() - 0.05).abs() < 1e-9);
+        for i in 0..s.len() {
+            let radial = s.points()[i].normalize();
+            assert!(s.normal(i).dot(radial) > 0.999, "normal {i}");
+            for k in 0..4 {
+                assert!(s.normal_at_scale(i, k).dot(radial) > 0.99);
+            }
+        }
+    }
+
+    #[test]
+    fn inside_and_ray_queries_agree_with_the_square() {
+        let obj = ObjectInput {
+            contour: vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]],
+            center_of_mass: None,
+        };
+        let s = ContourSurface::new(&obj, &Sampling::Count(40), &FeatureSettings::default()).unwrap();
+        assert!(s.contains(Vec2::new(0.5, 0.5)));
+        assert!(!s.contains(Vec2::new(1.5, 0.5)));
+        assert!(s.segment_hits(Vec2::new(0.5, 0.5), Vec2::new(1.0, 0.0), 1.0));
+        assert!(!s.segment_hits(Vec2::new(0.5, 0.5), Vec2::new(1.0, 0.0), 0.4));
+        assert_eq!(s.index_of_source(1), Some(10));
+        assert_eq!(s.source_index(10), 1);
+        assert_eq!(s.arc_neighbourhood(0, 0.25), vec![38, 39, 0, 1, 2]);
+    }
+
+    #[test]
+    fn a_non_finite_center_of_mass_is_named() {
+        let obj = ObjectInput { contour: circle(10, 1.0), center_of_mass: Some([0.0, f64::NAN]) };
+        let err = ContourSurface::new(&obj, &Sampling::default(), &FeatureSettings::default()).unwrap_err();
+        assert_eq!(err.field(), "center_of_mass[1]");
+    }
+}

@@ -1,0 +1,234 @@
+//! Hand kinematics plugins: the trait, the registry, the built-ins.
+//!
+//! A [`HandPlugin`] is a kind of hand (`parallel_jaw`, later `urdf`, …); [`HandPlugin::build`]
+//! validates parameters and returns a [`Hand`], the hand model examples and models belong to.
+
+pub mod parallel_jaw;
+
+use crate::geometry::Surface;
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, HashMap};
+use std::sync::Arc;
+
+pub use parallel_jaw::{ParallelJaw, ParallelJawParams, ParallelJawPlugin};
+
+/// Dimensions a plugin works in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Dims {
+    /// 2D contours.
+    #[serde(rename = "2d")]
+    Two,
+    /// 3D point clouds.
+    #[serde(rename = "3d")]
+    Three,
+}
+
+/// Why a hand cannot be built or used.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum HandError {
+    /// No plugin of that name is registered.
+    #[error("unknown plugin '{name}' (known: {known})")]
+    UnknownPlugin {
+        /// The name asked for.
+        name: String,
+        /// The registered names, comma-separated.
+        known: String,
+    },
+    /// A parameter is missing, of the wrong type or out of range.
+    #[error("params.{field}: {reason}")]
+    InvalidParam {
+        /// The parameter's name (or path inside the params object).
+        field: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// The hand cannot work on this kind of surface.
+    #[error("the {plugin} hand does not work on {dims}D objects")]
+    UnsupportedDims {
+        /// The plugin.
+        plugin: &'static str,
+        /// The object's dimensions.
+        dims: usize,
+    },
+}
+
+/// How a joint moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JointKind {
+    /// Rotates; values in radians, compared modulo 2π.
+    Revolute,
+    /// Slides; values in metres.
+    Prismatic,
+}
+
+/// A joint of a hand (or of the arm it is on), for step 4's weighted nearest neighbour.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JointInfo {
+    /// Name used in configurations and in example joint values.
+    pub name: String,
+    /// Revolute or prismatic.
+    pub kind: JointKind,
+    /// Distance from the joint to the fingertip in metres: nearer joints weigh more.
+    pub distance_to_fingertip: f64,
+}
+
+/// Where the hand (palm / grasp frame) is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Pose {
+    /// 2D: `[x, y]`; 3D: `[x, y, z]`, metres.
+    pub position: Vec<f64>,
+    /// 2D: `[θ]`, the closing direction in radians; 3D: a unit quaternion `[w, x, y, z]`.
+    pub rotation: Vec<f64>,
+}
+
+/// One way the hand can reach a contact set: a pose and joint values.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Configuration {
+    /// Pose of the grasp frame.
+    pub pose: Pose,
+    /// Joint values by name.
+    pub joints: BTreeMap<String, f64>,
+}
+
+/// A hand model: a plugin with validated parameters.
+pub trait Hand: Send + Sync + std::fmt::Debug {
+    /// Name of the plugin that built it.
+    fn plugin(&self) -> &'static str;
+    /// Number of fingers n (contacts per grasp).
+    fn fingers(&self) -> usize;
+    /// Dimensions it works in.
+    fn dims(&self) -> Dims;
+    /// The validated parameters, defaults filled in.
+    fn params(&self) -> serde_json::Value;
+    /// Largest distance between two contacts the hand can reach: a cheap prune before
+    /// [`Hand::reachable`].
+    fn span(&self) -> f64;
+    /// Radius of a finger's contact patch along the surface (training labels points within it).
+    fn contact_patch_radius(&self) -> f64;
+    /// Whether the hand can put its fingers on these surface points. Called C(z′, n) times:
+    /// must be fast.
+    fn reachable(&self, surface: &Surface, contacts: &[usize]) -> bool;
+    /// Every configuration (IK solution) that reaches the contacts; empty if none.
+    fn configurations(&self, surface: &Surface, contacts: &[usize]) -> Vec<Configuration>;
+    /// The joints configurations set, with their distance to the fingertip.
+    fn joints(&self) -> Vec<JointInfo>;
+}
+
+/// A kind of hand, registered by name.
+pub trait HandPlugin: Send + Sync {
+    /// Registry name, e.g. `parallel_jaw`.
+    fn name(&self) -> &'static str;
+    /// One line on what it models.
+    fn description(&self) -> &'static str;
+    /// Dimensions it supports.
+    fn dims(&self) -> Vec<Dims>;
+    /// Finger count of the hands it builds.
+    fn fingers(&self) -> usize;
+    /// JSON Schema of its parameters.
+    fn params_schema(&self) -> serde_json::Value;
+    /// Validates `params` and builds a hand.
+    ///
+    /// # Errors
+    /// [`HandError::InvalidParam`] naming the parameter.
+    fn build(&self, params: &serde_json::Value) -> Result<Arc<dyn Hand>, HandError>;
+}
+
+/// Plugins by name; `Default` registers the built-ins.
+#[derive(Clone)]
+pub struct Registry {
+    plugins: HashMap<&'static str, Arc<dyn HandPlugin>>,
+}
+
+impl Default for Registry {
+    fn default() -> Self {
+        let mut r = Self::empty();
+        r.register(Arc::new(ParallelJawPlugin));
+        r
+    }
+}
+
+impl std::fmt::Debug for Registry {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Registry").field("plugins", &self.names()).finish()
+    }
+}
+
+impl Registry {
+    /// A registry with no plugins.
+    pub fn empty() -> Self {
+        Self { plugins: HashMap::new() }
+    }
+
+    /// Adds (or replaces) a plugin under its name.
+    pub fn register(&mut self, plugin: Arc<dyn HandPlugin>) {
+        self.plugins.insert(plugin.name(), plugin);
+    }
+
+    /// The plugin called `name`.
+    pub fn get(&self, name: &str) -> Option<Arc<dyn HandPlugin>> {
+        self.plugins.get(name).cloned()
+    }
+
+    /// Registered names, sorted.
+    pub fn names(&self) -> Vec<&'static str> {
+        let mut v: Vec<_> = self.plugins.keys().copied().collect();
+        v.sort_unstable();
+        v
+    }
+
+    /// All plugins, sorted by name.
+    pub fn plugins(&self) -> Vec<Arc<dyn HandPlugin>> {
+        self.names().into_iter().filter_map(|n| self.get(n)).collect()
+    }
+
+    /// Builds a hand of plugin `name` from `params`.
+    ///
+    /// # Errors
+    /// [`HandError::UnknownPlugin`], or the plugin's own validation error.
+    pub fn build(&self, name: &str, params: &serde_json::Value) -> Result<Arc<dyn Hand>, HandError> {
+        let plugin = self.get(name).ok_or_else(|| HandError::UnknownPlugin {
+            name: name.to_string(),
+            known: self.names().join(", "),
+        })?;
+        plugin.build(params)
+    }
+}
+
+/// Reads the parameters object of a plugin: numbers by name, with defaults, rejecting unknown
+/// fields. Shared by plugins so that every one names fields the same way.
+pub(crate) struct ParamReader<'a> {
+    map: &'a serde_json::Map<String, serde_json::Value>,
+}
+
+impl<'a> ParamReader<'a> {
+    /// Checks `params` is an object whose keys are all in `known`.
+    pub(crate) fn new(params: &'a serde_json::Value, known: &[&str]) -> Result<Self, HandError> {
+        let map = params.as_object().ok_or_else(|| HandError::InvalidParam {
+            field: String::new(),
+            reason: "params must be a JSON object".into(),
+        })?;
+        if let Some(k) = map.keys().find(|k| !known.contains(&k.as_str())) {
+            return Err(HandError::InvalidParam {
+                field: k.clone(),
+                reason: format!("unknown parameter (known: {})", known.join(", ")),
+            });
+        }
+        Ok(Self { map })
+    }
+
+    /// A finite number, `default` when absent (or an error when there is no default).
+    pub(crate) fn number(&self, name: &str, default: Option<f64>) -> Result<f64, HandError> {
+        match self.map.get(name) {
+            None => default.ok_or_else(|| HandError::InvalidParam {
+                field: name.into(),
+                reason: "is required".into(),
+            }),
+            Some(v) => v.as_f64().filter(|x| x.is_finite()).ok_or_else(|| HandError::InvalidParam {
+                field: name.into(),
+                reason: "must be a finite number".into(),
+            }),
+        }
+    }
+}

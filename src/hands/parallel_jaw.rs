@@ -1,0 +1,315 @@
+//! A two-jaw parallel gripper in 2D: the hand of the paper's experiments.
+
+use super::{Configuration, Dims, Hand, HandError, HandPlugin, JointInfo, JointKind, ParamReader, Pose};
+use crate::geometry::{Surface, Vec2};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+/// Parameters of a parallel-jaw gripper, metres.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ParallelJawParams {
+    /// Smallest opening between the jaws.
+    pub min_aperture: f64,
+    /// Largest opening between the jaws.
+    pub max_aperture: f64,
+    /// Width of a jaw's pad (its contact patch along the surface).
+    pub finger_width: f64,
+    /// How far a jaw reaches past the contact, away from the object: that much free space is
+    /// needed behind each contact for the jaw to come in.
+    pub finger_depth: f64,
+}
+
+impl ParallelJawParams {
+    /// Names of the parameters.
+    pub const FIELDS: [&'static str; 4] = ["min_aperture", "max_aperture", "finger_width", "finger_depth"];
+
+    /// Reads and validates parameters from JSON (`min_aperture` defaults to 0, `finger_width`
+    /// to 0.01 m, `finger_depth` to 0.02 m; `max_aperture` is required).
+    ///
+    /// # Errors
+    /// [`HandError::InvalidParam`] naming the parameter.
+    pub fn from_json(v: &serde_json::Value) -> Result<Self, HandError> {
+        let r = ParamReader::new(v, &Self::FIELDS)?;
+        let p = Self {
+            min_aperture: r.number("min_aperture", Some(0.0))?,
+            max_aperture: r.number("max_aperture", None)?,
+            finger_width: r.number("finger_width", Some(0.01))?,
+            finger_depth: r.number("finger_depth", Some(0.02))?,
+        };
+        p.check()?;
+        Ok(p)
+    }
+
+    /// Checks ranges: `0 ≤ min_aperture < max_aperture ≤ 10 m`, positive finger sizes.
+    ///
+    /// # Errors
+    /// [`HandError::InvalidParam`] naming the parameter.
+    pub fn check(&self) -> Result<(), HandError> {
+        let bad = |field: &str, reason: String| HandError::InvalidParam { field: field.into(), reason };
+        for (name, v) in Self::FIELDS.iter().zip([
+            self.min_aperture,
+            self.max_aperture,
+            self.finger_width,
+            self.finger_depth,
+        ]) {
+            if !v.is_finite() {
+                return Err(bad(name, "must be a finite number".into()));
+            }
+        }
+        if self.min_aperture < 0.0 {
+            return Err(bad("min_aperture", format!("must be ≥ 0, got {}", self.min_aperture)));
+        }
+        if !(self.max_aperture > 0.0 && self.max_aperture <= 10.0) {
+            return Err(bad("max_aperture", format!("must be in (0, 10] m, got {}", self.max_aperture)));
+        }
+        if self.min_aperture >= self.max_aperture {
+            return Err(bad(
+                "min_aperture",
+                format!("must be less than max_aperture ({}), got {}", self.max_aperture, self.min_aperture),
+            ));
+        }
+        if !(self.finger_width > 0.0 && self.finger_width <= 1.0) {
+            return Err(bad("finger_width", format!("must be in (0, 1] m, got {}", self.finger_width)));
+        }
+        if !(self.finger_depth > 0.0 && self.finger_depth <= 1.0) {
+            return Err(bad("finger_depth", format!("must be in (0, 1] m, got {}", self.finger_depth)));
+        }
+        Ok(())
+    }
+}
+
+/// The `parallel_jaw` plugin.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ParallelJawPlugin;
+
+impl HandPlugin for ParallelJawPlugin {
+    fn name(&self) -> &'static str {
+        "parallel_jaw"
+    }
+
+    fn description(&self) -> &'static str {
+        "two-jaw parallel gripper closing along the line between its two contacts"
+    }
+
+    fn dims(&self) -> Vec<Dims> {
+        vec![Dims::Two]
+    }
+
+    fn fingers(&self) -> usize {
+        2
+    }
+
+    fn params_schema(&self) -> serde_json::Value {
+        let metres = |desc: &str, default: Option<f64>| {
+            let mut m = serde_json::json!({"type": "number", "minimum": 0.0, "description": desc});
+            if let Some(d) = default {
+                m["default"] = d.into();
+            }
+            m
+        };
+        serde_json::json!({
+            "$schema": "https://json-schema.org/draft/2020-12/schema",
+            "type": "object",
+            "additionalProperties": false,
+            "required": ["max_aperture"],
+            "properties": {
+                "min_aperture": metres("smallest opening between the jaws, m", Some(0.0)),
+                "max_aperture": metres("largest opening between the jaws, m (≤ 10)", None),
+                "finger_width": metres("width of a jaw's pad, m", Some(0.01)),
+                "finger_depth": metres("free space a jaw needs behind its contact, m", Some(0.02)),
+            }
+        })
+    }
+
+    fn build(&self, params: &serde_json::Value) -> Result<Arc<dyn Hand>, HandError> {
+        Ok(Arc::new(ParallelJaw::new(ParallelJawParams::from_json(params)?)?))
+    }
+}
+
+/// A parallel-jaw gripper with validated parameters.
+#[derive(Debug, Clone)]
+pub struct ParallelJaw {
+    params: ParallelJawParams,
+}
+
+impl ParallelJaw {
+    /// A gripper with these parameters.
+    ///
+    /// # Errors
+    /// [`HandError::InvalidParam`] when they are out of range.
+    pub fn new(params: ParallelJawParams) -> Result<Self, HandError> {
+        params.check()?;
+        Ok(Self { params })
+    }
+
+    /// Its parameters.
+    pub fn parameters(&self) -> &ParallelJawParams {
+        &self.params
+    }
+}
+
+impl Hand for ParallelJaw {
+    fn plugin(&self) -> &'static str {
+        "parallel_jaw"
+    }
+
+    fn fingers(&self) -> usize {
+        2
+    }
+
+    fn dims(&self) -> Dims {
+        Dims::Two
+    }
+
+    fn params(&self) -> serde_json::Value {
+        serde_json::to_value(self.params).unwrap_or_default()
+    }
+
+    fn span(&self) -> f64 {
+        self.params.max_aperture
+    }
+
+    fn contact_patch_radius(&self) -> f64 {
+        self.params.finger_width / 2.0
+    }
+
+    fn reachable(&self, surface: &Surface, contacts: &[usize]) -> bool {
+        let (Surface::Contour(s), [i, j]) = (surface, contacts) else {
+            return false;
+        };
+        let (a, b) = (s.points()[*i], s.points()[*j]);
+        let d = (b - a).length();
+        if !(d >= self.params.min_aperture && d <= self.params.max_aperture) || d == 0.0 {
+            return false;
+        }
+        let u = (b - a) / d;
+        // Cheap necessary condition first: the closing line enters the object at both ends.
+        if s.normal(*i).dot(u) >= 0.0 || s.normal(*j).dot(u) <= 0.0 {
+            return false;
+        }
+        let delta = 1e-7 * s.radius().max(d);
+        // The closing segment stays inside: no boundary crossing between the contacts ...
+        if s.segment_hits(a + u * delta, u, d - 2.0 * delta) {
+            return false;
+        }
+        // ... and it is the inside, not the outside, that it runs through.
+        if !s.contains((a + b) * 0.5) {
+            return false;
+        }
+        // Each jaw comes in from outside along the closing line.
+        let depth = self.params.finger_depth;
+        !s.segment_hits(a - u * delta, -u, depth) && !s.segment_hits(b + u * delta, u, depth)
+    }
+
+    fn configurations(&self, surface: &Surface, contacts: &[usize]) -> Vec<Configuration> {
+        if !self.reachable(surface, contacts) {
+            return Vec::new();
+        }
+        let Surface::Contour(s) = surface;
+        let (a, b) = (s.points()[contacts[0]], s.points()[contacts[1]]);
+        let c: Vec2 = (a + b) * 0.5;
+        let d = b - a;
+        // The jaws are symmetric: θ and θ + π are the same grasp, so θ is kept in [0, π).
+        let theta = d.y.atan2(d.x).rem_euclid(std::f64::consts::PI);
+        vec![Configuration {
+            pose: Pose { position: vec![c.x, c.y], rotation: vec![theta] },
+            joints: BTreeMap::from([("opening".to_string(), d.length())]),
+        }]
+    }
+
+    fn joints(&self) -> Vec<JointInfo> {
+        vec![JointInfo {
+            name: "opening".into(),
+            kind: JointKind::Prismatic,
+            distance_to_fingertip: 0.0,
+        }]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{FeatureSettings, ObjectInput, Sampling};
+    use serde_json::json;
+
+    fn jaw() -> Arc<dyn Hand> {
+        ParallelJawPlugin
+            .build(&json!({"min_aperture": 0.0, "max_aperture": 0.08, "finger_width": 0.01, "finger_depth": 0.02}))
+            .unwrap()
+    }
+
+    fn surface(contour: Vec<[f64; 2]>, z: usize) -> Surface {
+        Surface::from_input(&ObjectInput { contour, center_of_mass: None }, &Sampling::Count(z), &FeatureSettings::default())
+            .unwrap()
+    }
+
+    #[test]
+    fn params_are_validated_with_the_field_named() {
+        let err = |v| match ParallelJawPlugin.build(&v).unwrap_err() {
+            HandError::InvalidParam { field, .. } => field,
+            e => panic!("{e}"),
+        };
+        assert_eq!(err(json!({"min_aperture": 0.0})), "max_aperture");
+        assert_eq!(err(json!({"max_aperture": "wide"})), "max_aperture");
+        assert_eq!(err(json!({"max_aperture": 0.05, "min_aperture": 0.06})), "min_aperture");
+        assert_eq!(err(json!({"max_aperture": 0.05, "finger_width": -1.0})), "finger_width");
+        assert_eq!(err(json!({"max_aperture": 0.05, "finger_depth": 0.0})), "finger_depth");
+        assert_eq!(err(json!({"max_aperture": 0.05, "colour": 3})), "colour");
+        assert!(ParallelJawPlugin.build(&json!([1, 2])).is_err());
+        let h = ParallelJawPlugin.build(&json!({"max_aperture": 0.05})).unwrap();
+        assert_eq!(h.params()["finger_depth"], json!(0.02));
+    }
+
+    #[test]
+    fn a_square_is_reachable_across_but_not_along_a_side() {
+        // 4 cm square, 40 samples: sample 5 is the middle of the bottom side, 25 of the top.
+        let s = surface(vec![[0.0, 0.0], [0.04, 0.0], [0.04, 0.04], [0.0, 0.04]], 40);
+        let h = jaw();
+        assert!(h.reachable(&s, &[5, 25]));
+        assert!(!h.reachable(&s, &[3, 7]), "two points of one side");
+        let big = surface(vec![[0.0, 0.0], [0.1, 0.0], [0.1, 0.1], [0.0, 0.1]], 40);
+        assert!(!h.reachable(&big, &[5, 25]), "wider than the aperture");
+        let conf = h.configurations(&s, &[5, 25]);
+        assert_eq!(conf.len(), 1);
+        assert!((conf[0].joints["opening"] - 0.04).abs() < 1e-9);
+        assert!((conf[0].pose.position[0] - 0.02).abs() < 1e-9);
+        assert!((conf[0].pose.rotation[0] - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_segment_leaving_the_object_or_a_blocked_jaw_is_not_reachable() {
+        // A U shape opening upward: the two arm tips cannot be closed on (segment crosses air),
+        // and closing across the gap from inside the arms' inner walls is blocked.
+        let u = vec![
+            [0.0, 0.0], [0.06, 0.0], [0.06, 0.04], [0.045, 0.04], [0.045, 0.015],
+            [0.015, 0.015], [0.015, 0.04], [0.0, 0.04],
+        ];
+        let s = surface(u, 400);
+        let h = jaw();
+        let Surface::Contour(c) = &s;
+        let near = |x: f64, y: f64| {
+            (0..c.len())
+                .min_by(|&a, &b| {
+                    let pa = c.points()[a] - Vec2::new(x, y);
+                    let pb = c.points()[b] - Vec2::new(x, y);
+                    pa.length().total_cmp(&pb.length())
+                })
+                .unwrap()
+        };
+        // Outer walls of the left arm, across: fine.
+        assert!(h.reachable(&s, &[near(0.0, 0.03), near(0.015, 0.03)]));
+        // Outer left wall to outer right wall at arm height: the segment crosses the gap.
+        assert!(!h.reachable(&s, &[near(0.0, 0.03), near(0.06, 0.03)]));
+        // Bottom to the gap's floor: the jaw at the floor must come from above, through the
+        // gap, which is free, so this is reachable; bottom to the arm top is too, but the
+        // inner floor to the outer bottom with a 3 cm jaw depth is still free.
+        assert!(h.reachable(&s, &[near(0.03, 0.0), near(0.03, 0.015)]));
+        let deep = ParallelJawPlugin
+            .build(&json!({"max_aperture": 0.08, "finger_depth": 0.05}))
+            .unwrap();
+        // A 5 cm deep jaw on the inner wall of the left arm hits the right arm.
+        assert!(!deep.reachable(&s, &[near(0.0, 0.03), near(0.015, 0.03)]));
+        assert!(h.reachable(&s, &[near(0.0, 0.03), near(0.015, 0.03)]));
+    }
+}

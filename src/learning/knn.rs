@@ -1,0 +1,180 @@
+//! A k-nearest-neighbour store over standardised feature vectors.
+//!
+//! Brute force: for the few hundred to few thousand 10–20-D vectors a model stores, a linear
+//! scan beats a k-d tree (see STACK.md's measurement).
+
+use super::dataset::LearningError;
+use serde::{Deserialize, Serialize};
+
+/// Feature vectors standardised with their own mean and deviation, each with the caller's id.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct KnnStore {
+    dim: usize,
+    mean: Vec<f64>,
+    std: Vec<f64>,
+    /// Standardised vectors, row-major.
+    data: Vec<f64>,
+    ids: Vec<i64>,
+}
+
+/// One stored vector near a query.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Neighbour {
+    /// Position in the store.
+    pub index: usize,
+    /// The caller's id of that vector (an example id).
+    pub id: i64,
+    /// Euclidean distance in standardised units.
+    pub distance: f64,
+}
+
+impl KnnStore {
+    /// Stores `vectors` (all of one length, finite) with their `ids`.
+    ///
+    /// # Errors
+    /// [`LearningError::EmptyDataset`] for no vectors; [`LearningError::DimensionMismatch`] for a
+    /// ragged list or `ids` of another length; [`LearningError::BadValue`] for a non-finite value.
+    pub fn fit(vectors: &[Vec<f64>], ids: &[i64]) -> Result<Self, LearningError> {
+        let Some(first) = vectors.first() else {
+            return Err(LearningError::EmptyDataset);
+        };
+        if ids.len() != vectors.len() {
+            return Err(LearningError::DimensionMismatch {
+                expected: vectors.len(),
+                found: ids.len(),
+            });
+        }
+        let dim = first.len();
+        for (row, v) in vectors.iter().enumerate() {
+            if v.len() != dim {
+                return Err(LearningError::DimensionMismatch { expected: dim, found: v.len() });
+            }
+            if let Some(j) = v.iter().position(|x| !x.is_finite()) {
+                return Err(LearningError::BadValue {
+                    row,
+                    attribute: format!("feature {j}"),
+                    reason: "not a finite number".into(),
+                });
+            }
+        }
+        let n = vectors.len() as f64;
+        let mut mean = vec![0.0; dim];
+        for v in vectors {
+            for (m, x) in mean.iter_mut().zip(v) {
+                *m += x / n;
+            }
+        }
+        let mut std = vec![0.0; dim];
+        for v in vectors {
+            for ((s, x), m) in std.iter_mut().zip(v).zip(&mean) {
+                *s += (x - m) * (x - m) / n;
+            }
+        }
+        for s in std.iter_mut() {
+            *s = s.sqrt();
+            // A constant feature carries no distance information; keep it unscaled.
+            if *s < 1e-12 {
+                *s = 1.0;
+            }
+        }
+        let mut data = Vec::with_capacity(vectors.len() * dim);
+        for v in vectors {
+            data.extend(v.iter().zip(&mean).zip(&std).map(|((x, m), s)| (x - m) / s));
+        }
+        Ok(Self { dim, mean, std, data, ids: ids.to_vec() })
+    }
+
+    /// Length of the vectors.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// Number of stored vectors.
+    pub fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    /// Whether nothing is stored.
+    pub fn is_empty(&self) -> bool {
+        self.ids.is_empty()
+    }
+
+    /// The ids, in storage order.
+    pub fn ids(&self) -> &[i64] {
+        &self.ids
+    }
+
+    /// Mean and deviation used to standardise.
+    pub fn scaling(&self) -> (&[f64], &[f64]) {
+        (&self.mean, &self.std)
+    }
+
+    /// `x` in standardised units.
+    pub fn standardize(&self, x: &[f64]) -> Vec<f64> {
+        x.iter().zip(&self.mean).zip(&self.std).map(|((x, m), s)| (x - m) / s).collect()
+    }
+
+    /// The `k` nearest stored vectors to `x` (raw units), nearest first.
+    ///
+    /// # Errors
+    /// [`LearningError::DimensionMismatch`] when `x` has the wrong length.
+    pub fn nearest(&self, x: &[f64], k: usize) -> Result<Vec<Neighbour>, LearningError> {
+        if x.len() != self.dim {
+            return Err(LearningError::DimensionMismatch { expected: self.dim, found: x.len() });
+        }
+        let q = self.standardize(x);
+        let mut best: Vec<Neighbour> = Vec::with_capacity(k + 1);
+        if k == 0 {
+            return Ok(best);
+        }
+        for (index, row) in self.data.chunks_exact(self.dim.max(1)).enumerate() {
+            let d2: f64 = row.iter().zip(&q).map(|(a, b)| (a - b) * (a - b)).sum();
+            if best.len() == k && d2 >= best[k - 1].distance {
+                continue;
+            }
+            let pos = best.partition_point(|n| n.distance <= d2);
+            best.insert(pos, Neighbour { index, id: self.ids[index], distance: d2 });
+            best.truncate(k);
+        }
+        for n in best.iter_mut() {
+            n.distance = n.distance.sqrt();
+        }
+        Ok(best)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_uses_standardised_distance() {
+        // Feature 0 spans 0..1000, feature 1 spans 0..1: unscaled, feature 0 would dominate.
+        let v = vec![vec![0.0, 0.0], vec![1000.0, 0.0], vec![0.0, 1.0], vec![1000.0, 1.0]];
+        let s = KnnStore::fit(&v, &[10, 11, 12, 13]).unwrap();
+        let n = s.nearest(&[100.0, 0.9], 2).unwrap();
+        assert_eq!(n[0].id, 12);
+        assert_eq!(n[1].id, 10);
+        assert!(n[0].distance < n[1].distance);
+        let exact = s.nearest(&[1000.0, 1.0], 1).unwrap();
+        assert_eq!(exact[0].id, 13);
+        assert!(exact[0].distance.abs() < 1e-12);
+    }
+
+    #[test]
+    fn bad_input_is_an_error() {
+        assert!(KnnStore::fit(&[], &[]).is_err());
+        assert!(KnnStore::fit(&[vec![1.0], vec![1.0, 2.0]], &[1, 2]).is_err());
+        assert!(KnnStore::fit(&[vec![f64::NAN]], &[1]).is_err());
+        let s = KnnStore::fit(&[vec![1.0, 2.0]], &[1]).unwrap();
+        assert!(s.nearest(&[1.0], 1).is_err());
+        assert_eq!(s.nearest(&[1.0, 2.0], 5).unwrap().len(), 1);
+    }
+
+    #[test]
+    fn serde_round_trip_keeps_the_scaling() {
+        let s = KnnStore::fit(&[vec![1.0, 5.0], vec![3.0, 9.0]], &[1, 2]).unwrap();
+        let back: KnnStore = serde_json::from_str(&serde_json::to_string(&s).unwrap()).unwrap();
+        assert_eq!(s, back);
+    }
+}

@@ -1,0 +1,617 @@
+//! The four steps and the [`Planner`] that runs them. Pure and synchronous.
+//!
+//! 1. [`Planner::point_filter`]: the point tree keeps the z′ valid points of the z;
+//! 2. [`Planner::set_enumeration`]: every n-set of valid points the hand can reach;
+//! 3. [`Planner::set_selection`]: the set tree admits sets, the nearest good example ranks them;
+//! 4. [`Planner::hand_configuration`]: the plugin's IK solutions, chosen by weighted nearest
+//!    neighbour to the nearest example's joint values.
+
+use crate::geometry::{GeometryError, ObjectInput, Quality, Surface};
+use crate::hands::{Configuration, Hand, JointKind};
+use crate::learning::DecisionPath;
+use crate::training::ModelBundle;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// The four stages, by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stage {
+    /// Step 1.
+    PointFilter,
+    /// Step 2.
+    SetEnumeration,
+    /// Step 3.
+    SetSelection,
+    /// Step 4.
+    HandConfiguration,
+}
+
+/// Per-request planning options.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct PlannerSettings {
+    /// How many grasps to return.
+    pub top_k: usize,
+    /// Friction coefficient for the quality figures (and the optional filter).
+    pub mu: f64,
+    /// Run step 1; when false every point is valid (the brute-force baseline).
+    pub point_filter: bool,
+    /// Drop sets that are not force closure before ranking.
+    pub require_force_closure: bool,
+    /// Most sets step 2 may enumerate; past it the plan stops enumerating and says so.
+    pub max_sets: u64,
+    /// Two returned grasps must differ by more than this many contact-patch radii on some
+    /// contact, so that top-k are alternatives rather than neighbours of one grasp.
+    pub diversity: f64,
+}
+
+impl Default for PlannerSettings {
+    fn default() -> Self {
+        Self {
+            top_k: 1,
+            mu: 0.5,
+            point_filter: true,
+            require_force_closure: false,
+            max_sets: 5_000_000,
+            diversity: 2.0,
+        }
+    }
+}
+
+impl PlannerSettings {
+    /// Checks ranges.
+    ///
+    /// # Errors
+    /// [`PlanError::Settings`] naming the field.
+    pub fn check(&self) -> Result<(), PlanError> {
+        let bad = |field: &'static str, reason: String| PlanError::Settings { field, reason };
+        if self.top_k == 0 || self.top_k > 100 {
+            return Err(bad("top_k", format!("must be in 1..=100, got {}", self.top_k)));
+        }
+        if !(self.mu.is_finite() && self.mu >= 0.0 && self.mu <= 10.0) {
+            return Err(bad("mu", format!("must be in [0, 10], got {}", self.mu)));
+        }
+        if self.max_sets == 0 {
+            return Err(bad("max_sets", "must be at least 1".into()));
+        }
+        if !(self.diversity.is_finite() && self.diversity >= 0.0) {
+            return Err(bad("diversity", format!("must be a finite number ≥ 0, got {}", self.diversity)));
+        }
+        Ok(())
+    }
+}
+
+/// Why a plan could not be made at all (as opposed to a plan with no grasp, which is a
+/// [`Plan`] with an [`EmptyReason`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PlanError {
+    /// The object is invalid.
+    #[error("object.{}", .0)]
+    Object(#[from] GeometryError),
+    /// A setting is out of range.
+    #[error("{field}: {reason}")]
+    Settings {
+        /// Which.
+        field: &'static str,
+        /// Why.
+        reason: String,
+    },
+    /// The model was trained for another hand.
+    #[error("the model is for a {model} hand with {model_fingers} fingers, the hand is {hand} with {hand_fingers}")]
+    HandMismatch {
+        /// Plugin of the model.
+        model: String,
+        /// Fingers of the model.
+        model_fingers: usize,
+        /// Plugin of the hand.
+        hand: String,
+        /// Fingers of the hand.
+        hand_fingers: usize,
+    },
+}
+
+/// A contact of a planned grasp.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Contact {
+    /// Index of the point on the resampled surface the planner worked on.
+    pub index: usize,
+    /// Index of the nearest point of the object as given.
+    pub input_index: usize,
+    /// Coordinates.
+    pub point: Vec<f64>,
+    /// Outward unit normal.
+    pub normal: Vec<f64>,
+}
+
+/// Why a grasp was chosen.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Explanation {
+    /// For each contact, the point-tree rule that admitted it.
+    pub point_rules: Vec<DecisionPath>,
+    /// The set-tree rule that admitted the set.
+    pub set_rule: DecisionPath,
+    /// Id of the nearest good example.
+    pub nearest_example: i64,
+    /// Its distance in standardised global-feature units.
+    pub distance: f64,
+    /// Global features of the set (canonical order).
+    pub features: Vec<f64>,
+    /// Configurations the hand offered, and which one step 4 took.
+    pub configurations_considered: usize,
+}
+
+/// One planned grasp.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Grasp {
+    /// The contacts, in the hand's finger order.
+    pub contacts: Vec<Contact>,
+    /// Pose and joint values.
+    pub configuration: Configuration,
+    /// Distance to the nearest good example (standardised).
+    pub distance: f64,
+    /// Force closure and ε at the plan's μ.
+    pub quality: Quality,
+    /// Why.
+    pub explanation: Explanation,
+}
+
+/// What each stage counted, as measured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StageCounts {
+    /// z: points on the surface.
+    pub points: usize,
+    /// z′: points step 1 kept.
+    pub valid_points: usize,
+    /// Sets step 2 tested with the hand (after the span prune).
+    pub candidate_sets: u64,
+    /// Sets the hand can reach.
+    pub reachable_sets: usize,
+    /// Reachable sets the set tree admitted.
+    pub admitted_sets: usize,
+    /// C(z, n).
+    pub brute_force_sets: f64,
+    /// C(z′, n).
+    pub filtered_sets: f64,
+    /// r = C(z, n) / C(z′, n); absent when z′ < n.
+    pub reduction: Option<f64>,
+    /// Whether step 2 stopped at `max_sets`.
+    pub truncated: bool,
+}
+
+/// Microseconds per stage.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct StageTimings {
+    /// Surface building and local features.
+    pub surface: u64,
+    /// Step 1.
+    pub point_filter: u64,
+    /// Step 2.
+    pub set_enumeration: u64,
+    /// Step 3.
+    pub set_selection: u64,
+    /// Step 4 and quality.
+    pub hand_configuration: u64,
+    /// All.
+    pub total: u64,
+}
+
+/// Which stage left nothing, and why.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EmptyReason {
+    /// The stage.
+    pub stage: Stage,
+    /// A sentence for people.
+    pub reason: String,
+}
+
+/// The result of a plan.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    /// Best first; empty only with a `reason`.
+    pub grasps: Vec<Grasp>,
+    /// Counts per stage.
+    pub stages: StageCounts,
+    /// Time per stage.
+    pub timings_us: StageTimings,
+    /// Set when `grasps` is empty.
+    pub reason: Option<EmptyReason>,
+}
+
+/// Output of step 1.
+#[derive(Debug, Clone)]
+pub struct PointFilterOutput {
+    /// Local features, row-major.
+    pub features: Vec<f64>,
+    /// Indices of the valid points, ascending.
+    pub valid: Vec<usize>,
+}
+
+/// Output of step 2.
+#[derive(Debug, Clone, Default)]
+pub struct SetEnumerationOutput {
+    /// Reachable sets, `n` indices each, flattened.
+    pub sets: Vec<usize>,
+    /// Sets handed to `reachable`.
+    pub candidates: u64,
+    /// Whether `max_sets` stopped it.
+    pub truncated: bool,
+}
+
+/// A set step 3 ranked.
+#[derive(Debug, Clone)]
+pub struct RankedSet {
+    /// Surface indices.
+    pub contacts: Vec<usize>,
+    /// Global features.
+    pub features: Vec<f64>,
+    /// Nearest good example.
+    pub nearest_example: i64,
+    /// Its distance.
+    pub distance: f64,
+}
+
+/// Output of step 3.
+#[derive(Debug, Clone, Default)]
+pub struct SetSelectionOutput {
+    /// Sets the tree admitted, nearest example first.
+    pub ranked: Vec<RankedSet>,
+}
+
+/// Runs the four steps with one model and one hand.
+#[derive(Debug, Clone, Copy)]
+pub struct Planner<'a> {
+    model: &'a ModelBundle,
+    hand: &'a dyn Hand,
+}
+
+/// C(z, n) as a float (exact up to 2^53, then approximate).
+pub fn binomial(z: usize, n: usize) -> f64 {
+    if n > z {
+        return 0.0;
+    }
+    let n = n.min(z - n);
+    (0..n).fold(1.0, |acc, i| acc * (z - i) as f64 / (i + 1) as f64).round()
+}
+
+fn micros(t: Instant) -> u64 {
+    t.elapsed().as_micros() as u64
+}
+
+impl<'a> Planner<'a> {
+    /// A planner for `hand` with `model`.
+    ///
+    /// # Errors
+    /// [`PlanError::HandMismatch`] when the model was trained for another kind of hand.
+    pub fn new(model: &'a ModelBundle, hand: &'a dyn Hand) -> Result<Self, PlanError> {
+        if model.plugin != hand.plugin() || model.fingers != hand.fingers() {
+            return Err(PlanError::HandMismatch {
+                model: model.plugin.clone(),
+                model_fingers: model.fingers,
+                hand: hand.plugin().to_string(),
+                hand_fingers: hand.fingers(),
+            });
+        }
+        Ok(Self { model, hand })
+    }
+
+    /// Builds the surface of `object` with the model's sampling and feature settings.
+    ///
+    /// # Errors
+    /// [`PlanError::Object`] naming the field.
+    pub fn surface(&self, object: &ObjectInput) -> Result<Surface, PlanError> {
+        Ok(Surface::from_input(object, &self.model.sampling, &self.model.features)?)
+    }
+
+    /// Plans grasps on `object`.
+    ///
+    /// # Errors
+    /// [`PlanError`] for an invalid object or settings; a plan that finds nothing is `Ok` with
+    /// a reason.
+    pub fn plan(&self, object: &ObjectInput, settings: &PlannerSettings) -> Result<Plan, PlanError> {
+        settings.check()?;
+        let t0 = Instant::now();
+        let surface = self.surface(object)?;
+        let surface_us = micros(t0);
+        let mut plan = self.plan_surface(&surface, settings)?;
+        plan.timings_us.surface = surface_us;
+        plan.timings_us.total = micros(t0);
+        Ok(plan)
+    }
+
+    /// Plans grasps on a surface already built with [`Planner::surface`].
+    ///
+    /// # Errors
+    /// [`PlanError::Settings`] for settings out of range.
+    pub fn plan_surface(&self, surface: &Surface, settings: &PlannerSettings) -> Result<Plan, PlanError> {
+        settings.check()?;
+        let t_all = Instant::now();
+        let n = self.hand.fingers();
+        let z = surface.len();
+        let mut timings = StageTimings::default();
+        let mut stages = StageCounts {
+            points: z,
+            valid_points: 0,
+            candidate_sets: 0,
+            reachable_sets: 0,
+            admitted_sets: 0,
+            brute_force_sets: binomial(z, n),
+            filtered_sets: 0.0,
+            reduction: None,
+            truncated: false,
+        };
+        let finish = |stages: StageCounts, mut timings: StageTimings, grasps: Vec<Grasp>, reason: Option<EmptyReason>| {
+            timings.total = micros(t_all);
+            Plan { grasps, stages, timings_us: timings, reason }
+        };
+
+        let t = Instant::now();
+        let filtered = self.point_filter(surface, settings.point_filter);
+        timings.point_filter = micros(t);
+        stages.valid_points = filtered.valid.len();
+        stages.filtered_sets = binomial(filtered.valid.len(), n);
+        if stages.filtered_sets > 0.0 {
+            stages.reduction = Some(stages.brute_force_sets / stages.filtered_sets);
+        }
+        if filtered.valid.len() < n {
+            let reason = EmptyReason {
+                stage: Stage::PointFilter,
+                reason: format!(
+                    "the point tree admitted {} of {z} points; a {n}-finger grasp needs at least {n}",
+                    filtered.valid.len()
+                ),
+            };
+            return Ok(finish(stages, timings, Vec::new(), Some(reason)));
+        }
+
+        let t = Instant::now();
+        let sets = self.set_enumeration(surface, &filtered.valid, settings.max_sets);
+        timings.set_enumeration = micros(t);
+        stages.candidate_sets = sets.candidates;
+        stages.reachable_sets = sets.sets.len() / n;
+        stages.truncated = sets.truncated;
+        if sets.sets.is_empty() {
+            let reason = EmptyReason {
+                stage: Stage::SetEnumeration,
+                reason: format!(
+                    "none of the {} sets of valid points within the hand's span of {:.3} m is reachable by the {} hand",
+                    sets.candidates,
+                    self.hand.span(),
+                    self.hand.plugin()
+                ),
+            };
+            return Ok(finish(stages, timings, Vec::new(), Some(reason)));
+        }
+
+        let t = Instant::now();
+        let selection = self.set_selection(surface, &sets.sets, settings);
+        timings.set_selection = micros(t);
+        stages.admitted_sets = selection.ranked.len();
+        if selection.ranked.is_empty() {
+            let why = if settings.require_force_closure {
+                "the set tree admitted none of them, or none it admitted is force closure"
+            } else {
+                "the set tree admitted none of them"
+            };
+            let reason = EmptyReason {
+                stage: Stage::SetSelection,
+                reason: format!("{} sets are reachable but {why}", stages.reachable_sets),
+            };
+            return Ok(finish(stages, timings, Vec::new(), Some(reason)));
+        }
+
+        let t = Instant::now();
+        let grasps = self.hand_configuration(surface, &filtered, &selection, settings);
+        timings.hand_configuration = micros(t);
+        let reason = grasps.is_empty().then(|| EmptyReason {
+            stage: Stage::HandConfiguration,
+            reason: "the hand found no configuration for any admitted set".into(),
+        });
+        Ok(finish(stages, timings, grasps, reason))
+    }
+
+    /// Step 1: local features of every point, and the points the tree calls valid
+    /// (all of them when `enabled` is false).
+    pub fn point_filter(&self, surface: &Surface, enabled: bool) -> PointFilterOutput {
+        let features = surface.local_features();
+        let width = self.model.features.local_names().len();
+        let valid = if enabled {
+            features
+                .chunks_exact(width)
+                .enumerate()
+                .filter(|(_, row)| self.model.point_tree.predict_class(row) == 1)
+                .map(|(i, _)| i)
+                .collect()
+        } else {
+            (0..surface.len()).collect()
+        };
+        PointFilterOutput { features, valid }
+    }
+
+    /// Step 2: every n-set of `valid` points (ascending indices) within the hand's span that
+    /// the hand can reach, depth first, at most `max_sets` sets tested.
+    pub fn set_enumeration(&self, surface: &Surface, valid: &[usize], max_sets: u64) -> SetEnumerationOutput {
+        let n = self.hand.fingers();
+        let span = self.hand.span();
+        let mut out = SetEnumerationOutput::default();
+        let mut chosen: Vec<usize> = Vec::with_capacity(n);
+        enumerate(surface, valid, 0, n, span, &mut chosen, &mut |set| {
+            if out.candidates >= max_sets {
+                out.truncated = true;
+                return false;
+            }
+            out.candidates += 1;
+            if self.hand.reachable(surface, set) {
+                out.sets.extend_from_slice(set);
+            }
+            true
+        });
+        out
+    }
+
+    /// Step 3: the set tree admits sets; admitted sets are ranked by the distance of their
+    /// global features to the nearest good example.
+    pub fn set_selection(&self, surface: &Surface, sets: &[usize], settings: &PlannerSettings) -> SetSelectionOutput {
+        let n = self.hand.fingers();
+        let mut ranked = Vec::new();
+        for set in sets.chunks_exact(n) {
+            let g = surface.global_features(set);
+            if self.model.set_tree.predict_class(&g.values) != 1 {
+                continue;
+            }
+            if settings.require_force_closure && !surface.quality(set, settings.mu).force_closure {
+                continue;
+            }
+            let Ok(nearest) = self.model.good_sets.nearest(&g.values, 1) else {
+                continue;
+            };
+            let Some(nb) = nearest.first() else { continue };
+            ranked.push(RankedSet {
+                contacts: set.to_vec(),
+                features: g.values,
+                nearest_example: nb.id,
+                distance: nb.distance,
+            });
+        }
+        ranked.sort_by(|a, b| a.distance.total_cmp(&b.distance).then_with(|| a.contacts.cmp(&b.contacts)));
+        SetSelectionOutput { ranked }
+    }
+
+    /// Step 4: for the best distinct sets, the hand's configurations, the one nearest (joint
+    /// weighted) to the nearest example's joint values, its quality and explanation.
+    pub fn hand_configuration(
+        &self,
+        surface: &Surface,
+        filtered: &PointFilterOutput,
+        selection: &SetSelectionOutput,
+        settings: &PlannerSettings,
+    ) -> Vec<Grasp> {
+        let width = self.model.features.local_names().len();
+        let min_separation = settings.diversity * self.hand.contact_patch_radius();
+        let mut grasps: Vec<Grasp> = Vec::new();
+        let mut taken: Vec<&[usize]> = Vec::new();
+        for cand in &selection.ranked {
+            if grasps.len() >= settings.top_k {
+                break;
+            }
+            if taken
+                .iter()
+                .any(|t| crate::training::near_set(surface, &cand.contacts, t, min_separation))
+            {
+                continue;
+            }
+            let configurations = self.hand.configurations(surface, &cand.contacts);
+            let Some(configuration) = self.choose_configuration(&configurations, cand.nearest_example) else {
+                continue;
+            };
+            let point_rules = cand
+                .contacts
+                .iter()
+                .map(|&i| self.model.point_tree.decision_path(&filtered.features[i * width..(i + 1) * width]))
+                .collect();
+            let contacts = cand
+                .contacts
+                .iter()
+                .map(|&i| Contact {
+                    index: i,
+                    input_index: surface.source_index(i),
+                    point: surface.point(i),
+                    normal: surface.normal(i),
+                })
+                .collect();
+            grasps.push(Grasp {
+                contacts,
+                configuration,
+                distance: cand.distance,
+                quality: surface.quality(&cand.contacts, settings.mu),
+                explanation: Explanation {
+                    point_rules,
+                    set_rule: self.model.set_tree.decision_path(&cand.features),
+                    nearest_example: cand.nearest_example,
+                    distance: cand.distance,
+                    features: cand.features.clone(),
+                    configurations_considered: configurations.len(),
+                },
+            });
+            taken.push(&cand.contacts);
+        }
+        grasps
+    }
+
+    /// Weighted nearest neighbour over joint values: weight `1 / (1 + d / span)` for a joint at
+    /// distance d from the fingertip, revolute joints compared modulo 2π. Without joint values
+    /// for the example, the plugin's first solution.
+    fn choose_configuration(&self, configurations: &[Configuration], example: i64) -> Option<Configuration> {
+        let reference = self.model.example_joints.get(&example);
+        let Some(reference) = reference else {
+            return configurations.first().cloned();
+        };
+        let joints = self.hand.joints();
+        let span = self.hand.span().max(1e-9);
+        let cost = |c: &Configuration| -> f64 {
+            joints
+                .iter()
+                .filter_map(|j| {
+                    let (a, b) = (c.joints.get(&j.name)?, reference.get(&j.name)?);
+                    let mut d = (a - b).abs();
+                    if j.kind == JointKind::Revolute {
+                        d = d.rem_euclid(std::f64::consts::TAU);
+                        d = d.min(std::f64::consts::TAU - d);
+                    }
+                    Some(d * d / (1.0 + j.distance_to_fingertip / span))
+                })
+                .sum()
+        };
+        configurations
+            .iter()
+            .min_by(|a, b| cost(a).total_cmp(&cost(b)))
+            .cloned()
+    }
+}
+
+/// Depth-first n-subsets of `valid` in ascending order whose points are pairwise within `span`;
+/// `visit` returns false to stop.
+fn enumerate(
+    surface: &Surface,
+    valid: &[usize],
+    start: usize,
+    n: usize,
+    span: f64,
+    chosen: &mut Vec<usize>,
+    visit: &mut dyn FnMut(&[usize]) -> bool,
+) -> bool {
+    if chosen.len() == n {
+        return visit(chosen);
+    }
+    for k in start..valid.len() {
+        if valid.len() - k < n - chosen.len() {
+            break;
+        }
+        let p = valid[k];
+        if chosen.iter().any(|&q| surface.distance(p, q) > span) {
+            continue;
+        }
+        chosen.push(p);
+        let go_on = enumerate(surface, valid, k + 1, n, span, chosen, visit);
+        chosen.pop();
+        if !go_on {
+            return false;
+        }
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn binomials_and_reduction() {
+        assert_eq!(binomial(5, 2), 10.0);
+        assert_eq!(binomial(1000, 2), 499_500.0);
+        assert_eq!(binomial(1, 2), 0.0);
+        assert_eq!(binomial(10, 0), 1.0);
+        assert!((binomial(100, 3) - 161_700.0).abs() < 1e-6);
+    }
+}

@@ -1,0 +1,436 @@
+//! Examples → point rows and set rows (DESIGN §1.3) → a serialisable model bundle.
+
+use crate::geometry::{FeatureSettings, GeometryError, ObjectInput, Sampling, Surface};
+use crate::hands::Hand;
+use crate::learning::{Attribute, C45Params, Dataset, DecisionTree, KnnStore, LearningError};
+use crate::rng::SplitMix64;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Classes of the point tree (step 1).
+pub const POINT_CLASSES: [&str; 2] = ["invalid", "valid"];
+/// Classes of the set tree (step 3).
+pub const SET_CLASSES: [&str; 2] = ["bad", "good"];
+/// Fewest good examples a model can be trained from.
+pub const MIN_GOOD_EXAMPLES: usize = 2;
+/// Version of the [`ModelBundle`] layout.
+pub const BUNDLE_FORMAT: u32 = 1;
+
+/// Whether an example shows a grasp to imitate or one to avoid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Label {
+    /// A grasp to imitate.
+    #[default]
+    Good,
+    /// A grasp to avoid.
+    Bad,
+}
+
+/// One grasp an operator showed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainingExample {
+    /// The caller's id (the database row), reported by explanations.
+    pub id: i64,
+    /// The object.
+    pub object: ObjectInput,
+    /// Indices into `object.contour`, one per finger.
+    pub contacts: Vec<usize>,
+    /// Joint values the operator used, by name.
+    #[serde(default)]
+    pub joints: Option<BTreeMap<String, f64>>,
+    /// Good or bad.
+    #[serde(default)]
+    pub label: Label,
+    /// The task the grasp is for.
+    pub task: String,
+}
+
+/// How rows are made and trees grown.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainingSettings {
+    /// Seed of every random choice (sub-sampling, random negative sets).
+    pub seed: u64,
+    /// Negative point rows per positive point row, per example.
+    pub point_negative_ratio: f64,
+    /// Negative set rows (bad examples + random reachable sets) per good example.
+    pub set_negative_ratio: f64,
+    /// Negative points closer than this (raw local-feature distance) to a positive point of
+    /// the same object are dropped as ambiguous: on a circle every point looks alike.
+    pub point_ambiguity: f64,
+    /// Random sets closer than this (standardised global-feature distance) to a good set are
+    /// not used as negatives.
+    pub set_ambiguity: f64,
+    /// Resampling of every object.
+    pub sampling: Sampling,
+    /// Feature scales.
+    pub features: FeatureSettings,
+    /// C4.5 settings of both trees.
+    pub c45: C45Params,
+}
+
+impl Default for TrainingSettings {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            point_negative_ratio: 3.0,
+            set_negative_ratio: 1.0,
+            point_ambiguity: 0.05,
+            set_ambiguity: 0.5,
+            sampling: Sampling::default(),
+            features: FeatureSettings::default(),
+            c45: C45Params::default(),
+        }
+    }
+}
+
+/// Size and training accuracy of one tree.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TreeStats {
+    /// Rows it was grown on (positive, negative).
+    pub rows_positive: usize,
+    /// Negative rows.
+    pub rows_negative: usize,
+    /// Nodes.
+    pub nodes: usize,
+    /// Leaves.
+    pub leaves: usize,
+    /// Depth.
+    pub depth: usize,
+    /// Weighted accuracy on its own training rows.
+    pub training_accuracy: f64,
+}
+
+/// What went into a model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainingStats {
+    /// Examples used (good + bad).
+    pub examples: usize,
+    /// Good examples.
+    pub good_examples: usize,
+    /// Bad examples.
+    pub bad_examples: usize,
+    /// Random reachable sets added as negatives.
+    pub random_negative_sets: usize,
+    /// The point tree (step 1).
+    pub point_tree: TreeStats,
+    /// The set tree (step 3).
+    pub set_tree: TreeStats,
+}
+
+/// Everything a plan needs, serialisable: both trees, the k-NN store of good sets, the
+/// feature settings, the example joint values and the training stats.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelBundle {
+    /// [`BUNDLE_FORMAT`] at training time.
+    pub format: u32,
+    /// Plugin of the hand it was trained for.
+    pub plugin: String,
+    /// Fingers per grasp.
+    pub fingers: usize,
+    /// Task.
+    pub task: String,
+    /// Feature scales used (planning must use the same).
+    pub features: FeatureSettings,
+    /// Resampling used.
+    pub sampling: Sampling,
+    /// Step 1: local features → valid / invalid.
+    pub point_tree: DecisionTree,
+    /// Step 3: global features → good / bad.
+    pub set_tree: DecisionTree,
+    /// Global features of the good sets, with their example ids.
+    pub good_sets: KnnStore,
+    /// Joint values of the good examples that had them, by example id.
+    pub example_joints: BTreeMap<i64, BTreeMap<String, f64>>,
+    /// Rows, sizes, accuracies.
+    pub stats: TrainingStats,
+}
+
+/// Why a model could not be trained.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TrainingError {
+    /// Not enough good examples for the task.
+    #[error("training needs at least {needed} good examples for task '{task}', found {found}")]
+    TooFewExamples {
+        /// Needed.
+        needed: usize,
+        /// Found.
+        found: usize,
+        /// The task.
+        task: String,
+    },
+    /// An example is unusable.
+    #[error("examples[{index}] (id {id}): {field}: {reason}")]
+    Example {
+        /// Position in the list given.
+        index: usize,
+        /// Its id.
+        id: i64,
+        /// Field inside the example (`object.contour[3][0]`, `contacts[1]`).
+        field: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Settings out of range.
+    #[error("settings.{field}: {reason}")]
+    Settings {
+        /// Which setting.
+        field: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The learner refused the rows (should not happen with valid examples).
+    #[error("learning failed: {0}")]
+    Learning(#[from] LearningError),
+}
+
+/// Validates an example against `hand` and builds its surface and contact samples.
+///
+/// # Errors
+/// [`TrainingError::Example`] naming the field.
+pub fn prepare_example(
+    hand: &dyn Hand,
+    index: usize,
+    ex: &TrainingExample,
+    sampling: &Sampling,
+    features: &FeatureSettings,
+) -> Result<(Surface, Vec<usize>), TrainingError> {
+    let fail = |field: String, reason: String| TrainingError::Example { index, id: ex.id, field, reason };
+    let surface = Surface::from_input(&ex.object, sampling, features)
+        .map_err(|e: GeometryError| fail(format!("object.{}", e.field()), e.to_string()))?;
+    if ex.contacts.len() != hand.fingers() {
+        return Err(fail(
+            "contacts".into(),
+            format!("the {} hand has {} fingers, got {} contacts", hand.plugin(), hand.fingers(), ex.contacts.len()),
+        ));
+    }
+    let mut samples = Vec::with_capacity(ex.contacts.len());
+    for (k, &c) in ex.contacts.iter().enumerate() {
+        let s = surface.index_of_source(c).ok_or_else(|| {
+            fail(format!("contacts[{k}]"), format!("{c} is out of range 0..{}", surface.source_len()))
+        })?;
+        if samples.contains(&s) {
+            return Err(fail(format!("contacts[{k}]"), format!("{c} is the same point as another contact")));
+        }
+        samples.push(s);
+    }
+    if let Some(joints) = &ex.joints {
+        if let Some((name, v)) = joints.iter().find(|(_, v)| !v.is_finite()) {
+            return Err(fail(format!("joints.{name}"), format!("{v} is not a finite number")));
+        }
+    }
+    Ok((surface, samples))
+}
+
+fn check_settings(s: &TrainingSettings) -> Result<(), TrainingError> {
+    let positive = |field: &'static str, v: f64| {
+        if v.is_finite() && v >= 0.0 {
+            Ok(())
+        } else {
+            Err(TrainingError::Settings { field, reason: format!("must be a finite number ≥ 0, got {v}") })
+        }
+    };
+    positive("point_negative_ratio", s.point_negative_ratio)?;
+    positive("set_negative_ratio", s.set_negative_ratio)?;
+    positive("point_ambiguity", s.point_ambiguity)?;
+    positive("set_ambiguity", s.set_ambiguity)?;
+    s.features
+        .check()
+        .map_err(|reason| TrainingError::Settings { field: "features", reason })?;
+    s.c45.check()?;
+    Ok(())
+}
+
+/// Trains a model for `task` from the examples of that task (others are ignored).
+///
+/// # Errors
+/// [`TrainingError`]: too few good examples, an unusable example (named), bad settings.
+pub fn train(
+    hand: &dyn Hand,
+    task: &str,
+    examples: &[TrainingExample],
+    settings: &TrainingSettings,
+) -> Result<ModelBundle, TrainingError> {
+    check_settings(settings)?;
+    let mut rng = SplitMix64::new(settings.seed);
+    let n = hand.fingers();
+    let mut prepared = Vec::new();
+    for (index, ex) in examples.iter().enumerate() {
+        if ex.task != task {
+            continue;
+        }
+        let (surface, contacts) = prepare_example(hand, index, ex, &settings.sampling, &settings.features)?;
+        prepared.push((ex, surface, contacts));
+    }
+    let good: Vec<usize> = (0..prepared.len()).filter(|&i| prepared[i].0.label == Label::Good).collect();
+    if good.len() < MIN_GOOD_EXAMPLES {
+        return Err(TrainingError::TooFewExamples {
+            needed: MIN_GOOD_EXAMPLES,
+            found: good.len(),
+            task: task.to_string(),
+        });
+    }
+    let patch = hand.contact_patch_radius();
+
+    // Step 1 rows.
+    let local_names = settings.features.local_names();
+    let width = local_names.len();
+    let mut points = Dataset::new(
+        local_names.iter().map(|n| Attribute::continuous(n.as_str())).collect(),
+        POINT_CLASSES.iter().map(|s| s.to_string()).collect(),
+    )?;
+    let (mut point_pos, mut point_neg) = (0usize, 0usize);
+    for &g in &good {
+        let (_, surface, contacts) = &prepared[g];
+        let f = surface.local_features();
+        let z = surface.len();
+        let mut state = vec![0u8; z]; // 0 candidate negative, 1 positive, 2 buffer
+        for &c in contacts {
+            for i in surface.neighbourhood(c, 2.0 * patch) {
+                state[i] = state[i].max(2);
+            }
+        }
+        for &c in contacts {
+            for i in surface.neighbourhood(c, patch) {
+                state[i] = 1;
+            }
+        }
+        let positives: Vec<usize> = (0..z).filter(|&i| state[i] == 1).collect();
+        let row = |i: usize| &f[i * width..(i + 1) * width];
+        for &i in &positives {
+            points.push(row(i), 1)?;
+        }
+        point_pos += positives.len();
+        let mut candidates: Vec<usize> = (0..z)
+            .filter(|&i| state[i] == 0)
+            .filter(|&i| {
+                positives.iter().all(|&p| {
+                    let d2: f64 = row(i).iter().zip(row(p)).map(|(a, b)| (a - b) * (a - b)).sum();
+                    d2.sqrt() >= settings.point_ambiguity
+                })
+            })
+            .collect();
+        rng.shuffle(&mut candidates);
+        let keep = ((positives.len() as f64 * settings.point_negative_ratio).round() as usize).min(candidates.len());
+        for &i in &candidates[..keep] {
+            points.push(row(i), 0)?;
+        }
+        point_neg += keep;
+    }
+
+    // Step 3 rows.
+    let global_names = settings.features.global_names(n);
+    let good_vectors: Vec<Vec<f64>> = good
+        .iter()
+        .map(|&g| prepared[g].1.global_features(&prepared[g].2).values)
+        .collect();
+    let good_ids: Vec<i64> = good.iter().map(|&g| prepared[g].0.id).collect();
+    let good_sets = KnnStore::fit(&good_vectors, &good_ids)?;
+    let mut sets = Dataset::new(
+        global_names.iter().map(|n| Attribute::continuous(n.as_str())).collect(),
+        SET_CLASSES.iter().map(|s| s.to_string()).collect(),
+    )?;
+    for v in &good_vectors {
+        sets.push(v, 1)?;
+    }
+    let mut set_neg = 0usize;
+    let bad: Vec<usize> = (0..prepared.len()).filter(|&i| prepared[i].0.label == Label::Bad).collect();
+    for &b in &bad {
+        sets.push(&prepared[b].1.global_features(&prepared[b].2).values, 0)?;
+        set_neg += 1;
+    }
+    let wanted = (good.len() as f64 * settings.set_negative_ratio).round() as usize;
+    let random_needed = wanted.saturating_sub(bad.len());
+    let mut random_sets = 0usize;
+    if random_needed > 0 {
+        let per_example = random_needed.div_ceil(good.len());
+        for &g in &good {
+            if random_sets >= random_needed {
+                break;
+            }
+            let (_, surface, contacts) = &prepared[g];
+            let want = per_example.min(random_needed - random_sets);
+            let mut got = 0;
+            let mut tries = 0;
+            while got < want && tries < 400 * want {
+                tries += 1;
+                let mut cand: Vec<usize> = (0..n).map(|_| rng.below(surface.len())).collect();
+                cand.sort_unstable();
+                cand.dedup();
+                if cand.len() != n || !hand.reachable(surface, &cand) {
+                    continue;
+                }
+                if near_set(surface, &cand, contacts, 3.0 * patch) {
+                    continue;
+                }
+                let v = surface.global_features(&cand).values;
+                let nearest = good_sets.nearest(&v, 1)?;
+                if nearest.first().is_some_and(|nb| nb.distance < settings.set_ambiguity) {
+                    continue;
+                }
+                sets.push(&v, 0)?;
+                got += 1;
+            }
+            random_sets += got;
+        }
+    }
+    set_neg += random_sets;
+
+    let point_tree = DecisionTree::fit(&settings.c45, &points)?;
+    let set_tree = DecisionTree::fit(&settings.c45, &sets)?;
+    let tree_stats = |t: &DecisionTree, d: &Dataset, pos: usize, neg: usize| TreeStats {
+        rows_positive: pos,
+        rows_negative: neg,
+        nodes: t.size(),
+        leaves: t.leaves(),
+        depth: t.depth(),
+        training_accuracy: t.accuracy(d),
+    };
+    let stats = TrainingStats {
+        examples: prepared.len(),
+        good_examples: good.len(),
+        bad_examples: bad.len(),
+        random_negative_sets: random_sets,
+        point_tree: tree_stats(&point_tree, &points, point_pos, point_neg),
+        set_tree: tree_stats(&set_tree, &sets, good.len(), set_neg),
+    };
+    let example_joints = good
+        .iter()
+        .filter_map(|&g| prepared[g].0.joints.clone().map(|j| (prepared[g].0.id, j)))
+        .collect();
+    Ok(ModelBundle {
+        format: BUNDLE_FORMAT,
+        plugin: hand.plugin().to_string(),
+        fingers: n,
+        task: task.to_string(),
+        features: settings.features.clone(),
+        sampling: settings.sampling,
+        point_tree,
+        set_tree,
+        good_sets,
+        example_joints,
+        stats,
+    })
+}
+
+/// Whether every contact of `cand` is within `radius` (along the surface) of a distinct
+/// contact of `good` (greedy matching, exact for n = 2).
+pub(crate) fn near_set(surface: &Surface, cand: &[usize], good: &[usize], radius: f64) -> bool {
+    let mut used = vec![false; good.len()];
+    cand.iter().all(|&c| {
+        let best = good
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| !used[*k])
+            .map(|(k, &g)| (k, surface.surface_distance(c, g)))
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        match best {
+            Some((k, d)) if d <= radius => {
+                used[k] = true;
+                true
+            }
+            _ => false,
+        }
+    })
+}

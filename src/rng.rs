@@ -9,7 +9,9 @@ pub struct SplitMix64 {
 impl SplitMix64 {
     /// A generator from `seed`.
     pub fn new(seed: u64) -> Self {
-        Self { state: seed ^ 0x9E37_79B9_7F4A_7C15 }
+        Self {
+            state: seed ^ 0x9E37_79B9_7F4A_7C15,
+        }
     }
 
     /// The next 64 random bits.

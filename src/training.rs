@@ -196,28 +196,47 @@ pub fn prepare_example(
     sampling: &Sampling,
     features: &FeatureSettings,
 ) -> Result<(Surface, Vec<usize>), TrainingError> {
-    let fail = |field: String, reason: String| TrainingError::Example { index, id: ex.id, field, reason };
+    let fail = |field: String, reason: String| TrainingError::Example {
+        index,
+        id: ex.id,
+        field,
+        reason,
+    };
     let surface = Surface::from_input(&ex.object, sampling, features)
         .map_err(|e: GeometryError| fail(format!("object.{}", e.field()), e.to_string()))?;
     if ex.contacts.len() != hand.fingers() {
         return Err(fail(
             "contacts".into(),
-            format!("the {} hand has {} fingers, got {} contacts", hand.plugin(), hand.fingers(), ex.contacts.len()),
+            format!(
+                "the {} hand has {} fingers, got {} contacts",
+                hand.plugin(),
+                hand.fingers(),
+                ex.contacts.len()
+            ),
         ));
     }
     let mut samples = Vec::with_capacity(ex.contacts.len());
     for (k, &c) in ex.contacts.iter().enumerate() {
         let s = surface.index_of_source(c).ok_or_else(|| {
-            fail(format!("contacts[{k}]"), format!("{c} is out of range 0..{}", surface.source_len()))
+            fail(
+                format!("contacts[{k}]"),
+                format!("{c} is out of range 0..{}", surface.source_len()),
+            )
         })?;
         if samples.contains(&s) {
-            return Err(fail(format!("contacts[{k}]"), format!("{c} is the same point as another contact")));
+            return Err(fail(
+                format!("contacts[{k}]"),
+                format!("{c} is the same point as another contact"),
+            ));
         }
         samples.push(s);
     }
     if let Some(joints) = &ex.joints {
         if let Some((name, v)) = joints.iter().find(|(_, v)| !v.is_finite()) {
-            return Err(fail(format!("joints.{name}"), format!("{v} is not a finite number")));
+            return Err(fail(
+                format!("joints.{name}"),
+                format!("{v} is not a finite number"),
+            ));
         }
     }
     Ok((surface, samples))
@@ -228,7 +247,10 @@ fn check_settings(s: &TrainingSettings) -> Result<(), TrainingError> {
         if v.is_finite() && v >= 0.0 {
             Ok(())
         } else {
-            Err(TrainingError::Settings { field, reason: format!("must be a finite number ≥ 0, got {v}") })
+            Err(TrainingError::Settings {
+                field,
+                reason: format!("must be a finite number ≥ 0, got {v}"),
+            })
         }
     };
     positive("point_negative_ratio", s.point_negative_ratio)?;
@@ -237,7 +259,10 @@ fn check_settings(s: &TrainingSettings) -> Result<(), TrainingError> {
     positive("set_ambiguity", s.set_ambiguity)?;
     s.features
         .check()
-        .map_err(|reason| TrainingError::Settings { field: "features", reason })?;
+        .map_err(|reason| TrainingError::Settings {
+            field: "features",
+            reason,
+        })?;
     s.c45.check()?;
     Ok(())
 }
@@ -260,10 +285,13 @@ pub fn train(
         if ex.task != task {
             continue;
         }
-        let (surface, contacts) = prepare_example(hand, index, ex, &settings.sampling, &settings.features)?;
+        let (surface, contacts) =
+            prepare_example(hand, index, ex, &settings.sampling, &settings.features)?;
         prepared.push((ex, surface, contacts));
     }
-    let good: Vec<usize> = (0..prepared.len()).filter(|&i| prepared[i].0.label == Label::Good).collect();
+    let good: Vec<usize> = (0..prepared.len())
+        .filter(|&i| prepared[i].0.label == Label::Good)
+        .collect();
     if good.len() < MIN_GOOD_EXAMPLES {
         return Err(TrainingError::TooFewExamples {
             needed: MIN_GOOD_EXAMPLES,
@@ -277,7 +305,10 @@ pub fn train(
     let local_names = settings.features.local_names();
     let width = local_names.len();
     let mut points = Dataset::new(
-        local_names.iter().map(|n| Attribute::continuous(n.as_str())).collect(),
+        local_names
+            .iter()
+            .map(|n| Attribute::continuous(n.as_str()))
+            .collect(),
         POINT_CLASSES.iter().map(|s| s.to_string()).collect(),
     )?;
     let (mut point_pos, mut point_neg) = (0usize, 0usize);
@@ -306,13 +337,18 @@ pub fn train(
             .filter(|&i| state[i] == 0)
             .filter(|&i| {
                 positives.iter().all(|&p| {
-                    let d2: f64 = row(i).iter().zip(row(p)).map(|(a, b)| (a - b) * (a - b)).sum();
+                    let d2: f64 = row(i)
+                        .iter()
+                        .zip(row(p))
+                        .map(|(a, b)| (a - b) * (a - b))
+                        .sum();
                     d2.sqrt() >= settings.point_ambiguity
                 })
             })
             .collect();
         rng.shuffle(&mut candidates);
-        let keep = ((positives.len() as f64 * settings.point_negative_ratio).round() as usize).min(candidates.len());
+        let keep = ((positives.len() as f64 * settings.point_negative_ratio).round() as usize)
+            .min(candidates.len());
         for &i in &candidates[..keep] {
             points.push(row(i), 0)?;
         }
@@ -328,14 +364,19 @@ pub fn train(
     let good_ids: Vec<i64> = good.iter().map(|&g| prepared[g].0.id).collect();
     let good_sets = KnnStore::fit(&good_vectors, &good_ids)?;
     let mut sets = Dataset::new(
-        global_names.iter().map(|n| Attribute::continuous(n.as_str())).collect(),
+        global_names
+            .iter()
+            .map(|n| Attribute::continuous(n.as_str()))
+            .collect(),
         SET_CLASSES.iter().map(|s| s.to_string()).collect(),
     )?;
     for v in &good_vectors {
         sets.push(v, 1)?;
     }
     let mut set_neg = 0usize;
-    let bad: Vec<usize> = (0..prepared.len()).filter(|&i| prepared[i].0.label == Label::Bad).collect();
+    let bad: Vec<usize> = (0..prepared.len())
+        .filter(|&i| prepared[i].0.label == Label::Bad)
+        .collect();
     for &b in &bad {
         sets.push(&prepared[b].1.global_features(&prepared[b].2).values, 0)?;
         set_neg += 1;
@@ -366,7 +407,10 @@ pub fn train(
                 }
                 let v = surface.global_features(&cand).values;
                 let nearest = good_sets.nearest(&v, 1)?;
-                if nearest.first().is_some_and(|nb| nb.distance < settings.set_ambiguity) {
+                if nearest
+                    .first()
+                    .is_some_and(|nb| nb.distance < settings.set_ambiguity)
+                {
                     continue;
                 }
                 sets.push(&v, 0)?;

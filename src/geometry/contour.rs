@@ -1,8 +1,8 @@
 //! Closed 2D contours: validation, orientation, resampling to equal arc length.
 
 use super::Vec2;
-use parry2d_f64::partitioning::Bvh;
 use parry2d_f64::bounding_volume::Aabb;
+use parry2d_f64::partitioning::Bvh;
 
 /// Why a list of points is not a usable contour. Indices are the caller's.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -26,7 +26,9 @@ pub enum ContourError {
     #[error("the contour encloses no area (its points are collinear)")]
     ZeroArea,
     /// Two edges cross or overlap.
-    #[error("the contour intersects itself: the edge from point {first} crosses the edge from point {second}")]
+    #[error(
+        "the contour intersects itself: the edge from point {first} crosses the edge from point {second}"
+    )]
     SelfIntersection {
         /// Caller's index of the start point of the first edge.
         first: usize,
@@ -197,10 +199,21 @@ impl Contour {
     /// The caller's index of the vertex nearest (along the contour) to arc position `s`.
     pub fn source_near_arc(&self, s: f64) -> usize {
         let s = s.rem_euclid(self.perimeter);
-        let i = self.cumulative.partition_point(|&c| c <= s).saturating_sub(1);
+        let i = self
+            .cumulative
+            .partition_point(|&c| c <= s)
+            .saturating_sub(1);
         let next = (i + 1) % self.points.len();
-        let next_arc = if next == 0 { self.perimeter } else { self.cumulative[next] };
-        let k = if s - self.cumulative[i] <= next_arc - s { i } else { next };
+        let next_arc = if next == 0 {
+            self.perimeter
+        } else {
+            self.cumulative[next]
+        };
+        let k = if s - self.cumulative[i] <= next_arc - s {
+            i
+        } else {
+            next
+        };
         self.source[k]
     }
 
@@ -208,11 +221,18 @@ impl Contour {
     pub fn point_at_arc(&self, s: f64) -> Vec2 {
         let n = self.points.len();
         let s = s.rem_euclid(self.perimeter);
-        let i = self.cumulative.partition_point(|&c| c <= s).saturating_sub(1);
+        let i = self
+            .cumulative
+            .partition_point(|&c| c <= s)
+            .saturating_sub(1);
         let a = self.points[i];
         let b = self.points[(i + 1) % n];
         let len = (b - a).length();
-        let t = if len > 0.0 { (s - self.cumulative[i]) / len } else { 0.0 };
+        let t = if len > 0.0 {
+            (s - self.cumulative[i]) / len
+        } else {
+            0.0
+        };
         a + (b - a) * t.clamp(0.0, 1.0)
     }
 
@@ -238,7 +258,11 @@ impl Contour {
             let a = self.points[seg];
             let b = self.points[(seg + 1) % n];
             let len = (b - a).length();
-            let t = if len > 0.0 { (s - self.cumulative[seg]) / len } else { 0.0 };
+            let t = if len > 0.0 {
+                (s - self.cumulative[seg]) / len
+            } else {
+                0.0
+            };
             out.push(a + (b - a) * t.clamp(0.0, 1.0));
         }
         Ok(out)
@@ -356,7 +380,14 @@ mod tests {
 
     #[test]
     fn consecutive_duplicates_and_a_closing_point_are_dropped() {
-        let pts = vec![[0.0, 0.0], [0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]];
+        let pts = vec![
+            [0.0, 0.0],
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [1.0, 1.0],
+            [0.0, 1.0],
+            [0.0, 0.0],
+        ];
         let c = Contour::new(&pts).unwrap();
         assert_eq!(c.len(), 4);
         assert_eq!(c.arc_of_source(1), Some(0.0));
@@ -393,7 +424,10 @@ mod tests {
         let bow = [[0.0, 0.0], [3.0, 0.0], [3.0, 2.0], [1.0, -1.0]];
         assert!(matches!(
             Contour::new(&bow).unwrap_err(),
-            ContourError::SelfIntersection { first: 0, second: 2 }
+            ContourError::SelfIntersection {
+                first: 0,
+                second: 2
+            }
         ));
         let spike = [[0.0, 0.0], [2.0, 0.0], [1.0, 0.0], [1.0, 1.0]];
         assert!(matches!(

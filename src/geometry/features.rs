@@ -28,7 +28,10 @@ impl FeatureSettings {
     /// A reason when the settings are unusable.
     pub fn check(&self) -> Result<(), String> {
         if self.scales.is_empty() || self.scales.len() > 8 {
-            return Err(format!("1 to 8 scales are needed, got {}", self.scales.len()));
+            return Err(format!(
+                "1 to 8 scales are needed, got {}",
+                self.scales.len()
+            ));
         }
         for (i, f) in self.scales.iter().enumerate() {
             if !(f.is_finite() && *f > 0.0 && *f < 0.5) {
@@ -119,7 +122,11 @@ pub(crate) fn hull_centroid_2d(pts: &[Vec2]) -> Vec2 {
                 a2 += cr;
                 cx += (p + q) * cr;
             }
-            let scale = hull.iter().map(|p| p.length()).fold(0.0, f64::max).max(1e-300);
+            let scale = hull
+                .iter()
+                .map(|p| p.length())
+                .fold(0.0, f64::max)
+                .max(1e-300);
             if a2.abs() <= 1e-12 * scale * scale {
                 // A degenerate hull is a segment: its centroid is the midpoint of the two
                 // points farthest apart.
@@ -151,8 +158,11 @@ pub(crate) fn convex_hull_2d(pts: &[Vec2]) -> Vec<Vec2> {
     let mut hull: Vec<Vec2> = Vec::with_capacity(2 * p.len());
     for pass in 0..2 {
         let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &Vec2>> =
-            if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
+        let iter: Box<dyn Iterator<Item = &Vec2>> = if pass == 0 {
+            Box::new(p.iter())
+        } else {
+            Box::new(p.iter().rev())
+        };
         for &q in iter {
             while hull.len() >= start + 2 {
                 let a = hull[hull.len() - 2];
@@ -194,9 +204,14 @@ pub(crate) fn global_features_2d(s: &ContourSurface, contacts: &[usize]) -> Glob
     // Ties at the middle scale are broken by the other scales, so that fully tied contacts
     // (which contribute identical values) are the only ones whose order is arbitrary.
     order.sort_by(|&a, &b| {
-        alphas[a][mid]
-            .total_cmp(&alphas[b][mid])
-            .then_with(|| alphas[a].iter().zip(&alphas[b]).fold(std::cmp::Ordering::Equal, |o, (x, y)| o.then(x.total_cmp(y))))
+        alphas[a][mid].total_cmp(&alphas[b][mid]).then_with(|| {
+            alphas[a]
+                .iter()
+                .zip(&alphas[b])
+                .fold(std::cmp::Ordering::Equal, |o, (x, y)| {
+                    o.then(x.total_cmp(y))
+                })
+        })
     });
     let mut values = Vec::with_capacity(1 + contacts.len() * scales);
     values.push((s.center_of_mass - r).length() / radius);
@@ -224,7 +239,10 @@ mod tests {
 
     fn surface(pts: Vec<[f64; 2]>, z: usize) -> Surface {
         Surface::from_input(
-            &ObjectInput { contour: pts, center_of_mass: None },
+            &ObjectInput {
+                contour: pts,
+                center_of_mass: None,
+            },
             &Sampling::Count(z),
             &FeatureSettings::default(),
         )
@@ -282,9 +300,17 @@ mod tests {
 
     #[test]
     fn hull_centroid_of_a_triangle_and_collinear_points() {
-        let t = [Vec2::new(0.0, 0.0), Vec2::new(3.0, 0.0), Vec2::new(0.0, 3.0)];
+        let t = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(3.0, 0.0),
+            Vec2::new(0.0, 3.0),
+        ];
         assert!((hull_centroid_2d(&t) - Vec2::new(1.0, 1.0)).length() < 1e-12);
-        let l = [Vec2::new(0.0, 0.0), Vec2::new(0.5, 0.0), Vec2::new(2.0, 0.0)];
+        let l = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(0.5, 0.0),
+            Vec2::new(2.0, 0.0),
+        ];
         assert!((hull_centroid_2d(&l) - Vec2::new(1.0, 0.0)).length() < 1e-12);
     }
 
@@ -294,8 +320,18 @@ mod tests {
         let (a, t) = (arm as i64, thick as i64);
         // Corners of the cross, counter-clockwise, in steps.
         let corners = [
-            (t, 0), (t + a, 0), (t + a, t), (t, t), (t, t + a), (0, t + a), (0, t), (-a, t),
-            (-a, 0), (0, 0), (0, -a), (t, -a),
+            (t, 0),
+            (t + a, 0),
+            (t + a, t),
+            (t, t),
+            (t, t + a),
+            (0, t + a),
+            (0, t),
+            (-a, t),
+            (-a, 0),
+            (0, 0),
+            (0, -a),
+            (t, -a),
         ];
         let mut out = Vec::new();
         for k in 0..corners.len() {
@@ -314,7 +350,12 @@ mod tests {
     fn transform(pts: &[[f64; 2]], angle: f64, scale: f64, tx: f64, ty: f64) -> Vec<[f64; 2]> {
         let (s, c) = angle.sin_cos();
         pts.iter()
-            .map(|p| [scale * (c * p[0] - s * p[1]) + tx, scale * (s * p[0] + c * p[1]) + ty])
+            .map(|p| {
+                [
+                    scale * (c * p[0] - s * p[1]) + tx,
+                    scale * (s * p[0] + c * p[1]) + ty,
+                ]
+            })
             .collect()
     }
 

@@ -52,7 +52,9 @@ impl GeometryError {
     /// The field the error is about, relative to the object.
     pub fn field(&self) -> &str {
         match self {
-            Self::Contour { field, .. } | Self::Invalid { field, .. } | Self::TooManyPoints { field, .. } => field,
+            Self::Contour { field, .. }
+            | Self::Invalid { field, .. }
+            | Self::TooManyPoints { field, .. } => field,
         }
     }
 }

@@ -47,7 +47,10 @@ pub fn force_closure_antipodal(a: (Vec2, Vec2), b: (Vec2, Vec2), mu: f64) -> boo
 /// Ferrari–Canny ε of a set of wrenches: the smallest distance from the origin to a facet of
 /// their convex hull (parry's 3D hull), or 0 when the origin is not strictly inside.
 pub fn ferrari_canny_l1(wrenches: &[[f64; 3]]) -> f64 {
-    let pts: Vec<Vec3> = wrenches.iter().map(|w| Vec3::new(w[0], w[1], w[2])).collect();
+    let pts: Vec<Vec3> = wrenches
+        .iter()
+        .map(|w| Vec3::new(w[0], w[1], w[2]))
+        .collect();
     let Ok((vertices, faces)) = parry3d_f64::transformation::try_convex_hull(&pts) else {
         return 0.0;
     };
@@ -72,7 +75,11 @@ pub fn ferrari_canny_l1(wrenches: &[[f64; 3]]) -> f64 {
         // Distance from the origin to the facet plane, positive when the origin is inside.
         eps = eps.min(n.dot(a));
     }
-    if eps.is_finite() && eps > 1e-12 { eps } else { 0.0 }
+    if eps.is_finite() && eps > 1e-12 {
+        eps
+    } else {
+        0.0
+    }
 }
 
 /// Force closure and ε of contacts given as (point, inward unit normal).
@@ -84,7 +91,10 @@ pub fn quality_2d(contacts: &[(Vec2, Vec2)], com: Vec2, radius: f64, mu: f64) ->
     } else {
         epsilon > 0.0
     };
-    Quality { force_closure, epsilon }
+    Quality {
+        force_closure,
+        epsilon,
+    }
 }
 
 #[cfg(test)]

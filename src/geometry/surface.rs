@@ -39,7 +39,10 @@ pub enum Sampling {
 
 impl Default for Sampling {
     fn default() -> Self {
-        Self::Auto { min: 256, max: 2048 }
+        Self::Auto {
+            min: 256,
+            max: 2048,
+        }
     }
 }
 
@@ -202,7 +205,9 @@ impl ContourSurface {
     ) -> Result<Self, GeometryError> {
         let contour = Contour::new(&object.contour).map_err(|source| {
             let field = match &source {
-                super::ContourError::NonFinite { index, axis } => format!("contour[{index}][{axis}]"),
+                super::ContourError::NonFinite { index, axis } => {
+                    format!("contour[{index}][{axis}]")
+                }
                 super::ContourError::SelfIntersection { first, .. } => format!("contour[{first}]"),
                 _ => "contour".to_string(),
             };
@@ -227,7 +232,9 @@ impl ContourSurface {
                 if min < 3 || max < min {
                     return Err(GeometryError::Invalid {
                         field: "sampling".into(),
-                        reason: format!("auto sampling needs 3 <= min <= max, got min {min}, max {max}"),
+                        reason: format!(
+                            "auto sampling needs 3 <= min <= max, got min {min}, max {max}"
+                        ),
                     });
                 }
                 contour.resample_count(contour.len().clamp(min, max))
@@ -364,7 +371,9 @@ impl ContourSurface {
 
     /// Whether `p` lies strictly inside the polygon (BVH point projection).
     pub fn contains(&self, p: Vec2) -> bool {
-        let (proj, _) = self.polyline.project_local_point_assuming_solid_interior_ccw(p);
+        let (proj, _) = self
+            .polyline
+            .project_local_point_assuming_solid_interior_ccw(p);
         proj.is_inside && (proj.point - p).length() > 1e-12 * self.radius
     }
 
@@ -380,7 +389,9 @@ impl ContourSurface {
 
     /// Whether point `p` lies outside the polygon (or on its boundary).
     pub fn is_outside(&self, p: Vec2) -> bool {
-        let (proj, _) = self.polyline.project_local_point_assuming_solid_interior_ccw(p);
+        let (proj, _) = self
+            .polyline
+            .project_local_point_assuming_solid_interior_ccw(p);
         !proj.is_inside
     }
 
@@ -426,8 +437,12 @@ mod tests {
 
     #[test]
     fn circle_normals_point_away_from_the_center() {
-        let obj = ObjectInput { contour: circle(100, 0.05), center_of_mass: None };
-        let s = ContourSurface::new(&obj, &Sampling::Count(200), &FeatureSettings::default()).unwrap();
+        let obj = ObjectInput {
+            contour: circle(100, 0.05),
+            center_of_mass: None,
+        };
+        let s =
+            ContourSurface::new(&obj, &Sampling::Count(200), &FeatureSettings::default()).unwrap();
         assert_eq!(s.len(), 200);
         assert!((s.radius() - 0.05).abs() < 1e-9);
         for i in 0..s.len() {
@@ -445,7 +460,8 @@ mod tests {
             contour: vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]],
             center_of_mass: None,
         };
-        let s = ContourSurface::new(&obj, &Sampling::Count(40), &FeatureSettings::default()).unwrap();
+        let s =
+            ContourSurface::new(&obj, &Sampling::Count(40), &FeatureSettings::default()).unwrap();
         assert!(s.contains(Vec2::new(0.5, 0.5)));
         assert!(!s.contains(Vec2::new(1.5, 0.5)));
         assert!(s.segment_hits(Vec2::new(0.5, 0.5), Vec2::new(1.0, 0.0), 1.0));
@@ -457,8 +473,12 @@ mod tests {
 
     #[test]
     fn a_non_finite_center_of_mass_is_named() {
-        let obj = ObjectInput { contour: circle(10, 1.0), center_of_mass: Some([0.0, f64::NAN]) };
-        let err = ContourSurface::new(&obj, &Sampling::default(), &FeatureSettings::default()).unwrap_err();
+        let obj = ObjectInput {
+            contour: circle(10, 1.0),
+            center_of_mass: Some([0.0, f64::NAN]),
+        };
+        let err = ContourSurface::new(&obj, &Sampling::default(), &FeatureSettings::default())
+            .unwrap_err();
         assert_eq!(err.field(), "center_of_mass[1]");
     }
 }

@@ -151,14 +151,18 @@ impl Default for Registry {
 
 impl std::fmt::Debug for Registry {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Registry").field("plugins", &self.names()).finish()
+        f.debug_struct("Registry")
+            .field("plugins", &self.names())
+            .finish()
     }
 }
 
 impl Registry {
     /// A registry with no plugins.
     pub fn empty() -> Self {
-        Self { plugins: HashMap::new() }
+        Self {
+            plugins: HashMap::new(),
+        }
     }
 
     /// Adds (or replaces) a plugin under its name.
@@ -180,14 +184,21 @@ impl Registry {
 
     /// All plugins, sorted by name.
     pub fn plugins(&self) -> Vec<Arc<dyn HandPlugin>> {
-        self.names().into_iter().filter_map(|n| self.get(n)).collect()
+        self.names()
+            .into_iter()
+            .filter_map(|n| self.get(n))
+            .collect()
     }
 
     /// Builds a hand of plugin `name` from `params`.
     ///
     /// # Errors
     /// [`HandError::UnknownPlugin`], or the plugin's own validation error.
-    pub fn build(&self, name: &str, params: &serde_json::Value) -> Result<Arc<dyn Hand>, HandError> {
+    pub fn build(
+        &self,
+        name: &str,
+        params: &serde_json::Value,
+    ) -> Result<Arc<dyn Hand>, HandError> {
         let plugin = self.get(name).ok_or_else(|| HandError::UnknownPlugin {
             name: name.to_string(),
             known: self.names().join(", "),
@@ -225,10 +236,14 @@ impl<'a> ParamReader<'a> {
                 field: name.into(),
                 reason: "is required".into(),
             }),
-            Some(v) => v.as_f64().filter(|x| x.is_finite()).ok_or_else(|| HandError::InvalidParam {
-                field: name.into(),
-                reason: "must be a finite number".into(),
-            }),
+            Some(v) => {
+                v.as_f64()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| HandError::InvalidParam {
+                        field: name.into(),
+                        reason: "must be a finite number".into(),
+                    })
+            }
         }
     }
 }

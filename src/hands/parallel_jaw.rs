@@ -1,6 +1,8 @@
 //! A two-jaw parallel gripper in 2D: the hand of the paper's experiments.
 
-use super::{Configuration, Dims, Hand, HandError, HandPlugin, JointInfo, JointKind, ParamReader, Pose};
+use super::{
+    Configuration, Dims, Hand, HandError, HandPlugin, JointInfo, JointKind, ParamReader, Pose,
+};
 use crate::geometry::{Surface, Vec2};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -22,7 +24,12 @@ pub struct ParallelJawParams {
 
 impl ParallelJawParams {
     /// Names of the parameters.
-    pub const FIELDS: [&'static str; 4] = ["min_aperture", "max_aperture", "finger_width", "finger_depth"];
+    pub const FIELDS: [&'static str; 4] = [
+        "min_aperture",
+        "max_aperture",
+        "finger_width",
+        "finger_depth",
+    ];
 
     /// Reads and validates parameters from JSON (`min_aperture` defaults to 0, `finger_width`
     /// to 0.01 m, `finger_depth` to 0.02 m; `max_aperture` is required).
@@ -46,7 +53,10 @@ impl ParallelJawParams {
     /// # Errors
     /// [`HandError::InvalidParam`] naming the parameter.
     pub fn check(&self) -> Result<(), HandError> {
-        let bad = |field: &str, reason: String| HandError::InvalidParam { field: field.into(), reason };
+        let bad = |field: &str, reason: String| HandError::InvalidParam {
+            field: field.into(),
+            reason,
+        };
         for (name, v) in Self::FIELDS.iter().zip([
             self.min_aperture,
             self.max_aperture,
@@ -58,22 +68,37 @@ impl ParallelJawParams {
             }
         }
         if self.min_aperture < 0.0 {
-            return Err(bad("min_aperture", format!("must be ≥ 0, got {}", self.min_aperture)));
+            return Err(bad(
+                "min_aperture",
+                format!("must be ≥ 0, got {}", self.min_aperture),
+            ));
         }
         if !(self.max_aperture > 0.0 && self.max_aperture <= 10.0) {
-            return Err(bad("max_aperture", format!("must be in (0, 10] m, got {}", self.max_aperture)));
+            return Err(bad(
+                "max_aperture",
+                format!("must be in (0, 10] m, got {}", self.max_aperture),
+            ));
         }
         if self.min_aperture >= self.max_aperture {
             return Err(bad(
                 "min_aperture",
-                format!("must be less than max_aperture ({}), got {}", self.max_aperture, self.min_aperture),
+                format!(
+                    "must be less than max_aperture ({}), got {}",
+                    self.max_aperture, self.min_aperture
+                ),
             ));
         }
         if !(self.finger_width > 0.0 && self.finger_width <= 1.0) {
-            return Err(bad("finger_width", format!("must be in (0, 1] m, got {}", self.finger_width)));
+            return Err(bad(
+                "finger_width",
+                format!("must be in (0, 1] m, got {}", self.finger_width),
+            ));
         }
         if !(self.finger_depth > 0.0 && self.finger_depth <= 1.0) {
-            return Err(bad("finger_depth", format!("must be in (0, 1] m, got {}", self.finger_depth)));
+            return Err(bad(
+                "finger_depth",
+                format!("must be in (0, 1] m, got {}", self.finger_depth),
+            ));
         }
         Ok(())
     }
@@ -123,7 +148,9 @@ impl HandPlugin for ParallelJawPlugin {
     }
 
     fn build(&self, params: &serde_json::Value) -> Result<Arc<dyn Hand>, HandError> {
-        Ok(Arc::new(ParallelJaw::new(ParallelJawParams::from_json(params)?)?))
+        Ok(Arc::new(ParallelJaw::new(ParallelJawParams::from_json(
+            params,
+        )?)?))
     }
 }
 
@@ -213,7 +240,10 @@ impl Hand for ParallelJaw {
         // The jaws are symmetric: θ and θ + π are the same grasp, so θ is kept in [0, π).
         let theta = d.y.atan2(d.x).rem_euclid(std::f64::consts::PI);
         vec![Configuration {
-            pose: Pose { position: vec![c.x, c.y], rotation: vec![theta] },
+            pose: Pose {
+                position: vec![c.x, c.y],
+                rotation: vec![theta],
+            },
             joints: BTreeMap::from([("opening".to_string(), d.length())]),
         }]
     }
@@ -240,8 +270,15 @@ mod tests {
     }
 
     fn surface(contour: Vec<[f64; 2]>, z: usize) -> Surface {
-        Surface::from_input(&ObjectInput { contour, center_of_mass: None }, &Sampling::Count(z), &FeatureSettings::default())
-            .unwrap()
+        Surface::from_input(
+            &ObjectInput {
+                contour,
+                center_of_mass: None,
+            },
+            &Sampling::Count(z),
+            &FeatureSettings::default(),
+        )
+        .unwrap()
     }
 
     #[test]
@@ -252,12 +289,23 @@ mod tests {
         };
         assert_eq!(err(json!({"min_aperture": 0.0})), "max_aperture");
         assert_eq!(err(json!({"max_aperture": "wide"})), "max_aperture");
-        assert_eq!(err(json!({"max_aperture": 0.05, "min_aperture": 0.06})), "min_aperture");
-        assert_eq!(err(json!({"max_aperture": 0.05, "finger_width": -1.0})), "finger_width");
-        assert_eq!(err(json!({"max_aperture": 0.05, "finger_depth": 0.0})), "finger_depth");
+        assert_eq!(
+            err(json!({"max_aperture": 0.05, "min_aperture": 0.06})),
+            "min_aperture"
+        );
+        assert_eq!(
+            err(json!({"max_aperture": 0.05, "finger_width": -1.0})),
+            "finger_width"
+        );
+        assert_eq!(
+            err(json!({"max_aperture": 0.05, "finger_depth": 0.0})),
+            "finger_depth"
+        );
         assert_eq!(err(json!({"max_aperture": 0.05, "colour": 3})), "colour");
         assert!(ParallelJawPlugin.build(&json!([1, 2])).is_err());
-        let h = ParallelJawPlugin.build(&json!({"max_aperture": 0.05})).unwrap();
+        let h = ParallelJawPlugin
+            .build(&json!({"max_aperture": 0.05}))
+            .unwrap();
         assert_eq!(h.params()["finger_depth"], json!(0.02));
     }
 
@@ -282,8 +330,14 @@ mod tests {
         // A U shape opening upward: the two arm tips cannot be closed on (segment crosses air),
         // and closing across the gap from inside the arms' inner walls is blocked.
         let u = vec![
-            [0.0, 0.0], [0.06, 0.0], [0.06, 0.04], [0.045, 0.04], [0.045, 0.015],
-            [0.015, 0.015], [0.015, 0.04], [0.0, 0.04],
+            [0.0, 0.0],
+            [0.06, 0.0],
+            [0.06, 0.04],
+            [0.045, 0.04],
+            [0.045, 0.015],
+            [0.015, 0.015],
+            [0.015, 0.04],
+            [0.0, 0.04],
         ];
         let s = surface(u, 400);
         let h = jaw();

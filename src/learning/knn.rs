@@ -47,7 +47,10 @@ impl KnnStore {
         let dim = first.len();
         for (row, v) in vectors.iter().enumerate() {
             if v.len() != dim {
-                return Err(LearningError::DimensionMismatch { expected: dim, found: v.len() });
+                return Err(LearningError::DimensionMismatch {
+                    expected: dim,
+                    found: v.len(),
+                });
             }
             if let Some(j) = v.iter().position(|x| !x.is_finite()) {
                 return Err(LearningError::BadValue {
@@ -81,7 +84,13 @@ impl KnnStore {
         for v in vectors {
             data.extend(v.iter().zip(&mean).zip(&std).map(|((x, m), s)| (x - m) / s));
         }
-        Ok(Self { dim, mean, std, data, ids: ids.to_vec() })
+        Ok(Self {
+            dim,
+            mean,
+            std,
+            data,
+            ids: ids.to_vec(),
+        })
     }
 
     /// Length of the vectors.
@@ -111,7 +120,11 @@ impl KnnStore {
 
     /// `x` in standardised units.
     pub fn standardize(&self, x: &[f64]) -> Vec<f64> {
-        x.iter().zip(&self.mean).zip(&self.std).map(|((x, m), s)| (x - m) / s).collect()
+        x.iter()
+            .zip(&self.mean)
+            .zip(&self.std)
+            .map(|((x, m), s)| (x - m) / s)
+            .collect()
     }
 
     /// The `k` nearest stored vectors to `x` (raw units), nearest first.
@@ -120,7 +133,10 @@ impl KnnStore {
     /// [`LearningError::DimensionMismatch`] when `x` has the wrong length.
     pub fn nearest(&self, x: &[f64], k: usize) -> Result<Vec<Neighbour>, LearningError> {
         if x.len() != self.dim {
-            return Err(LearningError::DimensionMismatch { expected: self.dim, found: x.len() });
+            return Err(LearningError::DimensionMismatch {
+                expected: self.dim,
+                found: x.len(),
+            });
         }
         let q = self.standardize(x);
         let mut best: Vec<Neighbour> = Vec::with_capacity(k + 1);
@@ -133,7 +149,14 @@ impl KnnStore {
                 continue;
             }
             let pos = best.partition_point(|n| n.distance <= d2);
-            best.insert(pos, Neighbour { index, id: self.ids[index], distance: d2 });
+            best.insert(
+                pos,
+                Neighbour {
+                    index,
+                    id: self.ids[index],
+                    distance: d2,
+                },
+            );
             best.truncate(k);
         }
         for n in best.iter_mut() {
@@ -150,7 +173,12 @@ mod tests {
     #[test]
     fn nearest_uses_standardised_distance() {
         // Feature 0 spans 0..1000, feature 1 spans 0..1: unscaled, feature 0 would dominate.
-        let v = vec![vec![0.0, 0.0], vec![1000.0, 0.0], vec![0.0, 1.0], vec![1000.0, 1.0]];
+        let v = vec![
+            vec![0.0, 0.0],
+            vec![1000.0, 0.0],
+            vec![0.0, 1.0],
+            vec![1000.0, 1.0],
+        ];
         let s = KnnStore::fit(&v, &[10, 11, 12, 13]).unwrap();
         let n = s.nearest(&[100.0, 0.9], 2).unwrap();
         assert_eq!(n[0].id, 12);

@@ -67,7 +67,10 @@ impl PlannerSettings {
     pub fn check(&self) -> Result<(), PlanError> {
         let bad = |field: &'static str, reason: String| PlanError::Settings { field, reason };
         if self.top_k == 0 || self.top_k > 100 {
-            return Err(bad("top_k", format!("must be in 1..=100, got {}", self.top_k)));
+            return Err(bad(
+                "top_k",
+                format!("must be in 1..=100, got {}", self.top_k),
+            ));
         }
         if !(self.mu.is_finite() && self.mu >= 0.0 && self.mu <= 10.0) {
             return Err(bad("mu", format!("must be in [0, 10], got {}", self.mu)));
@@ -76,7 +79,10 @@ impl PlannerSettings {
             return Err(bad("max_sets", "must be at least 1".into()));
         }
         if !(self.diversity.is_finite() && self.diversity >= 0.0) {
-            return Err(bad("diversity", format!("must be a finite number ≥ 0, got {}", self.diversity)));
+            return Err(bad(
+                "diversity",
+                format!("must be a finite number ≥ 0, got {}", self.diversity),
+            ));
         }
         Ok(())
     }
@@ -99,7 +105,9 @@ pub enum PlanError {
         reason: String,
     },
     /// The model was trained for another hand.
-    #[error("the model is for a {model} hand with {model_fingers} fingers, the hand is {hand} with {hand_fingers}")]
+    #[error(
+        "the model is for a {model} hand with {model_fingers} fingers, the hand is {hand} with {hand_fingers}"
+    )]
     HandMismatch {
         /// Plugin of the model.
         model: String,
@@ -272,7 +280,9 @@ pub fn binomial(z: usize, n: usize) -> f64 {
         return 0.0;
     }
     let n = n.min(z - n);
-    (0..n).fold(1.0, |acc, i| acc * (z - i) as f64 / (i + 1) as f64).round()
+    (0..n)
+        .fold(1.0, |acc, i| acc * (z - i) as f64 / (i + 1) as f64)
+        .round()
 }
 
 fn micros(t: Instant) -> u64 {
@@ -301,7 +311,11 @@ impl<'a> Planner<'a> {
     /// # Errors
     /// [`PlanError::Object`] naming the field.
     pub fn surface(&self, object: &ObjectInput) -> Result<Surface, PlanError> {
-        Ok(Surface::from_input(object, &self.model.sampling, &self.model.features)?)
+        Ok(Surface::from_input(
+            object,
+            &self.model.sampling,
+            &self.model.features,
+        )?)
     }
 
     /// Plans grasps on `object`.
@@ -309,7 +323,11 @@ impl<'a> Planner<'a> {
     /// # Errors
     /// [`PlanError`] for an invalid object or settings; a plan that finds nothing is `Ok` with
     /// a reason.
-    pub fn plan(&self, object: &ObjectInput, settings: &PlannerSettings) -> Result<Plan, PlanError> {
+    pub fn plan(
+        &self,
+        object: &ObjectInput,
+        settings: &PlannerSettings,
+    ) -> Result<Plan, PlanError> {
         settings.check()?;
         let t0 = Instant::now();
         let surface = self.surface(object)?;
@@ -324,7 +342,11 @@ impl<'a> Planner<'a> {
     ///
     /// # Errors
     /// [`PlanError::Settings`] for settings out of range.
-    pub fn plan_surface(&self, surface: &Surface, settings: &PlannerSettings) -> Result<Plan, PlanError> {
+    pub fn plan_surface(
+        &self,
+        surface: &Surface,
+        settings: &PlannerSettings,
+    ) -> Result<Plan, PlanError> {
         settings.check()?;
         let t_all = Instant::now();
         let n = self.hand.fingers();
@@ -341,9 +363,17 @@ impl<'a> Planner<'a> {
             reduction: None,
             truncated: false,
         };
-        let finish = |stages: StageCounts, mut timings: StageTimings, grasps: Vec<Grasp>, reason: Option<EmptyReason>| {
+        let finish = |stages: StageCounts,
+                      mut timings: StageTimings,
+                      grasps: Vec<Grasp>,
+                      reason: Option<EmptyReason>| {
             timings.total = micros(t_all);
-            Plan { grasps, stages, timings_us: timings, reason }
+            Plan {
+                grasps,
+                stages,
+                timings_us: timings,
+                reason,
+            }
         };
 
         let t = Instant::now();
@@ -431,7 +461,12 @@ impl<'a> Planner<'a> {
 
     /// Step 2: every n-set of `valid` points (ascending indices) within the hand's span that
     /// the hand can reach, depth first, at most `max_sets` sets tested.
-    pub fn set_enumeration(&self, surface: &Surface, valid: &[usize], max_sets: u64) -> SetEnumerationOutput {
+    pub fn set_enumeration(
+        &self,
+        surface: &Surface,
+        valid: &[usize],
+        max_sets: u64,
+    ) -> SetEnumerationOutput {
         let n = self.hand.fingers();
         let span = self.hand.span();
         let mut out = SetEnumerationOutput::default();
@@ -452,7 +487,12 @@ impl<'a> Planner<'a> {
 
     /// Step 3: the set tree admits sets; admitted sets are ranked by the distance of their
     /// global features to the nearest good example.
-    pub fn set_selection(&self, surface: &Surface, sets: &[usize], settings: &PlannerSettings) -> SetSelectionOutput {
+    pub fn set_selection(
+        &self,
+        surface: &Surface,
+        sets: &[usize],
+        settings: &PlannerSettings,
+    ) -> SetSelectionOutput {
         let n = self.hand.fingers();
         let mut ranked = Vec::new();
         for set in sets.chunks_exact(n) {
@@ -474,7 +514,11 @@ impl<'a> Planner<'a> {
                 distance: nb.distance,
             });
         }
-        ranked.sort_by(|a, b| a.distance.total_cmp(&b.distance).then_with(|| a.contacts.cmp(&b.contacts)));
+        ranked.sort_by(|a, b| {
+            a.distance
+                .total_cmp(&b.distance)
+                .then_with(|| a.contacts.cmp(&b.contacts))
+        });
         SetSelectionOutput { ranked }
     }
 
@@ -502,13 +546,19 @@ impl<'a> Planner<'a> {
                 continue;
             }
             let configurations = self.hand.configurations(surface, &cand.contacts);
-            let Some(configuration) = self.choose_configuration(&configurations, cand.nearest_example) else {
+            let Some(configuration) =
+                self.choose_configuration(&configurations, cand.nearest_example)
+            else {
                 continue;
             };
             let point_rules = cand
                 .contacts
                 .iter()
-                .map(|&i| self.model.point_tree.decision_path(&filtered.features[i * width..(i + 1) * width]))
+                .map(|&i| {
+                    self.model
+                        .point_tree
+                        .decision_path(&filtered.features[i * width..(i + 1) * width])
+                })
                 .collect();
             let contacts = cand
                 .contacts
@@ -542,7 +592,11 @@ impl<'a> Planner<'a> {
     /// Weighted nearest neighbour over joint values: weight `1 / (1 + d / span)` for a joint at
     /// distance d from the fingertip, revolute joints compared modulo 2π. Without joint values
     /// for the example, the plugin's first solution.
-    fn choose_configuration(&self, configurations: &[Configuration], example: i64) -> Option<Configuration> {
+    fn choose_configuration(
+        &self,
+        configurations: &[Configuration],
+        example: i64,
+    ) -> Option<Configuration> {
         let reference = self.model.example_joints.get(&example);
         let Some(reference) = reference else {
             return configurations.first().cloned();

@@ -35,10 +35,17 @@ impl ScriptedOperator {
         if hand.fingers() != 2 {
             return None;
         }
-        let object = ObjectInput { contour: shape.contour.clone(), center_of_mass: None };
+        let object = ObjectInput {
+            contour: shape.contour.clone(),
+            center_of_mass: None,
+        };
         // One sample per vertex: the shapes are already at equal arc length.
-        let surface =
-            Surface::from_input(&object, &Sampling::Count(shape.contour.len()), &FeatureSettings::default()).ok()?;
+        let surface = Surface::from_input(
+            &object,
+            &Sampling::Count(shape.contour.len()),
+            &FeatureSettings::default(),
+        )
+        .ok()?;
         let z = surface.len();
         let span = hand.span();
         let mut best: Option<(Vec<usize>, Quality)> = None;
@@ -65,11 +72,20 @@ impl ScriptedOperator {
     }
 
     /// A good training example on `shape`, if the operator finds a grasp.
-    pub fn example(&self, hand: &dyn Hand, shape: &Shape, id: i64, task: &str) -> Option<TrainingExample> {
+    pub fn example(
+        &self,
+        hand: &dyn Hand,
+        shape: &Shape,
+        id: i64,
+        task: &str,
+    ) -> Option<TrainingExample> {
         let d = self.demonstrate(hand, shape)?;
         Some(TrainingExample {
             id,
-            object: ObjectInput { contour: shape.contour.clone(), center_of_mass: None },
+            object: ObjectInput {
+                contour: shape.contour.clone(),
+                center_of_mass: None,
+            },
             contacts: d.contacts,
             joints: None,
             label: Label::Good,

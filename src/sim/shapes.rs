@@ -98,7 +98,11 @@ impl ShapeKind {
     /// `aspect` ≤ 1 squashing the second axis where the kind has one, centred near the origin.
     pub fn outline(self, size: f64, aspect: f64) -> Vec<Vec2> {
         let h = size / 2.0;
-        let param = |f: &dyn Fn(f64) -> Vec2| (0..256).map(|i| f(i as f64 / 256.0 * TAU)).collect::<Vec<_>>();
+        let param = |f: &dyn Fn(f64) -> Vec2| {
+            (0..256)
+                .map(|i| f(i as f64 / 256.0 * TAU))
+                .collect::<Vec<_>>()
+        };
         let regular = |k: usize, r: f64| {
             (0..k)
                 .map(|i| {
@@ -107,7 +111,11 @@ impl ShapeKind {
                 })
                 .collect::<Vec<_>>()
         };
-        let poly = |pts: &[[f64; 2]]| pts.iter().map(|p| Vec2::new(p[0] * h, p[1] * h)).collect::<Vec<_>>();
+        let poly = |pts: &[[f64; 2]]| {
+            pts.iter()
+                .map(|p| Vec2::new(p[0] * h, p[1] * h))
+                .collect::<Vec<_>>()
+        };
         match self {
             Self::Circle => param(&|a| Vec2::new(h * a.cos(), h * a.sin())),
             Self::Ellipse => param(&|a| Vec2::new(h * a.cos(), h * aspect.min(0.8) * a.sin())),
@@ -127,19 +135,48 @@ impl ShapeKind {
                     Vec2::new(r * a.cos(), r * a.sin())
                 })
                 .collect(),
-            Self::LShape => poly(&[[-1.0, -1.0], [1.0, -1.0], [1.0, -0.3], [-0.3, -0.3], [-0.3, 1.0], [-1.0, 1.0]]),
+            Self::LShape => poly(&[
+                [-1.0, -1.0],
+                [1.0, -1.0],
+                [1.0, -0.3],
+                [-0.3, -0.3],
+                [-0.3, 1.0],
+                [-1.0, 1.0],
+            ]),
             Self::TShape => poly(&[
-                [-1.0, 0.4], [-1.0, 1.0], [1.0, 1.0], [1.0, 0.4], [0.3, 0.4], [0.3, -1.0], [-0.3, -1.0], [-0.3, 0.4],
+                [-1.0, 0.4],
+                [-1.0, 1.0],
+                [1.0, 1.0],
+                [1.0, 0.4],
+                [0.3, 0.4],
+                [0.3, -1.0],
+                [-0.3, -1.0],
+                [-0.3, 0.4],
             ]),
             Self::Cross => poly(&[
-                [-0.3, -1.0], [0.3, -1.0], [0.3, -0.3], [1.0, -0.3], [1.0, 0.3], [0.3, 0.3], [0.3, 1.0],
-                [-0.3, 1.0], [-0.3, 0.3], [-1.0, 0.3], [-1.0, -0.3], [-0.3, -0.3],
+                [-0.3, -1.0],
+                [0.3, -1.0],
+                [0.3, -0.3],
+                [1.0, -0.3],
+                [1.0, 0.3],
+                [0.3, 0.3],
+                [0.3, 1.0],
+                [-0.3, 1.0],
+                [-0.3, 0.3],
+                [-1.0, 0.3],
+                [-1.0, -0.3],
+                [-0.3, -0.3],
             ]),
             Self::RoundedRectangle => {
                 let b = aspect.min(0.7) * h;
                 let r = 0.3 * b;
                 let mut pts = Vec::new();
-                for (cx, cy, a0) in [(h - r, -b + r, -PI / 2.0), (h - r, b - r, 0.0), (-h + r, b - r, PI / 2.0), (-h + r, -b + r, PI)] {
+                for (cx, cy, a0) in [
+                    (h - r, -b + r, -PI / 2.0),
+                    (h - r, b - r, 0.0),
+                    (-h + r, b - r, PI / 2.0),
+                    (-h + r, -b + r, PI),
+                ] {
                     for k in 0..=16 {
                         let a = a0 + k as f64 / 16.0 * PI / 2.0;
                         pts.push(Vec2::new(cx + r * a.cos(), cy + r * a.sin()));
@@ -151,7 +188,10 @@ impl ShapeKind {
             Self::Trapezoid => poly(&[[-1.0, -0.6], [1.0, -0.6], [0.5, 0.6], [-0.5, 0.6]]),
             Self::Squircle => param(&|a| {
                 let (s, c) = a.sin_cos();
-                Vec2::new(h * c.signum() * c.abs().sqrt(), h * aspect.max(0.6) * s.signum() * s.abs().sqrt())
+                Vec2::new(
+                    h * c.signum() * c.abs().sqrt(),
+                    h * aspect.max(0.6) * s.signum() * s.abs().sqrt(),
+                )
             }),
             Self::Egg => param(&|a| {
                 let (s, c) = a.sin_cos();
@@ -185,7 +225,14 @@ pub struct Shape {
 impl Shape {
     /// `kind` with extent `size` metres, `aspect`, turned by `rotation` radians, moved by
     /// `offset`, outlined by `vertices` points at equal arc length.
-    pub fn new(kind: ShapeKind, size: f64, aspect: f64, rotation: f64, offset: [f64; 2], vertices: usize) -> Self {
+    pub fn new(
+        kind: ShapeKind,
+        size: f64,
+        aspect: f64,
+        rotation: f64,
+        offset: [f64; 2],
+        vertices: usize,
+    ) -> Self {
         let (s, c) = rotation.sin_cos();
         let outline: Vec<[f64; 2]> = kind
             .outline(size, aspect)
@@ -196,7 +243,11 @@ impl Shape {
             .and_then(|c| c.resample_count(vertices.max(3)))
             .map(|pts| pts.into_iter().map(|p| [p.x, p.y]).collect())
             .unwrap_or(outline);
-        Self { name: kind.name().to_string(), kind, contour }
+        Self {
+            name: kind.name().to_string(),
+            kind,
+            contour,
+        }
     }
 
     /// A seeded variant: size 3–6 cm, aspect 0.45–0.9, any rotation and offset within 5 cm.

@@ -11,12 +11,18 @@ use serde::{Deserialize, Serialize};
 pub struct FeatureSettings {
     /// Half-window of each scale as a fraction of the perimeter L (2D) or diameter (3D).
     pub scales: Vec<f64>,
+    /// Add, beyond the paper, two local features: `d_rel`, the point's distance to the center
+    /// of mass ranked within the object (`(d − d_min) / (R − d_min)`), and `align_s`, the angle
+    /// (over π) between the inward normal at scale s and the direction to the center of mass.
+    #[serde(default)]
+    pub extended: bool,
 }
 
 impl Default for FeatureSettings {
     fn default() -> Self {
         Self {
             scales: vec![1.0 / 64.0, 1.0 / 32.0, 1.0 / 16.0, 1.0 / 8.0],
+            extended: true,
         }
     }
 }
@@ -45,6 +51,10 @@ impl FeatureSettings {
     pub fn local_names(&self) -> Vec<String> {
         let mut v = vec!["d_com".to_string()];
         v.extend((1..=self.scales.len()).map(|s| format!("conv_{s}")));
+        if self.extended {
+            v.push("d_rel".to_string());
+            v.extend((1..=self.scales.len()).map(|s| format!("align_{s}")));
+        }
         v
     }
 
@@ -76,12 +86,23 @@ pub struct GlobalFeatures {
 pub(crate) fn local_features_2d(s: &ContourSurface) -> Vec<f64> {
     let z = s.points.len();
     let scales = s.settings.scales.len();
-    let width = 1 + scales;
+    let width = s.settings.local_names().len();
     let mut out = vec![0.0; z * width];
     let c = s.center_of_mass;
     let r = if s.radius > 0.0 { s.radius } else { 1.0 };
     for i in 0..z {
         out[i * width] = (s.points[i] - c).length() / r;
+    }
+    if s.settings.extended {
+        let d_min = (0..z).map(|i| out[i * width]).fold(f64::INFINITY, f64::min);
+        let span = (1.0 - d_min).max(1e-12);
+        for i in 0..z {
+            out[i * width + 1 + scales] = (out[i * width] - d_min) / span;
+            for sc in 0..scales {
+                let a = angle_between(-s.normals[1 + sc][i], c - s.points[i]);
+                out[i * width + 2 + scales + sc] = a / std::f64::consts::PI;
+            }
+        }
     }
     let l = s.contour.perimeter();
     for (si, (&k, f)) in s.windows.iter().zip(&s.settings.scales).enumerate() {
@@ -259,7 +280,8 @@ mod tests {
             .collect();
         let s = surface(pts, 360);
         let f = s.local_features();
-        for row in f.chunks(5) {
+        for row in f.chunks(10) {
+            let row = &row[..5];
             assert!((row[0] - 1.0).abs() < 1e-9);
             for c in &row[1..] {
                 assert!(*c > 0.0, "convexity {c}");
@@ -271,7 +293,7 @@ mod tests {
     fn star_has_concave_and_convex_points() {
         let s = surface(star(400, 5, 0.05, 0.015), 400);
         let f = s.local_features();
-        let conv: Vec<f64> = f.chunks(5).map(|r| r[2]).collect();
+        let conv: Vec<f64> = f.chunks(10).map(|r| r[2]).collect();
         assert!(conv.iter().any(|c| *c < -0.01));
         assert!(conv.iter().any(|c| *c > 0.01));
     }
@@ -400,7 +422,7 @@ mod tests {
             let s1 = surface(rotated, z);
             let f0 = s0.local_features();
             let f1 = s1.local_features();
-            let w = 5;
+            let w = 10;
             let m = |i: usize| (i + z - shift) % z;
             for i in 0..z {
                 for k in 0..w {

@@ -58,6 +58,8 @@ pub struct TrainingSettings {
     /// Negative points closer than this (raw local-feature distance) to a positive point of
     /// the same object are dropped as ambiguous: on a circle every point looks alike.
     pub point_ambiguity: f64,
+    /// Positive set rows added per good example from sets within its contact patches.
+    pub set_patch_positives: usize,
     /// Random sets closer than this (standardised global-feature distance) to a good set are
     /// not used as negatives.
     pub set_ambiguity: f64,
@@ -73,9 +75,10 @@ impl Default for TrainingSettings {
     fn default() -> Self {
         Self {
             seed: 1,
-            point_negative_ratio: 3.0,
+            point_negative_ratio: 5.0,
             set_negative_ratio: 1.0,
-            point_ambiguity: 0.05,
+            set_patch_positives: 8,
+            point_ambiguity: 0.02,
             set_ambiguity: 0.5,
             sampling: Sampling::default(),
             features: FeatureSettings::default(),
@@ -362,7 +365,6 @@ pub fn train(
         .map(|&g| prepared[g].1.global_features(&prepared[g].2).values)
         .collect();
     let good_ids: Vec<i64> = good.iter().map(|&g| prepared[g].0.id).collect();
-    let good_sets = KnnStore::fit(&good_vectors, &good_ids)?;
     let mut sets = Dataset::new(
         global_names
             .iter()
@@ -373,28 +375,56 @@ pub fn train(
     for v in &good_vectors {
         sets.push(v, 1)?;
     }
+    // A set whose contacts all lie within the fingers' contact patches of a good set is the
+    // same grasp (the pads cover both): such neighbours are positive rows too, as the points
+    // of a patch are for step 1. They give the set tree the spread a single row cannot.
+    let mut set_pos = good_vectors.len();
+    for &g in &good {
+        let (_, surface, contacts) = &prepared[g];
+        let patches: Vec<Vec<usize>> = contacts
+            .iter()
+            .map(|&c| surface.neighbourhood(c, patch))
+            .collect();
+        let mut got = 0;
+        for _ in 0..20 * settings.set_patch_positives {
+            if got >= settings.set_patch_positives {
+                break;
+            }
+            let mut cand: Vec<usize> = patches.iter().map(|p| p[rng.below(p.len())]).collect();
+            cand.sort_unstable();
+            cand.dedup();
+            if cand.len() != n || !hand.reachable(surface, &cand) {
+                continue;
+            }
+            sets.push(&surface.global_features(&cand).values, 1)?;
+            got += 1;
+        }
+        set_pos += got;
+    }
     let mut set_neg = 0usize;
     let bad: Vec<usize> = (0..prepared.len())
         .filter(|&i| prepared[i].0.label == Label::Bad)
         .collect();
-    for &b in &bad {
-        sets.push(&prepared[b].1.global_features(&prepared[b].2).values, 0)?;
+    let bad_vectors: Vec<Vec<f64>> = bad
+        .iter()
+        .map(|&b| prepared[b].1.global_features(&prepared[b].2).values)
+        .collect();
+    for v in &bad_vectors {
+        sets.push(v, 0)?;
         set_neg += 1;
     }
     let wanted = (good.len() as f64 * settings.set_negative_ratio).round() as usize;
     let random_needed = wanted.saturating_sub(bad.len());
-    let mut random_sets = 0usize;
+    // Random reachable sets away from the good contacts, twice as many as needed: some are
+    // dropped below for looking like a good set.
+    let mut candidates: Vec<Vec<f64>> = Vec::new();
     if random_needed > 0 {
-        let per_example = random_needed.div_ceil(good.len());
+        let per_example = (2 * random_needed).div_ceil(good.len());
         for &g in &good {
-            if random_sets >= random_needed {
-                break;
-            }
             let (_, surface, contacts) = &prepared[g];
-            let want = per_example.min(random_needed - random_sets);
             let mut got = 0;
             let mut tries = 0;
-            while got < want && tries < 400 * want {
+            while got < per_example && tries < 400 * per_example {
                 tries += 1;
                 let mut cand: Vec<usize> = (0..n).map(|_| rng.below(surface.len())).collect();
                 cand.sort_unstable();
@@ -405,19 +435,34 @@ pub fn train(
                 if near_set(surface, &cand, contacts, 3.0 * patch) {
                     continue;
                 }
-                let v = surface.global_features(&cand).values;
-                let nearest = good_sets.nearest(&v, 1)?;
-                if nearest
-                    .first()
-                    .is_some_and(|nb| nb.distance < settings.set_ambiguity)
-                {
-                    continue;
-                }
-                sets.push(&v, 0)?;
+                candidates.push(surface.global_features(&cand).values);
                 got += 1;
             }
-            random_sets += got;
         }
+    }
+    // Standardise with every set row (DESIGN §1.2: the training set's mean and deviation),
+    // not only the good ones, whose α hardly vary.
+    let scaling: Vec<Vec<f64>> = good_vectors
+        .iter()
+        .chain(&bad_vectors)
+        .chain(&candidates)
+        .cloned()
+        .collect();
+    let good_sets = KnnStore::fit_with_scaling(&good_vectors, &good_ids, &scaling)?;
+    let mut random_sets = 0usize;
+    for v in &candidates {
+        if random_sets >= random_needed {
+            break;
+        }
+        let nearest = good_sets.nearest(v, 1)?;
+        if nearest
+            .first()
+            .is_some_and(|nb| nb.distance < settings.set_ambiguity)
+        {
+            continue;
+        }
+        sets.push(v, 0)?;
+        random_sets += 1;
     }
     set_neg += random_sets;
 
@@ -437,7 +482,7 @@ pub fn train(
         bad_examples: bad.len(),
         random_negative_sets: random_sets,
         point_tree: tree_stats(&point_tree, &points, point_pos, point_neg),
-        set_tree: tree_stats(&set_tree, &sets, good.len(), set_neg),
+        set_tree: tree_stats(&set_tree, &sets, set_pos, set_neg),
     };
     let example_joints = good
         .iter()

@@ -2,7 +2,8 @@
 
 use super::Vec2;
 use parry2d_f64::bounding_volume::Aabb;
-use parry2d_f64::partitioning::Bvh;
+use parry2d_f64::shape::Polyline;
+use std::sync::OnceLock;
 
 /// Why a list of points is not a usable contour. Indices are the caller's.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -57,6 +58,8 @@ pub struct Contour {
     area: f64,
     centroid: Vec2,
     reversed: bool,
+    convex: bool,
+    polyline: OnceLock<Polyline>,
 }
 
 impl Contour {
@@ -121,7 +124,6 @@ impl Contour {
         }
         let centroid = Vec2::new(cx / (3.0 * twice_area), cy / (3.0 * twice_area));
         let area = 0.5 * twice_area.abs();
-        check_simple(&kept, &source)?;
         let reversed = twice_area < 0.0;
         if reversed {
             // Keep point 0 first, reverse the rest: order 0, n-1, ..., 1.
@@ -132,6 +134,25 @@ impl Contour {
                     *t = n - *t;
                 }
             }
+        }
+        // A counter-clockwise polygon that only turns left, once around, is convex and simple:
+        // no intersection test (nor BVH) needed. Otherwise the BVH built for the test is kept
+        // for the planner's ray casts.
+        let convex = is_convex_ccw(&kept);
+        let polyline = OnceLock::new();
+        if !convex {
+            let pl = closed_polyline(&kept);
+            // Caller's index of the start of CCW edge i (in the caller's order it runs backwards
+            // when the contour was reversed).
+            let start = |i: usize| {
+                if reversed {
+                    source[(i + 1) % n]
+                } else {
+                    source[i]
+                }
+            };
+            check_simple(&pl, start)?;
+            let _ = polyline.set(pl);
         }
         let mut cumulative = Vec::with_capacity(n);
         let mut acc = 0.0;
@@ -148,7 +169,20 @@ impl Contour {
             area,
             centroid,
             reversed,
+            convex,
+            polyline,
         })
+    }
+
+    /// Whether the polygon is convex.
+    pub fn is_convex(&self) -> bool {
+        self.convex
+    }
+
+    /// The contour as a closed parry polyline with its BVH (built on first use for convex
+    /// contours, which never need it for validation).
+    pub fn polyline(&self) -> &Polyline {
+        self.polyline.get_or_init(|| closed_polyline(&self.points))
     }
 
     /// The kept vertices, counter-clockwise.
@@ -241,6 +275,19 @@ impl Contour {
     /// # Errors
     /// [`ContourError::InvalidSampling`] when `count < 3`.
     pub fn resample_count(&self, count: usize) -> Result<Vec<Vec2>, ContourError> {
+        Ok(self
+            .resample_with_edges(count)?
+            .into_iter()
+            .map(|(p, _)| p)
+            .collect())
+    }
+
+    /// Like [`Contour::resample_count`], with each sample's edge: the kept vertex it lies at or
+    /// after (the sample is on the edge from that vertex to the next).
+    ///
+    /// # Errors
+    /// [`ContourError::InvalidSampling`] when `count < 3`.
+    pub fn resample_with_edges(&self, count: usize) -> Result<Vec<(Vec2, usize)>, ContourError> {
         if count < 3 {
             return Err(ContourError::InvalidSampling {
                 reason: format!("at least 3 samples are needed, asked for {count}"),
@@ -263,9 +310,49 @@ impl Contour {
             } else {
                 0.0
             };
-            out.push(a + (b - a) * t.clamp(0.0, 1.0));
+            out.push((a + (b - a) * t.clamp(0.0, 1.0), seg));
         }
         Ok(out)
+    }
+
+    /// For each kept vertex, whether it lies on the boundary of the convex hull (collinear
+    /// points on a hull edge included).
+    pub fn hull_membership(&self) -> Vec<bool> {
+        let n = self.points.len();
+        if self.convex {
+            return vec![true; n];
+        }
+        let p = &self.points;
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&a, &b| p[a].x.total_cmp(&p[b].x).then(p[a].y.total_cmp(&p[b].y)));
+        // Andrew's monotone chain keeping collinear points (pop only on a right turn).
+        let tol = 1e-12 * self.perimeter * self.perimeter;
+        let mut on = vec![false; n];
+        let mut chain: Vec<usize> = Vec::with_capacity(n);
+        for pass in 0..2 {
+            chain.clear();
+            for k in 0..n {
+                let q = if pass == 0 {
+                    order[k]
+                } else {
+                    order[n - 1 - k]
+                };
+                while chain.len() >= 2 {
+                    let a = p[chain[chain.len() - 2]];
+                    let b = p[chain[chain.len() - 1]];
+                    if (b - a).perp_dot(p[q] - a) < -tol {
+                        chain.pop();
+                    } else {
+                        break;
+                    }
+                }
+                chain.push(q);
+            }
+            for &i in &chain {
+                on[i] = true;
+            }
+        }
+        on
     }
 
     /// Points at (about) `spacing` metres of arc apart: the count is `round(L / spacing)`.
@@ -315,38 +402,61 @@ pub(crate) fn segments_intersect(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
         || (d4 == 0.0 && on_segment(a, b, d))
 }
 
-/// Rejects self-intersecting polygons in O(n log n) expected time with a BVH over the edges.
-fn check_simple(points: &[Vec2], source: &[usize]) -> Result<(), ContourError> {
+fn closed_polyline(points: &[Vec2]) -> Polyline {
+    let n = points.len() as u32;
+    let indices: Vec<[u32; 2]> = (0..n).map(|i| [i, (i + 1) % n]).collect();
+    Polyline::new(points.to_vec(), Some(indices))
+}
+
+/// Whether a counter-clockwise polygon turns left (or goes straight) at every vertex and
+/// winds once: then it is convex and simple.
+fn is_convex_ccw(points: &[Vec2]) -> bool {
+    let n = points.len();
+    let mut turning = 0.0;
+    for i in 0..n {
+        let a = points[(i + n - 1) % n];
+        let b = points[i];
+        let c = points[(i + 1) % n];
+        let (u, v) = (b - a, c - b);
+        let cross = u.perp_dot(v);
+        if cross < -1e-12 * u.length() * v.length() {
+            return false;
+        }
+        turning += cross.atan2(u.dot(v));
+    }
+    (turning - std::f64::consts::TAU).abs() < 1e-6
+}
+
+/// Rejects self-intersecting polygons in O(n log n) expected time with the polyline's BVH
+/// over its edges; `start(i)` names edge i by the caller's index of its first point.
+fn check_simple(polyline: &Polyline, start: impl Fn(usize) -> usize) -> Result<(), ContourError> {
+    let points = polyline.vertices();
     let n = points.len();
     let edge = |i: usize| (points[i], points[(i + 1) % n]);
-    let aabbs: Vec<Aabb> = (0..n)
-        .map(|i| {
-            let (a, b) = edge(i);
-            Aabb::new(a.min(b), a.max(b))
-        })
-        .collect();
-    let bvh = Bvh::from_leaves(parry2d_f64::partitioning::BvhBuildStrategy::Binned, &aabbs);
+    let pair = |i: usize, j: usize| {
+        let (a, b) = (start(i), start(j));
+        ContourError::SelfIntersection {
+            first: a.min(b),
+            second: a.max(b),
+        }
+    };
+    let bvh = polyline.bvh();
     for i in 0..n {
         let (a, b) = edge(i);
         // Adjacent edges share a vertex; they only intersect if one folds back on the other.
         let (_, c) = edge((i + 1) % n);
         if (b - a).perp_dot(c - b) == 0.0 && (b - a).dot(c - b) < 0.0 {
-            return Err(ContourError::SelfIntersection {
-                first: source[i],
-                second: source[(i + 1) % n],
-            });
+            return Err(pair(i, (i + 1) % n));
         }
-        for j in bvh.intersect_aabb(&aabbs[i]) {
+        let aabb = Aabb::new(a.min(b), a.max(b));
+        for j in bvh.intersect_aabb(&aabb) {
             let j = j as usize;
             if j <= i || j == i + 1 || (i == 0 && j == n - 1) {
                 continue;
             }
             let (c, d) = edge(j);
             if segments_intersect(a, b, c, d) {
-                return Err(ContourError::SelfIntersection {
-                    first: source[i],
-                    second: source[j],
-                });
+                return Err(pair(i, j));
             }
         }
     }

@@ -203,43 +203,71 @@ pub(crate) fn convex_hull_2d(pts: &[Vec2]) -> Vec<Vec2> {
 
 /// `d_ref` and `α_{i,s}` for the contact set, contacts in ascending α at the middle scale.
 pub(crate) fn global_features_2d(s: &ContourSurface, contacts: &[usize]) -> GlobalFeatures {
+    let mut scratch = FeatureScratch::default();
+    let mut values = Vec::new();
+    global_features_2d_into(s, contacts, &mut scratch, &mut values);
+    GlobalFeatures {
+        values,
+        order: scratch.order,
+    }
+}
+
+/// Reusable buffers for computing global features of many sets without allocating.
+#[derive(Debug, Clone, Default)]
+pub struct FeatureScratch {
+    pts: Vec<Vec2>,
+    alphas: Vec<f64>,
+    order: Vec<usize>,
+}
+
+impl FeatureScratch {
+    /// The canonical order of the last set computed (see [`GlobalFeatures::order`]).
+    pub fn order(&self) -> &[usize] {
+        &self.order
+    }
+}
+
+/// [`global_features_2d`] into `values` (cleared first), reusing `scratch`.
+pub(crate) fn global_features_2d_into(
+    s: &ContourSurface,
+    contacts: &[usize],
+    scratch: &mut FeatureScratch,
+    values: &mut Vec<f64>,
+) {
     let scales = s.settings.scales.len();
-    let pts: Vec<Vec2> = contacts.iter().map(|&i| s.points[i]).collect();
-    let r = hull_centroid_2d(&pts);
+    scratch.pts.clear();
+    scratch.pts.extend(contacts.iter().map(|&i| s.points[i]));
+    let r = hull_centroid_2d(&scratch.pts);
     let radius = if s.radius > 0.0 { s.radius } else { 1.0 };
-    let alphas: Vec<Vec<f64>> = contacts
-        .iter()
-        .zip(&pts)
-        .map(|(&i, &p)| {
-            // A contact at the reference point has no direction to it: call it perpendicular.
-            if (r - p).length() <= 1e-9 * radius {
-                return vec![std::f64::consts::FRAC_PI_2; scales];
-            }
-            (0..scales)
-                .map(|sc| angle_between(-s.normals[1 + sc][i], r - p))
-                .collect()
-        })
-        .collect();
+    let alphas = &mut scratch.alphas;
+    alphas.clear();
+    for (&i, &p) in contacts.iter().zip(&scratch.pts) {
+        // A contact at the reference point has no direction to it: call it perpendicular.
+        if (r - p).length() <= 1e-9 * radius {
+            alphas.extend(std::iter::repeat_n(std::f64::consts::FRAC_PI_2, scales));
+            continue;
+        }
+        alphas.extend((0..scales).map(|sc| angle_between(-s.normals[1 + sc][i], r - p)));
+    }
     let mid = s.settings.middle_scale();
-    let mut order: Vec<usize> = (0..contacts.len()).collect();
-    // Ties at the middle scale are broken by the other scales, so that fully tied contacts
-    // (which contribute identical values) are the only ones whose order is arbitrary.
-    order.sort_by(|&a, &b| {
-        alphas[a][mid].total_cmp(&alphas[b][mid]).then_with(|| {
-            alphas[a]
-                .iter()
-                .zip(&alphas[b])
-                .fold(std::cmp::Ordering::Equal, |o, (x, y)| {
-                    o.then(x.total_cmp(y))
-                })
+    let alpha = |k: usize| &alphas[k * scales..(k + 1) * scales];
+    scratch.order.clear();
+    scratch.order.extend(0..contacts.len());
+    // Ties at the middle scale are broken by the other scales, compared on values rounded to
+    // 1e-9 rad so that rounding noise does not decide the order of contacts that tie.
+    let key = |k: usize, sc: usize| (alpha(k)[sc] * 1e9).round() as i64;
+    scratch.order.sort_by(|&a, &b| {
+        key(a, mid).cmp(&key(b, mid)).then_with(|| {
+            (0..scales)
+                .map(|sc| key(a, sc).cmp(&key(b, sc)))
+                .fold(std::cmp::Ordering::Equal, |o, c| o.then(c))
         })
     });
-    let mut values = Vec::with_capacity(1 + contacts.len() * scales);
+    values.clear();
     values.push((s.center_of_mass - r).length() / radius);
-    for &k in &order {
-        values.extend_from_slice(&alphas[k]);
+    for &k in &scratch.order {
+        values.extend_from_slice(alpha(k));
     }
-    GlobalFeatures { values, order }
 }
 
 #[cfg(test)]

@@ -7,7 +7,7 @@ pub mod quality;
 pub mod surface;
 
 pub use contour::{Contour, ContourError};
-pub use features::{FeatureSettings, GlobalFeatures};
+pub use features::{FeatureScratch, FeatureSettings, GlobalFeatures};
 pub use quality::{Quality, ferrari_canny_l1, force_closure_antipodal, wrenches_2d};
 pub use surface::{ContourSurface, ObjectInput, Sampling, Surface};
 

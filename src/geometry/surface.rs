@@ -2,11 +2,10 @@
 //! its center of mass, R, L, outward normals at every smoothing scale and a BVH for queries.
 
 use super::contour::Contour;
-use super::features::{self, FeatureSettings, GlobalFeatures};
+use super::features::{self, FeatureScratch, FeatureSettings, GlobalFeatures};
 use super::quality::{self, Quality};
 use super::{GeometryError, Vec2};
-use parry2d_f64::query::{PointQuery, Ray, RayCast};
-use parry2d_f64::shape::Polyline;
+use parry2d_f64::query::{Ray, RayCast};
 use serde::{Deserialize, Serialize};
 
 /// An object as a caller gives it: a 2D contour in metres and an optional center of mass.
@@ -148,6 +147,19 @@ impl Surface {
         }
     }
 
+    /// [`Surface::global_features`] into `values`, reusing `scratch` (no allocation once the
+    /// buffers have grown): the planner calls it once per reachable set.
+    pub fn global_features_into(
+        &self,
+        contacts: &[usize],
+        scratch: &mut FeatureScratch,
+        values: &mut Vec<f64>,
+    ) {
+        match self {
+            Self::Contour(c) => features::global_features_2d_into(c, contacts, scratch, values),
+        }
+    }
+
     /// Force closure and Ferrari–Canny ε of a contact set with friction `mu`.
     pub fn quality(&self, contacts: &[usize], mu: f64) -> Quality {
         match self {
@@ -190,7 +202,11 @@ pub struct ContourSurface {
     pub(crate) windows: Vec<usize>,
     /// `normals[0]`: finest (±1 sample); `normals[1 + s]`: scale s.
     pub(crate) normals: Vec<Vec<Vec2>>,
-    polyline: Polyline,
+    on_hull: Vec<bool>,
+    convex: bool,
+    /// Per sample: the polygon edge it lies on (from vertex e to e + 1) and whether it sits on
+    /// vertex e itself.
+    edges: Vec<(usize, bool)>,
 }
 
 impl ContourSurface {
@@ -227,7 +243,7 @@ impl ContourSurface {
             }
             None => contour.centroid(),
         };
-        let samples = match *sampling {
+        let count = match *sampling {
             Sampling::Auto { min, max } => {
                 if min < 3 || max < min {
                     return Err(GeometryError::Invalid {
@@ -237,21 +253,34 @@ impl ContourSurface {
                         ),
                     });
                 }
-                contour.resample_count(contour.len().clamp(min, max))
+                contour.len().clamp(min, max)
             }
-            Sampling::Count(n) => contour.resample_count(n),
-            Sampling::Spacing(s) => contour.resample_spacing(s),
-        }
-        .map_err(|source| GeometryError::Contour {
-            field: "sampling".into(),
-            source,
-        })?;
+            Sampling::Count(n) => n,
+            Sampling::Spacing(s) => {
+                if !(s.is_finite() && s > 0.0) || contour.perimeter() / s > 10_000_000.0 {
+                    return Err(GeometryError::Invalid {
+                        field: "sampling".into(),
+                        reason: format!(
+                            "spacing must be a positive number of metres giving at most 10,000,000 samples, got {s}"
+                        ),
+                    });
+                }
+                (contour.perimeter() / s).round() as usize
+            }
+        };
+        let samples =
+            contour
+                .resample_with_edges(count)
+                .map_err(|source| GeometryError::Contour {
+                    field: "sampling".into(),
+                    source,
+                })?;
         Self::from_parts(contour, samples, center_of_mass, settings)
     }
 
     fn from_parts(
         contour: Contour,
-        points: Vec<Vec2>,
+        samples: Vec<(Vec2, usize)>,
         center_of_mass: Vec2,
         settings: &FeatureSettings,
     ) -> Result<Self, GeometryError> {
@@ -259,6 +288,24 @@ impl ContourSurface {
             field: "features".into(),
             reason,
         })?;
+        let hull = contour.hull_membership();
+        let nv = contour.len();
+        let convex = contour.is_convex();
+        // A sample is on the hull when its edge joins two hull vertices (adjacent in the
+        // polygon, so adjacent on the hull), or when it sits on a hull vertex.
+        let on_hull: Vec<bool> = samples
+            .iter()
+            .map(|&(p, e)| {
+                let f = (e + 1) % nv;
+                (hull[e] && (hull[f] || p == contour.points()[e]))
+                    || (hull[f] && p == contour.points()[f])
+            })
+            .collect();
+        let edges: Vec<(usize, bool)> = samples
+            .iter()
+            .map(|&(p, e)| (e, p == contour.points()[e]))
+            .collect();
+        let points: Vec<Vec2> = samples.into_iter().map(|(p, _)| p).collect();
         let z = points.len();
         let spacing = contour.perimeter() / z as f64;
         let radius = contour
@@ -278,9 +325,6 @@ impl ContourSurface {
         for &k in &windows {
             normals.push(normals_at(&points, k));
         }
-        let n = contour.len() as u32;
-        let indices: Vec<[u32; 2]> = (0..n).map(|i| [i, (i + 1) % n]).collect();
-        let polyline = Polyline::new(contour.points().to_vec(), Some(indices));
         Ok(Self {
             contour,
             points,
@@ -290,8 +334,35 @@ impl ContourSurface {
             settings: settings.clone(),
             windows,
             normals,
-            polyline,
+            on_hull,
+            convex,
+            edges,
         })
+    }
+
+    /// Whether samples `i` and `j` lie on one edge of the polygon (a chord between them runs
+    /// along the boundary, not through the inside).
+    pub fn on_common_edge(&self, i: usize, j: usize) -> bool {
+        let n = self.contour.len();
+        let (ei, vi) = self.edges[i];
+        let (ej, vj) = self.edges[j];
+        // A sample on vertex k also lies on edge k - 1.
+        let prev = |e: usize| (e + n - 1) % n;
+        ei == ej
+            || (vi && prev(ei) == ej)
+            || (vj && prev(ej) == ei)
+            || (vi && vj && prev(ei) == prev(ej))
+    }
+
+    /// Whether the contour is convex (every vertex on its convex hull).
+    pub fn is_convex(&self) -> bool {
+        self.convex
+    }
+
+    /// Whether sample `i` lies on the boundary of the contour's convex hull: a line leaving
+    /// it away from the object never meets the object again.
+    pub fn on_hull(&self, i: usize) -> bool {
+        self.on_hull[i]
     }
 
     /// Number of samples z.
@@ -372,7 +443,8 @@ impl ContourSurface {
     /// Whether `p` lies strictly inside the polygon (BVH point projection).
     pub fn contains(&self, p: Vec2) -> bool {
         let (proj, _) = self
-            .polyline
+            .contour
+            .polyline()
             .project_local_point_assuming_solid_interior_ccw(p);
         proj.is_inside && (proj.point - p).length() > 1e-12 * self.radius
     }
@@ -384,20 +456,10 @@ impl ContourSurface {
             return false;
         }
         let ray = Ray::new(a, dir);
-        self.polyline.cast_local_ray(&ray, len, false).is_some()
-    }
-
-    /// Whether point `p` lies outside the polygon (or on its boundary).
-    pub fn is_outside(&self, p: Vec2) -> bool {
-        let (proj, _) = self
-            .polyline
-            .project_local_point_assuming_solid_interior_ccw(p);
-        !proj.is_inside
-    }
-
-    /// Distance from `p` to the contour.
-    pub fn distance_to_boundary(&self, p: Vec2) -> f64 {
-        self.polyline.distance_to_local_point(p, false)
+        self.contour
+            .polyline()
+            .cast_local_ray(&ray, len, false)
+            .is_some()
     }
 
     fn quality(&self, contacts: &[usize], mu: f64) -> Quality {

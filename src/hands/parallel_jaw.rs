@@ -3,7 +3,7 @@
 use super::{
     Configuration, Dims, Hand, HandError, HandPlugin, JointInfo, JointKind, ParamReader, Pose,
 };
-use crate::geometry::{Surface, Vec2};
+use crate::geometry::{ContourSurface, Surface, Vec2};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -104,6 +104,10 @@ impl ParallelJawParams {
     }
 }
 
+/// Below this |cos| between a contact normal and the closing line, the line runs along the
+/// surface rather than into it.
+const TANGENT: f64 = 1e-6;
+
 /// The `parallel_jaw` plugin.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct ParallelJawPlugin;
@@ -176,6 +180,41 @@ impl ParallelJaw {
     }
 }
 
+impl ParallelJaw {
+    /// The opening is within the aperture and the closing line enters the object at both
+    /// contacts (not along a flat side): cheap necessary conditions.
+    fn closing_line_enters(&self, s: &ContourSurface, i: usize, j: usize) -> bool {
+        let (a, b) = (s.points()[i], s.points()[j]);
+        let d = (b - a).length();
+        if !(d >= self.params.min_aperture && d <= self.params.max_aperture) || d == 0.0 {
+            return false;
+        }
+        let u = (b - a) / d;
+        s.normal(i).dot(u) < -TANGENT && s.normal(j).dot(u) > TANGENT
+    }
+
+    /// The closing segment stays inside and each jaw's `finger_depth` segment behind its
+    /// contact stays outside, by BVH ray casts. With `hull_shortcut`, a contact on the convex
+    /// hull skips its jaw test (the line leaves the hull there and cannot re-enter it).
+    fn free_by_rays(&self, s: &ContourSurface, i: usize, j: usize, hull_shortcut: bool) -> bool {
+        let (a, b) = (s.points()[i], s.points()[j]);
+        let d = (b - a).length();
+        let u = (b - a) / d;
+        let delta = 1e-7 * s.radius().max(d);
+        // No boundary crossing between the contacts ...
+        if s.segment_hits(a + u * delta, u, d - 2.0 * delta) {
+            return false;
+        }
+        // ... and it is the inside, not the outside, that the segment runs through.
+        if !s.contains((a + b) * 0.5) {
+            return false;
+        }
+        let depth = self.params.finger_depth;
+        ((hull_shortcut && s.on_hull(i)) || !s.segment_hits(a - u * delta, -u, depth))
+            && ((hull_shortcut && s.on_hull(j)) || !s.segment_hits(b + u * delta, u, depth))
+    }
+}
+
 impl Hand for ParallelJaw {
     fn plugin(&self) -> &'static str {
         "parallel_jaw"
@@ -205,28 +244,14 @@ impl Hand for ParallelJaw {
         let (Surface::Contour(s), [i, j]) = (surface, contacts) else {
             return false;
         };
-        let (a, b) = (s.points()[*i], s.points()[*j]);
-        let d = (b - a).length();
-        if !(d >= self.params.min_aperture && d <= self.params.max_aperture) || d == 0.0 {
-            return false;
-        }
-        let u = (b - a) / d;
-        // Cheap necessary condition first: the closing line enters the object at both ends.
-        if s.normal(*i).dot(u) >= 0.0 || s.normal(*j).dot(u) <= 0.0 {
-            return false;
-        }
-        let delta = 1e-7 * s.radius().max(d);
-        // The closing segment stays inside: no boundary crossing between the contacts ...
-        if s.segment_hits(a + u * delta, u, d - 2.0 * delta) {
-            return false;
-        }
-        // ... and it is the inside, not the outside, that it runs through.
-        if !s.contains((a + b) * 0.5) {
-            return false;
-        }
-        // Each jaw comes in from outside along the closing line.
-        let depth = self.params.finger_depth;
-        !s.segment_hits(a - u * delta, -u, depth) && !s.segment_hits(b + u * delta, u, depth)
+        // On a convex contour the chord between two boundary points is inside unless both lie
+        // on one edge, and a line leaving the hull never comes back: the ray casts would pass.
+        self.closing_line_enters(s, *i, *j)
+            && if s.is_convex() {
+                !s.on_common_edge(*i, *j)
+            } else {
+                self.free_by_rays(s, *i, *j, true)
+            }
     }
 
     fn configurations(&self, surface: &Surface, contacts: &[usize]) -> Vec<Configuration> {
@@ -261,6 +286,7 @@ impl Hand for ParallelJaw {
 mod tests {
     use super::*;
     use crate::geometry::{FeatureSettings, ObjectInput, Sampling};
+    use crate::sim::{Shape, ShapeKind};
     use serde_json::json;
 
     fn jaw() -> Arc<dyn Hand> {
@@ -323,6 +349,54 @@ mod tests {
         assert!((conf[0].joints["opening"] - 0.04).abs() < 1e-9);
         assert!((conf[0].pose.position[0] - 0.02).abs() < 1e-9);
         assert!((conf[0].pose.rotation[0] - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_convex_and_hull_shortcuts_agree_with_plain_ray_casts() {
+        let jaw = ParallelJaw::new(ParallelJawParams {
+            min_aperture: 0.0,
+            max_aperture: 0.08,
+            finger_width: 0.01,
+            finger_depth: 0.02,
+        })
+        .unwrap();
+        let mut rng = crate::rng::SplitMix64::new(5);
+        for kind in [
+            ShapeKind::Ellipse,
+            ShapeKind::Egg,
+            ShapeKind::Star,
+            ShapeKind::Cross,
+            ShapeKind::LShape,
+        ] {
+            let shape = Shape::random(kind, &mut rng, 150);
+            let surface = surface(shape.contour, 150);
+            let Surface::Contour(s) = &surface;
+            assert_eq!(
+                s.is_convex(),
+                matches!(kind, ShapeKind::Ellipse | ShapeKind::Egg),
+                "{kind:?}"
+            );
+            let mut reachable = 0;
+            // Rays nearly tangent to the contour are at the mercy of rounding (a chord between
+            // neighbouring samples runs within 1e-7 of the boundary): compare where the closing
+            // line meets the surface at more than ~3°.
+            let clear = |i: usize, j: usize| {
+                let u = (s.points()[j] - s.points()[i]).normalize();
+                s.normal(i).dot(u) < -0.05 && s.normal(j).dot(u) > 0.05
+            };
+            for i in 0..s.len() {
+                for j in i + 1..s.len() {
+                    if !clear(i, j) {
+                        continue;
+                    }
+                    let plain =
+                        jaw.closing_line_enters(s, i, j) && jaw.free_by_rays(s, i, j, false);
+                    assert_eq!(jaw.reachable(&surface, &[i, j]), plain, "{kind:?} {i} {j}");
+                    reachable += usize::from(plain);
+                }
+            }
+            assert!(reachable > 100, "{kind:?}: {reachable}");
+        }
     }
 
     #[test]

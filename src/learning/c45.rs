@@ -520,7 +520,18 @@ impl DecisionTree {
 
     /// The predicted class index of `x` (see [`DecisionTree::predict`]).
     pub fn predict_class(&self, x: &[f64]) -> usize {
-        self.predict(x).class
+        // Fast path without allocation: walk down while every tested value is known.
+        let mut n = self.root;
+        loop {
+            let node = &self.nodes[n];
+            if let Split::Leaf = node.split {
+                return node.class;
+            }
+            match node.split.branch(self.value(x, &node.split)) {
+                Some(b) => n = node.split.children()[b],
+                None => return self.predict(x).class,
+            }
+        }
     }
 
     /// The conditions `x` meets from the root to its leaf; at an unknown value the

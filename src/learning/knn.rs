@@ -35,6 +35,19 @@ impl KnnStore {
     /// [`LearningError::EmptyDataset`] for no vectors; [`LearningError::DimensionMismatch`] for a
     /// ragged list or `ids` of another length; [`LearningError::BadValue`] for a non-finite value.
     pub fn fit(vectors: &[Vec<f64>], ids: &[i64]) -> Result<Self, LearningError> {
+        Self::fit_with_scaling(vectors, ids, vectors)
+    }
+
+    /// Stores `vectors` with their `ids`, standardised with the mean and deviation of
+    /// `reference` (e.g. every training row, of which the stored vectors are a part).
+    ///
+    /// # Errors
+    /// As [`KnnStore::fit`], for `vectors` and `reference` alike.
+    pub fn fit_with_scaling(
+        vectors: &[Vec<f64>],
+        ids: &[i64],
+        reference: &[Vec<f64>],
+    ) -> Result<Self, LearningError> {
         let Some(first) = vectors.first() else {
             return Err(LearningError::EmptyDataset);
         };
@@ -60,15 +73,33 @@ impl KnnStore {
                 });
             }
         }
-        let n = vectors.len() as f64;
+        for (row, v) in reference.iter().enumerate() {
+            if v.len() != dim {
+                return Err(LearningError::DimensionMismatch {
+                    expected: dim,
+                    found: v.len(),
+                });
+            }
+            if let Some(j) = v.iter().position(|x| !x.is_finite()) {
+                return Err(LearningError::BadValue {
+                    row,
+                    attribute: format!("feature {j}"),
+                    reason: "not a finite number".into(),
+                });
+            }
+        }
+        if reference.is_empty() {
+            return Err(LearningError::EmptyDataset);
+        }
+        let n = reference.len() as f64;
         let mut mean = vec![0.0; dim];
-        for v in vectors {
+        for v in reference {
             for (m, x) in mean.iter_mut().zip(v) {
                 *m += x / n;
             }
         }
         let mut std = vec![0.0; dim];
-        for v in vectors {
+        for v in reference {
             for ((s, x), m) in std.iter_mut().zip(v).zip(&mean) {
                 *s += (x - m) * (x - m) / n;
             }

@@ -6,7 +6,7 @@
 //! 4. [`Planner::hand_configuration`]: the plugin's IK solutions, chosen by weighted nearest
 //!    neighbour to the nearest example's joint values.
 
-use crate::geometry::{GeometryError, ObjectInput, Quality, Surface};
+use crate::geometry::{FeatureScratch, GeometryError, ObjectInput, Quality, Surface};
 use crate::hands::{Configuration, Hand, JointKind};
 use crate::learning::DecisionPath;
 use crate::training::ModelBundle;
@@ -37,6 +37,9 @@ pub struct PlannerSettings {
     pub mu: f64,
     /// Run step 1; when false every point is valid (the brute-force baseline).
     pub point_filter: bool,
+    /// Step 1 keeps a point when the point tree gives it at least this probability of being
+    /// valid (the leaf's training distribution); 0.5 is the tree's own verdict.
+    pub point_threshold: f64,
     /// Drop sets that are not force closure before ranking.
     pub require_force_closure: bool,
     /// Most sets step 2 may enumerate; past it the plan stops enumerating and says so.
@@ -52,6 +55,7 @@ impl Default for PlannerSettings {
             top_k: 1,
             mu: 0.5,
             point_filter: true,
+            point_threshold: 0.3,
             require_force_closure: false,
             max_sets: 5_000_000,
             diversity: 2.0,
@@ -74,6 +78,15 @@ impl PlannerSettings {
         }
         if !(self.mu.is_finite() && self.mu >= 0.0 && self.mu <= 10.0) {
             return Err(bad("mu", format!("must be in [0, 10], got {}", self.mu)));
+        }
+        if !(self.point_threshold.is_finite()
+            && self.point_threshold > 0.0
+            && self.point_threshold <= 1.0)
+        {
+            return Err(bad(
+                "point_threshold",
+                format!("must be in (0, 1], got {}", self.point_threshold),
+            ));
         }
         if self.max_sets == 0 {
             return Err(bad("max_sets", "must be at least 1".into()));
@@ -377,7 +390,7 @@ impl<'a> Planner<'a> {
         };
 
         let t = Instant::now();
-        let filtered = self.point_filter(surface, settings.point_filter);
+        let filtered = self.point_filter(surface, settings.point_filter, settings.point_threshold);
         timings.point_filter = micros(t);
         stages.valid_points = filtered.valid.len();
         stages.filtered_sets = binomial(filtered.valid.len(), n);
@@ -441,16 +454,28 @@ impl<'a> Planner<'a> {
         Ok(finish(stages, timings, grasps, reason))
     }
 
-    /// Step 1: local features of every point, and the points the tree calls valid
-    /// (all of them when `enabled` is false).
-    pub fn point_filter(&self, surface: &Surface, enabled: bool) -> PointFilterOutput {
+    /// Step 1: local features of every point, and the points the tree calls valid with at
+    /// least `threshold` probability (all of them when `enabled` is false).
+    pub fn point_filter(
+        &self,
+        surface: &Surface,
+        enabled: bool,
+        threshold: f64,
+    ) -> PointFilterOutput {
         let features = surface.local_features();
         let width = self.model.features.local_names().len();
+        let tree = &self.model.point_tree;
         let valid = if enabled {
             features
                 .chunks_exact(width)
                 .enumerate()
-                .filter(|(_, row)| self.model.point_tree.predict_class(row) == 1)
+                .filter(|(_, row)| {
+                    if threshold == 0.5 {
+                        tree.predict_class(row) == 1
+                    } else {
+                        tree.predict(row).distribution[1] >= threshold
+                    }
+                })
                 .map(|(i, _)| i)
                 .collect()
         } else {
@@ -495,21 +520,23 @@ impl<'a> Planner<'a> {
     ) -> SetSelectionOutput {
         let n = self.hand.fingers();
         let mut ranked = Vec::new();
+        let mut scratch = FeatureScratch::default();
+        let mut values = Vec::new();
         for set in sets.chunks_exact(n) {
-            let g = surface.global_features(set);
-            if self.model.set_tree.predict_class(&g.values) != 1 {
+            surface.global_features_into(set, &mut scratch, &mut values);
+            if self.model.set_tree.predict_class(&values) != 1 {
                 continue;
             }
             if settings.require_force_closure && !surface.quality(set, settings.mu).force_closure {
                 continue;
             }
-            let Ok(nearest) = self.model.good_sets.nearest(&g.values, 1) else {
+            let Ok(nearest) = self.model.good_sets.nearest(&values, 1) else {
                 continue;
             };
             let Some(nb) = nearest.first() else { continue };
             ranked.push(RankedSet {
                 contacts: set.to_vec(),
-                features: g.values,
+                features: values.clone(),
                 nearest_example: nb.id,
                 distance: nb.distance,
             });

@@ -1,0 +1,100 @@
+//! Where a plan spends its time, and what each stage keeps, on a few shapes at z = 1,000.
+//!
+//! `cargo run --release --example profile_plan`
+
+use grasp_synth::geometry::ObjectInput;
+use grasp_synth::hands::Registry;
+use grasp_synth::planning::{Planner, PlannerSettings};
+use grasp_synth::rng::SplitMix64;
+use grasp_synth::sim::{ScriptedOperator, Shape, ShapeKind};
+use grasp_synth::training::{TrainingSettings, train};
+
+fn main() {
+    let verbose = std::env::args().any(|a| a == "-v");
+    let hand = Registry::default()
+        .build("parallel_jaw", &serde_json::json!({"max_aperture": 0.08}))
+        .expect("valid parameters");
+    let kinds = [
+        ShapeKind::Circle,
+        ShapeKind::Ellipse,
+        ShapeKind::Rectangle,
+        ShapeKind::Square,
+        ShapeKind::Triangle,
+        ShapeKind::Hexagon,
+        ShapeKind::Star,
+        ShapeKind::LShape,
+        ShapeKind::TShape,
+        ShapeKind::Cross,
+    ];
+    let mut rng = SplitMix64::new(11);
+    let operator = ScriptedOperator::default();
+    let mut examples = Vec::new();
+    let mut k = 0;
+    while examples.len() < 40 {
+        let shape = Shape::random(kinds[k % kinds.len()], &mut rng, 240);
+        k += 1;
+        if let Some(e) =
+            operator.example(hand.as_ref(), &shape, examples.len() as i64 + 1, "default")
+        {
+            examples.push(e);
+        }
+    }
+    let model = train(
+        hand.as_ref(),
+        "default",
+        &examples,
+        &TrainingSettings::default(),
+    )
+    .expect("training works");
+    println!(
+        "point tree {:?}\nset tree {:?}",
+        model.stats.point_tree, model.stats.set_tree
+    );
+    if verbose {
+        println!("{}", model.set_tree.to_text());
+    }
+    let planner = Planner::new(&model, hand.as_ref()).expect("same hand");
+    for kind in [
+        ShapeKind::RoundedRectangle,
+        ShapeKind::Pentagon,
+        ShapeKind::Egg,
+        ShapeKind::Trapezoid,
+    ] {
+        let shape = Shape::new(kind, 0.06, 0.6, 0.4, [0.0, 0.0], 1000);
+        let object = ObjectInput {
+            contour: shape.contour,
+            center_of_mass: None,
+        };
+        let p = planner
+            .plan(&object, &PlannerSettings::default())
+            .expect("valid object");
+        println!(
+            "{kind:?}: {:?}\n  {:?}\n  {:?}",
+            p.stages,
+            p.timings_us,
+            p.grasps.first().map(|g| g.quality)
+        );
+        if verbose {
+            let surface = planner.surface(&object).expect("valid object");
+            let f = planner.point_filter(&surface, true, 0.5);
+            let sets = planner.set_enumeration(&surface, &f.valid, 10_000_000);
+            let mut best: Vec<(f64, Vec<f64>)> = sets
+                .sets
+                .chunks(2)
+                .map(|c| {
+                    let g = surface.global_features(c).values;
+                    (g[1..].iter().sum::<f64>(), g)
+                })
+                .collect();
+            best.sort_by(|a, b| a.0.total_cmp(&b.0));
+            for b in best.iter().take(2) {
+                println!(
+                    "   lowest α set {:?}",
+                    b.1.iter()
+                        .map(|x| (x * 1000.0).round() / 1000.0)
+                        .collect::<Vec<_>>()
+                );
+            }
+        }
+    }
+}

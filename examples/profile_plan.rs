@@ -65,14 +65,33 @@ fn main() {
             contour: shape.contour,
             center_of_mass: None,
         };
-        let p = planner
-            .plan(&object, &PlannerSettings::default())
-            .expect("valid object");
+        // The median over 31 runs of each stage's time: a first run pays for cold caches.
+        let runs: Vec<_> = (0..31)
+            .map(|_| {
+                planner
+                    .plan(&object, &PlannerSettings::default())
+                    .expect("valid object")
+            })
+            .collect();
+        let median = |f: &dyn Fn(&grasp_synth::planning::StageTimings) -> u64| {
+            let mut v: Vec<u64> = runs.iter().map(|p| f(&p.timings_us)).collect();
+            v.sort_unstable();
+            v[v.len() / 2]
+        };
+        let p = &runs[0];
         println!(
-            "{kind:?}: {:?}\n  {:?}\n  {:?}",
+            "{kind:?}: {:?}\n  {:?}",
             p.stages,
-            p.timings_us,
             p.grasps.first().map(|g| g.quality)
+        );
+        println!(
+            "  median µs: surface {} point_filter {} set_enumeration {} set_selection {} hand_configuration {} total {}",
+            median(&|t| t.surface),
+            median(&|t| t.point_filter),
+            median(&|t| t.set_enumeration),
+            median(&|t| t.set_selection),
+            median(&|t| t.hand_configuration),
+            median(&|t| t.total)
         );
         if verbose {
             let surface = planner.surface(&object).expect("valid object");

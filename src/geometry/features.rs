@@ -218,6 +218,8 @@ pub struct FeatureScratch {
     pts: Vec<Vec2>,
     alphas: Vec<f64>,
     order: Vec<usize>,
+    reference: Vec2,
+    d_ref: f64,
 }
 
 impl FeatureScratch {
@@ -267,6 +269,114 @@ pub(crate) fn global_features_2d_into(
     values.push((s.center_of_mass - r).length() / radius);
     for &k in &scratch.order {
         values.extend_from_slice(alpha(k));
+    }
+}
+
+/// α of contact `k` (position in `contacts`) at scale `sc`, as [`global_features_2d_into`]
+/// computes it.
+fn alpha_2d(
+    s: &ContourSurface,
+    contacts: &[usize],
+    scratch: &FeatureScratch,
+    k: usize,
+    sc: usize,
+) -> f64 {
+    let p = scratch.pts[k];
+    let radius = if s.radius > 0.0 { s.radius } else { 1.0 };
+    if (scratch.reference - p).length() <= 1e-9 * radius {
+        return std::f64::consts::FRAC_PI_2;
+    }
+    angle_between(-s.normals[1 + sc][contacts[k]], scratch.reference - p)
+}
+
+/// Starts an on-demand evaluation of a set's global features: the reference point, `d_ref`
+/// and the middle-scale α that fix the canonical order; other α wait for
+/// [`global_value_2d`]. Values equal [`global_features_2d_into`]'s.
+pub(crate) fn global_begin_2d(
+    s: &ContourSurface,
+    contacts: &[usize],
+    scratch: &mut FeatureScratch,
+) {
+    let scales = s.settings.scales.len();
+    let n = contacts.len();
+    scratch.pts.clear();
+    scratch.pts.extend(contacts.iter().map(|&i| s.points[i]));
+    scratch.reference = hull_centroid_2d(&scratch.pts);
+    let radius = if s.radius > 0.0 { s.radius } else { 1.0 };
+    scratch.d_ref = (s.center_of_mass - scratch.reference).length() / radius;
+    scratch.alphas.clear();
+    scratch.alphas.resize(n * scales, f64::NAN);
+    let mid = s.settings.middle_scale();
+    for k in 0..n {
+        scratch.alphas[k * scales + mid] = alpha_2d(s, contacts, scratch, k, mid);
+    }
+    let key = |a: &[f64], k: usize, sc: usize| (a[k * scales + sc] * 1e9).round() as i64;
+    scratch.order.clear();
+    scratch.order.extend(0..n);
+    let alphas = &scratch.alphas;
+    scratch.order.sort_by(|&a, &b| {
+        key(alphas, a, mid)
+            .cmp(&key(alphas, b, mid))
+            .then(a.cmp(&b))
+    });
+    let tied = scratch
+        .order
+        .windows(2)
+        .any(|w| key(alphas, w[0], mid) == key(alphas, w[1], mid));
+    if tied {
+        // Rare: the other scales decide, as in the eager computation.
+        for k in 0..n {
+            for sc in 0..scales {
+                if scratch.alphas[k * scales + sc].is_nan() {
+                    scratch.alphas[k * scales + sc] = alpha_2d(s, contacts, scratch, k, sc);
+                }
+            }
+        }
+        let alphas = &scratch.alphas;
+        scratch.order.sort_by(|&a, &b| {
+            key(alphas, a, mid).cmp(&key(alphas, b, mid)).then_with(|| {
+                (0..scales)
+                    .map(|sc| key(alphas, a, sc).cmp(&key(alphas, b, sc)))
+                    .fold(std::cmp::Ordering::Equal, |o, c| o.then(c))
+            })
+        });
+    }
+}
+
+/// Global feature `f` (an index into [`FeatureSettings::global_names`]) of the set started
+/// with [`global_begin_2d`], computed on first use.
+pub(crate) fn global_value_2d(
+    s: &ContourSurface,
+    contacts: &[usize],
+    scratch: &mut FeatureScratch,
+    f: usize,
+) -> f64 {
+    if f == 0 {
+        return scratch.d_ref;
+    }
+    let scales = s.settings.scales.len();
+    let (slot, sc) = ((f - 1) / scales, (f - 1) % scales);
+    let Some(&k) = scratch.order.get(slot) else {
+        return f64::NAN;
+    };
+    let i = k * scales + sc;
+    if scratch.alphas[i].is_nan() {
+        scratch.alphas[i] = alpha_2d(s, contacts, scratch, k, sc);
+    }
+    scratch.alphas[i]
+}
+
+/// All global features of the set started with [`global_begin_2d`], into `values`.
+pub(crate) fn global_finish_2d(
+    s: &ContourSurface,
+    contacts: &[usize],
+    scratch: &mut FeatureScratch,
+    values: &mut Vec<f64>,
+) {
+    let width = 1 + contacts.len() * s.settings.scales.len();
+    values.clear();
+    for f in 0..width {
+        values.push(global_value_2d(s, contacts, scratch, f));
     }
 }
 
@@ -345,6 +455,36 @@ mod tests {
         let g2 = s.global_features(&[110, 10]);
         for (a, b) in g.values.iter().zip(&g2.values) {
             assert!((a - b).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn lazy_global_features_equal_the_eager_ones() {
+        let s = surface(star(300, 5, 0.05, 0.012), 300);
+        let Surface::Contour(c) = &s;
+        let mut scratch = FeatureScratch::default();
+        let mut values = Vec::new();
+        let mut rng = crate::rng::SplitMix64::new(3);
+        for _ in 0..500 {
+            let n = 2 + rng.below(3);
+            let mut set: Vec<usize> = (0..n).map(|_| rng.below(300)).collect();
+            set.dedup();
+            let eager = s.global_features(&set).values;
+            global_begin_2d(c, &set, &mut scratch);
+            // Read a few values first, in a scrambled order, then all.
+            for f in [eager.len() - 1, 0, 2] {
+                assert_eq!(global_value_2d(c, &set, &mut scratch, f), eager[f]);
+            }
+            global_finish_2d(c, &set, &mut scratch, &mut values);
+            assert_eq!(values, eager, "{set:?}");
+        }
+        // Symmetric contacts tie at every scale but one.
+        let sym = surface(star(400, 4, 0.05, 0.01), 400);
+        let Surface::Contour(c) = &sym;
+        for set in [[0usize, 100, 200, 300], [50, 150, 250, 350]] {
+            global_begin_2d(c, &set, &mut scratch);
+            global_finish_2d(c, &set, &mut scratch, &mut values);
+            assert_eq!(values, sym.global_features(&set).values);
         }
     }
 

@@ -160,6 +160,34 @@ impl Surface {
         }
     }
 
+    /// Starts computing a set's global features on demand (see [`Surface::global_value`]):
+    /// a tree that tests two of them needs only those, and the α that order the contacts.
+    pub fn global_begin(&self, contacts: &[usize], scratch: &mut FeatureScratch) {
+        match self {
+            Self::Contour(c) => features::global_begin_2d(c, contacts, scratch),
+        }
+    }
+
+    /// Global feature `f` of the set passed to [`Surface::global_begin`], computed once.
+    pub fn global_value(&self, contacts: &[usize], scratch: &mut FeatureScratch, f: usize) -> f64 {
+        match self {
+            Self::Contour(c) => features::global_value_2d(c, contacts, scratch, f),
+        }
+    }
+
+    /// All global features of the set passed to [`Surface::global_begin`], into `values`;
+    /// equal to [`Surface::global_features`].
+    pub fn global_finish(
+        &self,
+        contacts: &[usize],
+        scratch: &mut FeatureScratch,
+        values: &mut Vec<f64>,
+    ) {
+        match self {
+            Self::Contour(c) => features::global_finish_2d(c, contacts, scratch, values),
+        }
+    }
+
     /// Force closure and Ferrari–Canny ε of a contact set with friction `mu`.
     pub fn quality(&self, contacts: &[usize], mu: f64) -> Quality {
         match self {

@@ -518,6 +518,49 @@ impl DecisionTree {
         Ok(self.predict(x))
     }
 
+    /// The class of the leaf reached when attribute values are read on demand from `value`
+    /// (so that costly features are computed only if a test on the path needs them); `None`
+    /// when a value is unknown, for which [`DecisionTree::predict`] mixes branches instead.
+    pub fn predict_class_lazy(&self, mut value: impl FnMut(usize) -> f64) -> Option<usize> {
+        let mut n = self.root;
+        loop {
+            let node = &self.nodes[n];
+            let Some(attribute) = node.split.attribute() else {
+                return Some(node.class);
+            };
+            let b = node.split.branch(value(attribute))?;
+            n = node.split.children()[b];
+        }
+    }
+
+    /// The probability [`DecisionTree::predict`] gives class `class` for `x`, without
+    /// allocating when every tested value of `x` is known (one leaf decides).
+    pub fn class_probability(&self, x: &[f64], class: usize) -> f64 {
+        let mut n = self.root;
+        loop {
+            let node = &self.nodes[n];
+            if let Split::Leaf = node.split {
+                let total: f64 = node.distribution.iter().sum();
+                return if node.cases > 0.0 && total > 0.0 {
+                    node.distribution.get(class).copied().unwrap_or(0.0) / total
+                } else {
+                    f64::from(u8::from(node.class == class))
+                };
+            }
+            match node.split.branch(self.value(x, &node.split)) {
+                Some(b) => n = node.split.children()[b],
+                None => {
+                    return self
+                        .predict(x)
+                        .distribution
+                        .get(class)
+                        .copied()
+                        .unwrap_or(0.0);
+                }
+            }
+        }
+    }
+
     /// The predicted class index of `x` (see [`DecisionTree::predict`]).
     pub fn predict_class(&self, x: &[f64]) -> usize {
         // Fast path without allocation: walk down while every tested value is known.
@@ -1887,6 +1930,26 @@ outlook = rain:
         let v1 = add_errs(10.0, 1.0, 0.25);
         assert!((add_errs(10.0, 0.5, 0.25) - (v0 + 0.5 * (v1 - v0))).abs() < 1e-12);
         assert!((add_errs(4.0, 3.6, 0.25) - 0.67 * 0.4).abs() < 1e-12);
+    }
+
+    #[test]
+    fn fast_paths_agree_with_predict() {
+        let data = golf();
+        let tree = DecisionTree::fit(&C45Params::default(), &data).unwrap();
+        let mut rows: Vec<Vec<f64>> = (0..data.len()).map(|i| data.row(i).to_vec()).collect();
+        rows.push(vec![0.0, f64::NAN, f64::NAN, 1.0]);
+        rows.push(vec![f64::NAN, 70.0, 90.0, f64::NAN]);
+        for x in &rows {
+            let p = tree.predict(x);
+            assert_eq!(tree.predict_class(x), p.class);
+            for c in 0..2 {
+                assert!((tree.class_probability(x, c) - p.distribution[c]).abs() < 1e-12);
+            }
+            match tree.predict_class_lazy(|a| x[a]) {
+                Some(c) => assert_eq!(c, p.class),
+                None => assert!(x.iter().any(|v| v.is_nan())),
+            }
+        }
     }
 
     #[test]

@@ -158,6 +158,42 @@ impl KnnStore {
             .collect()
     }
 
+    /// The nearest stored vector to `x` (raw units), without allocating; None when the store
+    /// is empty or `x` has the wrong length.
+    pub fn nearest_one(&self, x: &[f64]) -> Option<Neighbour> {
+        if x.len() != self.dim || self.ids.is_empty() {
+            return None;
+        }
+        // Standardise once, on the stack for the usual sizes.
+        let mut buf = [0.0; 64];
+        let owned;
+        let q: &[f64] = if self.dim <= buf.len() {
+            for (((b, x), m), s) in buf.iter_mut().zip(x).zip(&self.mean).zip(&self.std) {
+                *b = (x - m) / s;
+            }
+            &buf[..self.dim]
+        } else {
+            owned = self.standardize(x);
+            &owned
+        };
+        let mut best = (f64::INFINITY, 0usize);
+        for (index, row) in self.data.chunks_exact(self.dim.max(1)).enumerate() {
+            let mut d2 = 0.0;
+            for (r, q) in row.iter().zip(q) {
+                let d = q - r;
+                d2 += d * d;
+            }
+            if d2 < best.0 {
+                best = (d2, index);
+            }
+        }
+        Some(Neighbour {
+            index: best.1,
+            id: self.ids[best.1],
+            distance: best.0.sqrt(),
+        })
+    }
+
     /// The `k` nearest stored vectors to `x` (raw units), nearest first.
     ///
     /// # Errors
@@ -215,6 +251,7 @@ mod tests {
         assert_eq!(n[0].id, 12);
         assert_eq!(n[1].id, 10);
         assert!(n[0].distance < n[1].distance);
+        assert_eq!(s.nearest_one(&[100.0, 0.9]), Some(n[0]));
         let exact = s.nearest(&[1000.0, 1.0], 1).unwrap();
         assert_eq!(exact[0].id, 13);
         assert!(exact[0].distance.abs() < 1e-12);

@@ -261,12 +261,10 @@ pub struct SetEnumerationOutput {
 }
 
 /// A set step 3 ranked.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RankedSet {
-    /// Surface indices.
-    pub contacts: Vec<usize>,
-    /// Global features.
-    pub features: Vec<f64>,
+    /// Which reachable set: contacts `sets[set * n .. (set + 1) * n]` of step 2's output.
+    pub set: usize,
     /// Nearest good example.
     pub nearest_example: i64,
     /// Its distance.
@@ -445,7 +443,7 @@ impl<'a> Planner<'a> {
         }
 
         let t = Instant::now();
-        let grasps = self.hand_configuration(surface, &filtered, &selection, settings);
+        let grasps = self.hand_configuration(surface, &filtered, &sets.sets, &selection, settings);
         timings.hand_configuration = micros(t);
         let reason = grasps.is_empty().then(|| EmptyReason {
             stage: Stage::HandConfiguration,
@@ -473,7 +471,7 @@ impl<'a> Planner<'a> {
                     if threshold == 0.5 {
                         tree.predict_class(row) == 1
                     } else {
-                        tree.predict(row).distribution[1] >= threshold
+                        tree.class_probability(row, 1) >= threshold
                     }
                 })
                 .map(|(i, _)| i)
@@ -522,30 +520,36 @@ impl<'a> Planner<'a> {
         let mut ranked = Vec::new();
         let mut scratch = FeatureScratch::default();
         let mut values = Vec::new();
-        for set in sets.chunks_exact(n) {
-            surface.global_features_into(set, &mut scratch, &mut values);
-            if self.model.set_tree.predict_class(&values) != 1 {
+        for (k, set) in sets.chunks_exact(n).enumerate() {
+            // Only the features the tree's path tests are computed for a rejected set.
+            surface.global_begin(set, &mut scratch);
+            let tree = &self.model.set_tree;
+            let class = tree.predict_class_lazy(|f| surface.global_value(set, &mut scratch, f));
+            let class = match class {
+                Some(c) => c,
+                None => {
+                    surface.global_finish(set, &mut scratch, &mut values);
+                    tree.predict_class(&values)
+                }
+            };
+            if class != 1 {
                 continue;
             }
+            surface.global_finish(set, &mut scratch, &mut values);
             if settings.require_force_closure && !surface.quality(set, settings.mu).force_closure {
                 continue;
             }
-            let Ok(nearest) = self.model.good_sets.nearest(&values, 1) else {
+            let Some(nb) = self.model.good_sets.nearest_one(&values) else {
                 continue;
             };
-            let Some(nb) = nearest.first() else { continue };
             ranked.push(RankedSet {
-                contacts: set.to_vec(),
-                features: values.clone(),
+                set: k,
                 nearest_example: nb.id,
                 distance: nb.distance,
             });
         }
-        ranked.sort_by(|a, b| {
-            a.distance
-                .total_cmp(&b.distance)
-                .then_with(|| a.contacts.cmp(&b.contacts))
-        });
+        // Sets are enumerated in ascending index order, so `set` breaks ties deterministically.
+        ranked.sort_by(|a, b| a.distance.total_cmp(&b.distance).then(a.set.cmp(&b.set)));
         SetSelectionOutput { ranked }
     }
 
@@ -555,31 +559,34 @@ impl<'a> Planner<'a> {
         &self,
         surface: &Surface,
         filtered: &PointFilterOutput,
+        sets: &[usize],
         selection: &SetSelectionOutput,
         settings: &PlannerSettings,
     ) -> Vec<Grasp> {
+        let n = self.hand.fingers();
         let width = self.model.features.local_names().len();
         let min_separation = settings.diversity * self.hand.contact_patch_radius();
         let mut grasps: Vec<Grasp> = Vec::new();
         let mut taken: Vec<&[usize]> = Vec::new();
         for cand in &selection.ranked {
+            let contacts = &sets[cand.set * n..(cand.set + 1) * n];
             if grasps.len() >= settings.top_k {
                 break;
             }
             if taken
                 .iter()
-                .any(|t| crate::training::near_set(surface, &cand.contacts, t, min_separation))
+                .any(|t| crate::training::near_set(surface, contacts, t, min_separation))
             {
                 continue;
             }
-            let configurations = self.hand.configurations(surface, &cand.contacts);
+            let configurations = self.hand.configurations(surface, contacts);
             let Some(configuration) =
                 self.choose_configuration(&configurations, cand.nearest_example)
             else {
                 continue;
             };
-            let point_rules = cand
-                .contacts
+            let features = surface.global_features(contacts).values;
+            let point_rules = contacts
                 .iter()
                 .map(|&i| {
                     self.model
@@ -587,8 +594,7 @@ impl<'a> Planner<'a> {
                         .decision_path(&filtered.features[i * width..(i + 1) * width])
                 })
                 .collect();
-            let contacts = cand
-                .contacts
+            let grasp_contacts = contacts
                 .iter()
                 .map(|&i| Contact {
                     index: i,
@@ -598,20 +604,20 @@ impl<'a> Planner<'a> {
                 })
                 .collect();
             grasps.push(Grasp {
-                contacts,
+                contacts: grasp_contacts,
                 configuration,
                 distance: cand.distance,
-                quality: surface.quality(&cand.contacts, settings.mu),
+                quality: surface.quality(contacts, settings.mu),
                 explanation: Explanation {
                     point_rules,
-                    set_rule: self.model.set_tree.decision_path(&cand.features),
+                    set_rule: self.model.set_tree.decision_path(&features),
                     nearest_example: cand.nearest_example,
                     distance: cand.distance,
-                    features: cand.features.clone(),
+                    features,
                     configurations_considered: configurations.len(),
                 },
             });
-            taken.push(&cand.contacts);
+            taken.push(contacts);
         }
         grasps
     }

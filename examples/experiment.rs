@@ -1,18 +1,47 @@
-use grasp_synth::geometry::ObjectInput;
+//! How often a plan on a shape the model never saw is force closure, and how much step 1
+//! filters: 4 training seeds × 7 unseen kinds × 3 random variants at z = 1,000, each model
+//! trained on 40 scripted examples from 11 other kinds.
+//!
+//! `cargo run --release --example experiment` runs the defaults; optional positional
+//! arguments override, in order: point_negative_ratio, point_ambiguity, extended features
+//! (0 or 1), set_ambiguity, set_negative_ratio, set_patch_positives, point_threshold.
+//! `VERBOSE=1` prints each miss.
+
+use grasp_synth::geometry::{FeatureSettings, ObjectInput};
 use grasp_synth::hands::Registry;
 use grasp_synth::planning::{Planner, PlannerSettings};
 use grasp_synth::rng::SplitMix64;
 use grasp_synth::sim::{ScriptedOperator, Shape, ShapeKind};
 use grasp_synth::training::{TrainingSettings, train};
+
 fn main() {
     let verbose = std::env::var("VERBOSE").is_ok();
     let args: Vec<f64> = std::env::args()
         .skip(1)
-        .map(|a| a.parse().unwrap())
+        .map(|a| a.parse().expect("numeric arguments"))
         .collect();
+    let arg = |i: usize, default: f64| args.get(i).copied().unwrap_or(default);
+    let base = TrainingSettings::default();
+    let plan_base = PlannerSettings::default();
+    let settings = TrainingSettings {
+        point_negative_ratio: arg(0, base.point_negative_ratio),
+        point_ambiguity: arg(1, base.point_ambiguity),
+        features: FeatureSettings {
+            extended: arg(2, f64::from(u8::from(base.features.extended))) > 0.0,
+            ..base.features.clone()
+        },
+        set_ambiguity: arg(3, base.set_ambiguity),
+        set_negative_ratio: arg(4, base.set_negative_ratio),
+        set_patch_positives: arg(5, base.set_patch_positives as f64) as usize,
+        ..base
+    };
+    let plan_settings = PlannerSettings {
+        point_threshold: arg(6, plan_base.point_threshold),
+        ..plan_base
+    };
     let hand = Registry::default()
         .build("parallel_jaw", &serde_json::json!({"max_aperture": 0.08}))
-        .unwrap();
+        .expect("valid parameters");
     let kinds = [
         ShapeKind::Circle,
         ShapeKind::Ellipse,
@@ -35,52 +64,30 @@ fn main() {
         ShapeKind::Squircle,
         ShapeKind::Semicircle,
     ];
-    let settings = TrainingSettings {
-        point_negative_ratio: args[0],
-        point_ambiguity: args[1],
-        set_ambiguity: args[3],
-        set_negative_ratio: args[4],
-        set_patch_positives: args[5] as usize,
-        features: grasp_synth::geometry::FeatureSettings {
-            extended: args[2] > 0.0,
-            ..Default::default()
-        },
-        ..TrainingSettings::default()
-    };
-    let (mut ok, mut tot, mut zp, mut us, mut empty) = (0, 0, 0.0, 0.0, 0);
+    let (mut ok, mut total, mut empty) = (0, 0, 0);
+    let (mut valid, mut micros) = (Vec::new(), Vec::new());
     for seed in 0..4u64 {
         let mut rng = SplitMix64::new(seed + 100);
-        let op = ScriptedOperator::default();
-        let mut ex = Vec::new();
+        let operator = ScriptedOperator::default();
+        let mut examples = Vec::new();
         let mut k = 0;
-        while ex.len() < 40 {
-            let s = Shape::random(kinds[k % kinds.len()], &mut rng, 240);
+        while examples.len() < 40 {
+            let shape = Shape::random(kinds[k % kinds.len()], &mut rng, 240);
             k += 1;
-            if let Some(e) = op.example(hand.as_ref(), &s, ex.len() as i64 + 1, "default") {
-                ex.push(e);
+            if let Some(e) = operator.example(hand.as_ref(), &shape, examples.len() as i64 + 1, "default") {
+                examples.push(e);
             }
         }
-        let model = train(hand.as_ref(), "default", &ex, &settings).unwrap();
-        let planner = Planner::new(&model, hand.as_ref()).unwrap();
+        let model = train(hand.as_ref(), "default", &examples, &settings).expect("training works");
+        let planner = Planner::new(&model, hand.as_ref()).expect("same hand");
         for kind in unseen {
             for _ in 0..3 {
                 let shape = Shape::random(kind, &mut rng, 1000);
-                let obj = ObjectInput {
-                    contour: shape.contour,
-                    center_of_mass: None,
-                };
-                let p = planner
-                    .plan(
-                        &obj,
-                        &PlannerSettings {
-                            point_threshold: args[6],
-                            ..PlannerSettings::default()
-                        },
-                    )
-                    .unwrap();
-                tot += 1;
-                zp += p.stages.valid_points as f64;
-                us += p.timings_us.total as f64;
+                let object = ObjectInput { contour: shape.contour, center_of_mass: None };
+                let p = planner.plan(&object, &plan_settings).expect("valid object");
+                total += 1;
+                valid.push(p.stages.valid_points);
+                micros.push(p.timings_us.total);
                 if p.grasps.first().is_some_and(|g| g.quality.force_closure) {
                     ok += 1;
                 } else {
@@ -94,9 +101,13 @@ fn main() {
             }
         }
     }
+    valid.sort_unstable();
+    micros.sort_unstable();
     println!(
-        "{args:?}: success {ok}/{tot} (empty {empty}), mean z' {:.0}, mean plan {:.1} ms",
-        zp / tot as f64,
-        us / tot as f64 / 1000.0
+        "force closure on {ok}/{total} unseen shapes ({empty} empty plans); z' median {} (range {}–{}) of 1000; plan median {:.2} ms",
+        valid[valid.len() / 2],
+        valid[0],
+        valid[valid.len() - 1],
+        micros[micros.len() / 2] as f64 / 1000.0
     );
 }

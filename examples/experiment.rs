@@ -74,7 +74,9 @@ fn main() {
         while examples.len() < 40 {
             let shape = Shape::random(kinds[k % kinds.len()], &mut rng, 240);
             k += 1;
-            if let Some(e) = operator.example(hand.as_ref(), &shape, examples.len() as i64 + 1, "default") {
+            if let Some(e) =
+                operator.example(hand.as_ref(), &shape, examples.len() as i64 + 1, "default")
+            {
                 examples.push(e);
             }
         }
@@ -83,7 +85,10 @@ fn main() {
         for kind in unseen {
             for _ in 0..3 {
                 let shape = Shape::random(kind, &mut rng, 1000);
-                let object = ObjectInput { contour: shape.contour, center_of_mass: None };
+                let object = ObjectInput {
+                    contour: shape.contour,
+                    center_of_mass: None,
+                };
                 let p = planner.plan(&object, &plan_settings).expect("valid object");
                 total += 1;
                 valid.push(p.stages.valid_points);

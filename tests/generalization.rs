@@ -263,3 +263,38 @@ fn training_names_the_example_and_field_it_cannot_use() {
         "{msg}"
     );
 }
+
+#[test]
+fn ranking_only_the_best_candidates_gives_the_head_of_the_full_ranking() {
+    let hand = jaw();
+    let model = model(hand.as_ref());
+    let planner = Planner::new(&model, hand.as_ref()).unwrap();
+    let settings = PlannerSettings::default();
+    for (kind, seed) in [
+        (ShapeKind::Egg, 1),
+        (ShapeKind::Pentagon, 2),
+        (ShapeKind::Cross, 3),
+    ] {
+        let shape = Shape::random(kind, &mut SplitMix64::new(seed), 400);
+        let surface = planner
+            .surface(&ObjectInput {
+                contour: shape.contour,
+                center_of_mass: None,
+            })
+            .unwrap();
+        let valid = planner
+            .point_filter(&surface, true, settings.point_threshold)
+            .valid;
+        let sets = planner.set_enumeration(&surface, &valid, u64::MAX);
+        let full = planner.set_selection(&surface, &sets.sets, &settings, None);
+        assert!(full.complete);
+        assert_eq!(full.ranked.len(), full.admitted);
+        for keep in [1, 5, 32] {
+            let head = planner.set_selection(&surface, &sets.sets, &settings, Some(keep));
+            assert_eq!(head.admitted, full.admitted);
+            let n = keep.min(full.admitted);
+            assert_eq!(head.ranked, full.ranked[..n], "{kind:?} keep {keep}");
+            assert_eq!(head.complete, n == full.admitted);
+        }
+    }
+}

@@ -312,17 +312,24 @@ pub(crate) fn global_begin_2d(
     }
     let key = |a: &[f64], k: usize, sc: usize| (a[k * scales + sc] * 1e9).round() as i64;
     scratch.order.clear();
-    scratch.order.extend(0..n);
     let alphas = &scratch.alphas;
-    scratch.order.sort_by(|&a, &b| {
-        key(alphas, a, mid)
-            .cmp(&key(alphas, b, mid))
-            .then(a.cmp(&b))
-    });
-    let tied = scratch
-        .order
-        .windows(2)
-        .any(|w| key(alphas, w[0], mid) == key(alphas, w[1], mid));
+    let tied = if n == 2 {
+        // The common case, without a sort.
+        let (k0, k1) = (key(alphas, 0, mid), key(alphas, 1, mid));
+        scratch.order.extend(if k1 < k0 { [1, 0] } else { [0, 1] });
+        k0 == k1
+    } else {
+        scratch.order.extend(0..n);
+        scratch.order.sort_by(|&a, &b| {
+            key(alphas, a, mid)
+                .cmp(&key(alphas, b, mid))
+                .then(a.cmp(&b))
+        });
+        scratch
+            .order
+            .windows(2)
+            .any(|w| key(alphas, w[0], mid) == key(alphas, w[1], mid))
+    };
     if tied {
         // Rare: the other scales decide, as in the eager computation.
         for k in 0..n {

@@ -7,7 +7,7 @@ use super::dataset::LearningError;
 use serde::{Deserialize, Serialize};
 
 /// Feature vectors standardised with their own mean and deviation, each with the caller's id.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct KnnStore {
     dim: usize,
     mean: Vec<f64>,
@@ -15,6 +15,21 @@ pub struct KnnStore {
     /// Standardised vectors, row-major.
     data: Vec<f64>,
     ids: Vec<i64>,
+    /// The same values column-major (built on first use), so that a query read one component
+    /// at a time sweeps contiguous memory.
+    #[serde(skip)]
+    columns: std::sync::OnceLock<Vec<f64>>,
+}
+
+impl PartialEq for KnnStore {
+    fn eq(&self, other: &Self) -> bool {
+        // The column cache is derived from `data`.
+        self.dim == other.dim
+            && self.mean == other.mean
+            && self.std == other.std
+            && self.data == other.data
+            && self.ids == other.ids
+    }
 }
 
 /// One stored vector near a query.
@@ -121,6 +136,7 @@ impl KnnStore {
             std,
             data,
             ids: ids.to_vec(),
+            columns: std::sync::OnceLock::new(),
         })
     }
 
@@ -194,6 +210,64 @@ impl KnnStore {
         })
     }
 
+    /// The nearest stored vector, if nearer than `bound`, with the query's components read on
+    /// demand from `value` (raw units): it stops reading as soon as no stored vector can come
+    /// within `bound`, so a far query costs a few components. `partial` is scratch space.
+    pub fn nearest_within(
+        &self,
+        mut value: impl FnMut(usize) -> f64,
+        bound: f64,
+        partial: &mut Vec<f64>,
+    ) -> Option<Neighbour> {
+        let rows = self.ids.len();
+        if rows == 0 {
+            return None;
+        }
+        let columns = self.columns.get_or_init(|| {
+            let mut c = vec![0.0; self.data.len()];
+            for r in 0..rows {
+                for d in 0..self.dim {
+                    c[d * rows + r] = self.data[r * self.dim + d];
+                }
+            }
+            c
+        });
+        partial.clear();
+        partial.resize(rows, 0.0);
+        // Stop early only when clearly past the bound (squaring rounds); the final test is on
+        // the distance itself, as the caller compares distances.
+        let stop = if bound.is_finite() {
+            bound * bound * (1.0 + 1e-9)
+        } else {
+            f64::INFINITY
+        };
+        for d in 0..self.dim {
+            let q = (value(d) - self.mean[d]) / self.std[d];
+            for (acc, x) in partial.iter_mut().zip(&columns[d * rows..(d + 1) * rows]) {
+                let diff = q - x;
+                *acc += diff * diff;
+            }
+            if partial.iter().copied().fold(f64::INFINITY, f64::min) > stop {
+                return None;
+            }
+        }
+        let (index, d2) =
+            partial
+                .iter()
+                .copied()
+                .enumerate()
+                .fold(
+                    (0, f64::INFINITY),
+                    |b, (i, v)| if v < b.1 { (i, v) } else { b },
+                );
+        let distance = d2.sqrt();
+        (distance < bound).then(|| Neighbour {
+            index,
+            id: self.ids[index],
+            distance,
+        })
+    }
+
     /// The `k` nearest stored vectors to `x` (raw units), nearest first.
     ///
     /// # Errors
@@ -252,6 +326,21 @@ mod tests {
         assert_eq!(n[1].id, 10);
         assert!(n[0].distance < n[1].distance);
         assert_eq!(s.nearest_one(&[100.0, 0.9]), Some(n[0]));
+        let mut partial = Vec::new();
+        let q = [100.0, 0.9];
+        let lazy = s
+            .nearest_within(|d| q[d], f64::INFINITY, &mut partial)
+            .unwrap();
+        assert_eq!(lazy.id, n[0].id);
+        assert!((lazy.distance - n[0].distance).abs() < 1e-12);
+        assert!(
+            s.nearest_within(|d| q[d], n[0].distance, &mut partial)
+                .is_none()
+        );
+        assert!(
+            s.nearest_within(|d| q[d], n[0].distance * 1.0001, &mut partial)
+                .is_some()
+        );
         let exact = s.nearest(&[1000.0, 1.0], 1).unwrap();
         assert_eq!(exact[0].id, 13);
         assert!(exact[0].distance.abs() < 1e-12);

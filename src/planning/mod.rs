@@ -11,6 +11,7 @@ use crate::hands::{Configuration, Hand, JointKind};
 use crate::learning::DecisionPath;
 use crate::training::ModelBundle;
 use serde::{Deserialize, Serialize};
+use std::collections::BinaryHeap;
 use std::time::Instant;
 
 /// The four stages, by name.
@@ -274,8 +275,40 @@ pub struct RankedSet {
 /// Output of step 3.
 #[derive(Debug, Clone, Default)]
 pub struct SetSelectionOutput {
-    /// Sets the tree admitted, nearest example first.
+    /// How many reachable sets the tree admitted.
+    pub admitted: usize,
+    /// The admitted sets nearest to a good example (all of them when `complete`), nearest
+    /// first.
     pub ranked: Vec<RankedSet>,
+    /// Whether `ranked` holds every admitted set.
+    pub complete: bool,
+}
+
+/// A ranked set ordered by (distance, set index), for the bounded heap of step 3.
+#[derive(Debug, Clone, Copy)]
+struct Ranked(RankedSet);
+
+impl PartialEq for Ranked {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == std::cmp::Ordering::Equal
+    }
+}
+
+impl Eq for Ranked {}
+
+impl PartialOrd for Ranked {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Ranked {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0
+            .distance
+            .total_cmp(&other.0.distance)
+            .then(self.0.set.cmp(&other.0.set))
+    }
 }
 
 /// Runs the four steps with one model and one hand.
@@ -284,6 +317,9 @@ pub struct Planner<'a> {
     model: &'a ModelBundle,
     hand: &'a dyn Hand,
 }
+
+/// Admitted sets ranked per requested grasp before step 4 (the rest are only counted).
+const CANDIDATES_PER_GRASP: usize = 32;
 
 /// C(z, n) as a float (exact up to 2^53, then approximate).
 pub fn binomial(z: usize, n: usize) -> f64 {
@@ -426,10 +462,13 @@ impl<'a> Planner<'a> {
         }
 
         let t = Instant::now();
-        let selection = self.set_selection(surface, &sets.sets, settings);
+        // Rank only the sets that can be among the top k (with room for the diversity rule to
+        // skip near-duplicates); rank them all if that room runs out.
+        let keep = CANDIDATES_PER_GRASP * settings.top_k;
+        let mut selection = self.set_selection(surface, &sets.sets, settings, Some(keep));
         timings.set_selection = micros(t);
-        stages.admitted_sets = selection.ranked.len();
-        if selection.ranked.is_empty() {
+        stages.admitted_sets = selection.admitted;
+        if selection.admitted == 0 {
             let why = if settings.require_force_closure {
                 "the set tree admitted none of them, or none it admitted is force closure"
             } else {
@@ -443,7 +482,12 @@ impl<'a> Planner<'a> {
         }
 
         let t = Instant::now();
-        let grasps = self.hand_configuration(surface, &filtered, &sets.sets, &selection, settings);
+        let mut grasps =
+            self.hand_configuration(surface, &filtered, &sets.sets, &selection, settings);
+        if grasps.len() < settings.top_k && !selection.complete {
+            selection = self.set_selection(surface, &sets.sets, settings, None);
+            grasps = self.hand_configuration(surface, &filtered, &sets.sets, &selection, settings);
+        }
         timings.hand_configuration = micros(t);
         let reason = grasps.is_empty().then(|| EmptyReason {
             stage: Stage::HandConfiguration,
@@ -509,48 +553,71 @@ impl<'a> Planner<'a> {
     }
 
     /// Step 3: the set tree admits sets; admitted sets are ranked by the distance of their
-    /// global features to the nearest good example.
+    /// global features to the nearest good example. With `keep`, only the `keep` nearest are
+    /// ranked, and a set that cannot be among them stops computing features early.
     pub fn set_selection(
         &self,
         surface: &Surface,
         sets: &[usize],
         settings: &PlannerSettings,
+        keep: Option<usize>,
     ) -> SetSelectionOutput {
         let n = self.hand.fingers();
-        let mut ranked = Vec::new();
+        let tree = &self.model.set_tree;
         let mut scratch = FeatureScratch::default();
         let mut values = Vec::new();
+        let mut partial = Vec::new();
+        // Max-heap of the best `keep` by (distance, set): its top is the bound to beat.
+        let mut best: BinaryHeap<Ranked> = BinaryHeap::new();
+        let mut admitted = 0;
         for (k, set) in sets.chunks_exact(n).enumerate() {
             // Only the features the tree's path tests are computed for a rejected set.
             surface.global_begin(set, &mut scratch);
-            let tree = &self.model.set_tree;
-            let class = tree.predict_class_lazy(|f| surface.global_value(set, &mut scratch, f));
-            let class = match class {
-                Some(c) => c,
-                None => {
-                    surface.global_finish(set, &mut scratch, &mut values);
-                    tree.predict_class(&values)
-                }
-            };
+            let class =
+                match tree.predict_class_lazy(|f| surface.global_value(set, &mut scratch, f)) {
+                    Some(c) => c,
+                    None => {
+                        surface.global_finish(set, &mut scratch, &mut values);
+                        tree.predict_class(&values)
+                    }
+                };
             if class != 1 {
                 continue;
             }
-            surface.global_finish(set, &mut scratch, &mut values);
             if settings.require_force_closure && !surface.quality(set, settings.mu).force_closure {
                 continue;
             }
-            let Some(nb) = self.model.good_sets.nearest_one(&values) else {
+            admitted += 1;
+            let bound = match keep {
+                Some(m) if best.len() >= m => best.peek().map_or(f64::INFINITY, |r| r.0.distance),
+                _ => f64::INFINITY,
+            };
+            // A later set at the bound's distance ranks after it (ties go by set index), so
+            // "strictly nearer than the bound" is exactly "belongs in the heap".
+            let Some(nb) = self.model.good_sets.nearest_within(
+                |f| surface.global_value(set, &mut scratch, f),
+                bound,
+                &mut partial,
+            ) else {
                 continue;
             };
-            ranked.push(RankedSet {
+            best.push(Ranked(RankedSet {
                 set: k,
                 nearest_example: nb.id,
                 distance: nb.distance,
-            });
+            }));
+            if keep.is_some_and(|m| best.len() > m) {
+                best.pop();
+            }
         }
-        // Sets are enumerated in ascending index order, so `set` breaks ties deterministically.
+        let mut ranked: Vec<RankedSet> = best.into_iter().map(|r| r.0).collect();
         ranked.sort_by(|a, b| a.distance.total_cmp(&b.distance).then(a.set.cmp(&b.set)));
-        SetSelectionOutput { ranked }
+        let complete = ranked.len() == admitted;
+        SetSelectionOutput {
+            admitted,
+            ranked,
+            complete,
+        }
     }
 
     /// Step 4: for the best distinct sets, the hand's configurations, the one nearest (joint

@@ -120,20 +120,45 @@ impl Contour {
             perimeter += (b - a).length();
         }
         if twice_area.abs() <= 1e-12 * perimeter * perimeter {
+            // No area: either every point is on one line, or the outline crosses itself so
+            // that its lobes cancel (a symmetric bow tie).
+            let far = kept
+                .iter()
+                .copied()
+                .max_by(|a, b| (*a - kept[0]).length().total_cmp(&(*b - kept[0]).length()))
+                .unwrap_or(kept[0]);
+            let line = far - kept[0];
+            let collinear = kept
+                .iter()
+                .all(|p| line.perp_dot(*p - kept[0]).abs() <= 1e-12 * line.length() * perimeter);
+            if !collinear {
+                check_simple(&closed_polyline(&kept), |i| caller_edge(&source, false, i))?;
+            }
             return Err(ContourError::ZeroArea);
         }
         let centroid = Vec2::new(cx / (3.0 * twice_area), cy / (3.0 * twice_area));
         let area = 0.5 * twice_area.abs();
         let reversed = twice_area < 0.0;
-        if reversed {
-            // Keep point 0 first, reverse the rest: order 0, n-1, ..., 1.
-            kept[1..].reverse();
-            source[1..].reverse();
-            for t in to_kept.iter_mut() {
-                if *t != 0 {
-                    *t = n - *t;
-                }
-            }
+        // Counter-clockwise order, starting at the vertex farthest from the centroid (the
+        // first of those within rounding of the farthest): where the caller's list starts does
+        // not change the samples, so plans do not depend on it.
+        let ccw: Vec<usize> = if reversed {
+            std::iter::once(0).chain((1..n).rev()).collect()
+        } else {
+            (0..n).collect()
+        };
+        let dist = |k: usize| (kept[ccw[k]] - centroid).length();
+        let far = (0..n).map(dist).fold(0.0, f64::max);
+        let start = (0..n).find(|&k| dist(k) >= far * (1.0 - 1e-9)).unwrap_or(0);
+        let order: Vec<usize> = (0..n).map(|k| ccw[(start + k) % n]).collect();
+        let mut position = vec![0usize; n];
+        for (k, &old) in order.iter().enumerate() {
+            position[old] = k;
+        }
+        let kept: Vec<Vec2> = order.iter().map(|&o| kept[o]).collect();
+        let source: Vec<usize> = order.iter().map(|&o| source[o]).collect();
+        for t in to_kept.iter_mut() {
+            *t = position[*t];
         }
         // A counter-clockwise polygon that only turns left, once around, is convex and simple:
         // no intersection test (nor BVH) needed. Otherwise the BVH built for the test is kept
@@ -142,16 +167,9 @@ impl Contour {
         let polyline = OnceLock::new();
         if !convex {
             let pl = closed_polyline(&kept);
-            // Caller's index of the start of CCW edge i (in the caller's order it runs backwards
-            // when the contour was reversed).
-            let start = |i: usize| {
-                if reversed {
-                    source[(i + 1) % n]
-                } else {
-                    source[i]
-                }
-            };
-            check_simple(&pl, start)?;
+            // Edges are named by the caller's index of their first point (in the caller's
+            // order an edge runs backwards when the contour was reversed).
+            check_simple(&pl, |i| caller_edge(&source, reversed, i))?;
             let _ = polyline.set(pl);
         }
         let mut cumulative = Vec::with_capacity(n);
@@ -402,6 +420,16 @@ pub(crate) fn segments_intersect(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
         || (d4 == 0.0 && on_segment(a, b, d))
 }
 
+/// The caller's index of the first point of counter-clockwise edge `i` (the edge runs backwards
+/// in the caller's order when the contour was reversed).
+fn caller_edge(source: &[usize], reversed: bool, i: usize) -> usize {
+    if reversed {
+        source[(i + 1) % source.len()]
+    } else {
+        source[i]
+    }
+}
+
 fn closed_polyline(points: &[Vec2]) -> Polyline {
     let n = points.len() as u32;
     let indices: Vec<[u32; 2]> = (0..n).map(|i| [i, (i + 1) % n]).collect();
@@ -534,6 +562,15 @@ mod tests {
         let bow = [[0.0, 0.0], [3.0, 0.0], [3.0, 2.0], [1.0, -1.0]];
         assert!(matches!(
             Contour::new(&bow).unwrap_err(),
+            ContourError::SelfIntersection {
+                first: 0,
+                second: 2
+            }
+        ));
+        // A symmetric bow tie has zero net area but is a self-intersection, not a line.
+        let sym = [[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]];
+        assert!(matches!(
+            Contour::new(&sym).unwrap_err(),
             ContourError::SelfIntersection {
                 first: 0,
                 second: 2

@@ -582,34 +582,59 @@ mod tests {
 
         #[test]
         fn features_do_not_depend_on_the_starting_vertex(
-            arm in 3usize..12, thick in 2usize..6, shift in 1usize..400,
-            a in 0usize..400, b in 0usize..400, c in 0usize..400,
+            seed in 0u64..1000, vertices in 40usize..400, shift in 1usize..400,
+            a in 0usize..300, b in 0usize..300, c in 0usize..300,
         ) {
-            // A plus-shaped polyomino traced in unit steps: every edge has the same length, so
-            // resampling with as many points returns its vertices, and the same physical point
-            // has index i in one contour and i - shift in the other.
-            let base = unit_step_cross(arm, thick);
-            let z = base.len();
-            let shift = shift % z;
+            // An irregular polygon (one vertex is farthest from the centroid): resampling starts
+            // there whatever the caller's first vertex, so the samples, and every feature of
+            // sample i, are the same.
+            let mut rng = crate::rng::SplitMix64::new(seed);
+            let base: Vec<[f64; 2]> = (0..vertices)
+                .map(|i| {
+                    let t = i as f64 / vertices as f64 * std::f64::consts::TAU;
+                    let r = 0.03 * (1.0 + 0.3 * (3.0 * t).cos()) + rng.range(0.0, 0.004);
+                    [r * t.cos() + 0.2, r * t.sin() - 0.1]
+                })
+                .collect();
+            let shift = shift % vertices;
             let mut rotated = base.clone();
             rotated.rotate_left(shift);
-            let s0 = surface(base, z);
-            let s1 = surface(rotated, z);
+            let s0 = surface(base, 300);
+            let s1 = surface(rotated, 300);
             let f0 = s0.local_features();
             let f1 = s1.local_features();
-            let w = 10;
-            let m = |i: usize| (i + z - shift) % z;
-            for i in 0..z {
-                for k in 0..w {
-                    prop_assert!((f0[i * w + k] - f1[m(i) * w + k]).abs() < 1e-9);
-                }
+            for (x, y) in f0.iter().zip(&f1) {
+                prop_assert!((x - y).abs() < 1e-9, "local {x} vs {y}");
             }
-            let (a, b, c) = (a % z, b % z, c % z);
             prop_assume!(a != b && b != c && a != c);
             let g0 = s0.global_features(&[a, b, c]);
-            let g1 = s1.global_features(&[m(c), m(a), m(b)]);
+            let g1 = s1.global_features(&[c, a, b]);
             for (x, y) in g0.values.iter().zip(&g1.values) {
                 prop_assert!((x - y).abs() < 1e-9, "global {x} vs {y}");
+            }
+        }
+
+        #[test]
+        fn a_symmetric_outline_gives_the_same_features_at_the_same_points(
+            arm in 3usize..12, thick in 2usize..6, shift in 1usize..400,
+        ) {
+            // A plus sign has eight farthest corners: the start may move to another of them,
+            // but the samples are the same set of points, with the same features.
+            let base = unit_step_cross(arm, thick);
+            let z = base.len();
+            let mut rotated = base.clone();
+            rotated.rotate_left(shift % z);
+            let s0 = surface(base, z);
+            let s1 = surface(rotated, z);
+            let (f0, f1) = (s0.local_features(), s1.local_features());
+            let w = f0.len() / z;
+            let key = |p: Vec<f64>| ((p[0] * 1e7).round() as i64, (p[1] * 1e7).round() as i64);
+            let index1: std::collections::HashMap<_, _> = (0..z).map(|i| (key(s1.point(i)), i)).collect();
+            for i in 0..z {
+                let j = index1[&key(s0.point(i))];
+                for k in 0..w {
+                    prop_assert!((f0[i * w + k] - f1[j * w + k]).abs() < 1e-9);
+                }
             }
         }
     }

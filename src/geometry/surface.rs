@@ -5,7 +5,7 @@ use super::contour::Contour;
 use super::features::{self, FeatureScratch, FeatureSettings, GlobalFeatures};
 use super::quality::{self, Quality};
 use super::{GeometryError, Vec2};
-use parry2d_f64::query::{Ray, RayCast};
+use parry2d_f64::query::{PointQuery, Ray, RayCast};
 use serde::{Deserialize, Serialize};
 
 /// An object as a caller gives it: a 2D contour in metres and an optional center of mass.
@@ -232,9 +232,9 @@ pub struct ContourSurface {
     pub(crate) normals: Vec<Vec<Vec2>>,
     on_hull: Vec<bool>,
     convex: bool,
-    /// Per sample: the polygon edge it lies on (from vertex e to e + 1) and whether it sits on
-    /// vertex e itself.
-    edges: Vec<(usize, bool)>,
+    /// Per sample, the polygon edges it lies on (edge e runs from vertex e to e + 1; twice the
+    /// same edge when it is not on a vertex).
+    edges: Vec<[usize; 2]>,
 }
 
 impl ContourSurface {
@@ -329,9 +329,21 @@ impl ContourSurface {
                     || (hull[f] && p == contour.points()[f])
             })
             .collect();
-        let edges: Vec<(usize, bool)> = samples
+        // Per sample, the edges it lies on: its own, and both of a vertex it sits on (within
+        // rounding: resampling lands a hair before a corner as often as on it).
+        let snap = 1e-9 * contour.perimeter();
+        let edges: Vec<[usize; 2]> = samples
             .iter()
-            .map(|&(p, e)| (e, p == contour.points()[e]))
+            .map(|&(p, e)| {
+                let f = (e + 1) % nv;
+                if (p - contour.points()[e]).length() <= snap {
+                    [(e + nv - 1) % nv, e]
+                } else if (p - contour.points()[f]).length() <= snap {
+                    [e, f]
+                } else {
+                    [e, e]
+                }
+            })
             .collect();
         let points: Vec<Vec2> = samples.into_iter().map(|(p, _)| p).collect();
         let z = points.len();
@@ -368,18 +380,20 @@ impl ContourSurface {
         })
     }
 
-    /// Whether samples `i` and `j` lie on one edge of the polygon (a chord between them runs
-    /// along the boundary, not through the inside).
-    pub fn on_common_edge(&self, i: usize, j: usize) -> bool {
-        let n = self.contour.len();
-        let (ei, vi) = self.edges[i];
-        let (ej, vj) = self.edges[j];
-        // A sample on vertex k also lies on edge k - 1.
-        let prev = |e: usize| (e + n - 1) % n;
-        ei == ej
-            || (vi && prev(ei) == ej)
-            || (vj && prev(ej) == ei)
-            || (vi && vj && prev(ei) == prev(ej))
+    /// Whether the chord from sample `i` to sample `j` runs along the boundary: `j` lies on the
+    /// line of an edge through `i` (or the other way round). On a convex contour every other
+    /// chord between two boundary points is strictly inside.
+    pub fn chord_on_boundary(&self, i: usize, j: usize) -> bool {
+        let pts = self.contour.points();
+        let n = pts.len();
+        let tol = 1e-9 * self.contour.perimeter();
+        let on_line = |from: usize, to: usize| {
+            self.edges[from].iter().any(|&e| {
+                let dir = (pts[(e + 1) % n] - pts[e]).normalize();
+                dir.perp_dot(self.points[to] - self.points[from]).abs() <= tol
+            })
+        };
+        on_line(i, j) || on_line(j, i)
     }
 
     /// Whether the contour is convex (every vertex on its convex hull).
@@ -466,6 +480,11 @@ impl ContourSurface {
         let z = self.points.len();
         let k = ((radius / self.spacing).floor() as usize).min((z - 1) / 2);
         (0..=2 * k).map(|j| (i + z + j - k) % z).collect()
+    }
+
+    /// Distance from `p` to the contour (BVH point projection).
+    pub fn distance_to_boundary(&self, p: Vec2) -> f64 {
+        self.contour.polyline().distance_to_local_point(p, false)
     }
 
     /// Whether `p` lies strictly inside the polygon (BVH point projection).

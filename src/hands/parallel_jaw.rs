@@ -244,11 +244,11 @@ impl Hand for ParallelJaw {
         let (Surface::Contour(s), [i, j]) = (surface, contacts) else {
             return false;
         };
-        // On a convex contour the chord between two boundary points is inside unless both lie
-        // on one edge, and a line leaving the hull never comes back: the ray casts would pass.
+        // On a convex contour the chord between two boundary points is inside unless it runs
+        // along a side, and a line leaving the hull never comes back: no ray needs casting.
         self.closing_line_enters(s, *i, *j)
             && if s.is_convex() {
-                !s.on_common_edge(*i, *j)
+                !s.chord_on_boundary(*i, *j)
             } else {
                 self.free_by_rays(s, *i, *j, true)
             }
@@ -361,41 +361,57 @@ mod tests {
         })
         .unwrap();
         let mut rng = crate::rng::SplitMix64::new(5);
-        for kind in [
+        let mut surfaces: Vec<(String, Surface, bool)> = [
             ShapeKind::Ellipse,
             ShapeKind::Egg,
+            ShapeKind::Square,
+            ShapeKind::Triangle,
+            ShapeKind::Pentagon,
+            ShapeKind::Rhombus,
             ShapeKind::Star,
             ShapeKind::Cross,
             ShapeKind::LShape,
-        ] {
+        ]
+        .into_iter()
+        .map(|kind| {
             let shape = Shape::random(kind, &mut rng, 150);
-            let surface = surface(shape.contour, 150);
-            let Surface::Contour(s) = &surface;
-            assert_eq!(
-                s.is_convex(),
-                matches!(kind, ShapeKind::Ellipse | ShapeKind::Egg),
-                "{kind:?}"
-            );
-            let mut reachable = 0;
-            // Rays nearly tangent to the contour are at the mercy of rounding (a chord between
-            // neighbouring samples runs within 1e-7 of the boundary): compare where the closing
-            // line meets the surface at more than ~3°.
-            let clear = |i: usize, j: usize| {
-                let u = (s.points()[j] - s.points()[i]).normalize();
-                s.normal(i).dot(u) < -0.05 && s.normal(j).dot(u) > 0.05
-            };
+            let convex = !matches!(kind, ShapeKind::Star | ShapeKind::Cross | ShapeKind::LShape);
+            (format!("{kind:?}"), surface(shape.contour, 150), convex)
+        })
+        .collect();
+        // A 4-vertex CAD outline, where samples land a hair before the corners.
+        let cad = vec![[0.0, 0.0], [0.05, 0.0], [0.05, 0.05], [0.0, 0.05]];
+        surfaces.push(("cad square".into(), surface(cad, 40), true));
+        for (name, surface, convex) in &surfaces {
+            let Surface::Contour(s) = surface;
+            assert_eq!(s.is_convex(), *convex, "{name}");
+            let (mut reachable, mut along) = (0, 0);
             for i in 0..s.len() {
                 for j in i + 1..s.len() {
-                    if !clear(i, j) {
+                    if !jaw.closing_line_enters(s, i, j) {
+                        assert!(!jaw.reachable(surface, &[i, j]));
                         continue;
                     }
-                    let plain =
-                        jaw.closing_line_enters(s, i, j) && jaw.free_by_rays(s, i, j, false);
-                    assert_eq!(jaw.reachable(&surface, &[i, j]), plain, "{kind:?} {i} {j}");
-                    reachable += usize::from(plain);
+                    let gap = s.distance_to_boundary((s.points()[i] + s.points()[j]) * 0.5);
+                    if gap < 1e-9 * s.radius() {
+                        // The chord runs along a side: never a grasp.
+                        assert!(
+                            !jaw.reachable(surface, &[i, j]),
+                            "{name} {i} {j} along a side"
+                        );
+                        along += 1;
+                    } else if gap > 1e-6 * s.radius() {
+                        // Clear of the boundary, where ray casts are well conditioned.
+                        let plain = jaw.free_by_rays(s, i, j, false);
+                        assert_eq!(jaw.reachable(surface, &[i, j]), plain, "{name} {i} {j}");
+                        reachable += usize::from(plain);
+                    }
                 }
             }
-            assert!(reachable > 100, "{kind:?}: {reachable}");
+            assert!(reachable > 100, "{name}: {reachable}");
+            if name == "cad square" {
+                assert!(along > 0, "the CAD square has chords along its sides");
+            }
         }
     }
 

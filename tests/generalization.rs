@@ -1,7 +1,7 @@
 //! The paper's claim at small scale: after ~40 operator examples on some shapes, the planner
 //! grasps shapes it never saw.
 
-use grasp_synth::geometry::{ObjectInput, Surface};
+use grasp_synth::geometry::ObjectInput;
 use grasp_synth::hands::{Hand, Registry};
 use grasp_synth::planning::{Planner, PlannerSettings, Stage};
 use grasp_synth::rng::SplitMix64;
@@ -67,6 +67,130 @@ fn model(hand: &dyn Hand) -> ModelBundle {
     .expect("training works")
 }
 
+fn point(p: &[f64]) -> [f64; 2] {
+    [p[0], p[1]]
+}
+
+fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    [a[0] - b[0], a[1] - b[1]]
+}
+
+fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
+    a[0] * b[1] - a[1] * b[0]
+}
+
+fn norm(a: [f64; 2]) -> f64 {
+    a[0].hypot(a[1])
+}
+
+/// Whether segments pq and rs properly cross or touch.
+fn segments_meet(p: [f64; 2], q: [f64; 2], r: [f64; 2], s: [f64; 2]) -> bool {
+    let d1 = cross(sub(s, r), sub(p, r));
+    let d2 = cross(sub(s, r), sub(q, r));
+    let d3 = cross(sub(q, p), sub(r, p));
+    let d4 = cross(sub(q, p), sub(s, p));
+    (d1 > 0.0) != (d2 > 0.0) && (d3 > 0.0) != (d4 > 0.0)
+}
+
+/// Crossing-number point-in-polygon test over every edge.
+fn inside(poly: &[[f64; 2]], p: [f64; 2]) -> bool {
+    let mut odd = false;
+    for k in 0..poly.len() {
+        let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
+        if (a[1] > p[1]) != (b[1] > p[1])
+            && p[0] < a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0])
+        {
+            odd = !odd;
+        }
+    }
+    odd
+}
+
+fn hits(poly: &[[f64; 2]], p: [f64; 2], q: [f64; 2]) -> bool {
+    (0..poly.len()).any(|k| segments_meet(p, q, poly[k], poly[(k + 1) % poly.len()]))
+}
+
+/// The parallel-jaw definition, by brute force over the edges of the polygon as given.
+fn naive_reachable(
+    poly: &[[f64; 2]],
+    a: [f64; 2],
+    b: [f64; 2],
+    min: f64,
+    max: f64,
+    depth: f64,
+) -> bool {
+    let d = norm(sub(b, a));
+    if d < min || d > max {
+        return false;
+    }
+    let u = [(b[0] - a[0]) / d, (b[1] - a[1]) / d];
+    let at = |p: [f64; 2], t: f64| [p[0] + u[0] * t, p[1] + u[1] * t];
+    let e = 1e-6 * d;
+    !hits(poly, at(a, e), at(b, -e))
+        && inside(poly, at(a, d / 2.0))
+        && !hits(poly, at(a, -e), at(a, -depth))
+        && !hits(poly, at(b, e), at(b, depth))
+        && !inside(poly, at(a, -e))
+        && !inside(poly, at(b, e))
+}
+
+/// Inward unit normal of the polygon edge nearest to `p` (the polygon is counter-clockwise).
+fn edge_normal(poly: &[[f64; 2]], p: [f64; 2]) -> [f64; 2] {
+    let mut best = (f64::INFINITY, [0.0, 0.0]);
+    for k in 0..poly.len() {
+        let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
+        let ab = sub(b, a);
+        let t = ((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / (ab[0] * ab[0] + ab[1] * ab[1]);
+        let t = t.clamp(0.0, 1.0);
+        let dist = norm(sub(p, [a[0] + ab[0] * t, a[1] + ab[1] * t]));
+        if dist < best.0 {
+            let l = norm(ab);
+            best = (dist, [-ab[1] / l, ab[0] / l]);
+        }
+    }
+    best.1
+}
+
+/// Nguyen's antipodal test with the edge normals of the polygon as given.
+fn naive_antipodal(poly: &[[f64; 2]], a: [f64; 2], b: [f64; 2], mu: f64) -> bool {
+    let d = sub(b, a);
+    let angle = |n: [f64; 2], v: [f64; 2]| cross(n, v).abs().atan2(n[0] * v[0] + n[1] * v[1]);
+    let half = mu.atan();
+    angle(edge_normal(poly, a), d) < half && angle(edge_normal(poly, b), [-d[0], -d[1]]) < half
+}
+
+#[test]
+fn the_independent_checks_agree_with_the_planner_on_known_cases() {
+    // A 4 cm square: across is reachable and closes, along a side is neither.
+    let sq = vec![[0.0, 0.0], [0.04, 0.0], [0.04, 0.04], [0.0, 0.04]];
+    assert!(naive_reachable(
+        &sq,
+        [0.02, 0.0],
+        [0.02, 0.04],
+        0.0,
+        0.08,
+        0.02
+    ));
+    assert!(naive_antipodal(&sq, [0.02, 0.0], [0.02, 0.04], 0.5));
+    assert!(!naive_reachable(
+        &sq,
+        [0.01, 0.0],
+        [0.03, 0.0],
+        0.0,
+        0.08,
+        0.02
+    ));
+    assert!(!naive_reachable(
+        &sq,
+        [0.02, 0.0],
+        [0.02, 0.04],
+        0.0,
+        0.03,
+        0.02
+    ));
+    assert!(!naive_antipodal(&sq, [0.0, 0.01], [0.04, 0.035], 0.5));
+}
+
 #[test]
 fn a_model_trained_on_eleven_shapes_grasps_at_least_four_of_five_it_never_saw() {
     let hand = jaw();
@@ -85,11 +209,15 @@ fn a_model_trained_on_eleven_shapes_grasps_at_least_four_of_five_it_never_saw() 
             eprintln!("{}: no grasp ({:?})", shape.name, plan.reason);
             continue;
         };
-        // Check the grasp independently of the plan's own figures.
-        let surface: Surface = planner.surface(&object).unwrap();
+        // Check the grasp independently of the planner: reachability by brute force against
+        // the polygon as given, closure by Nguyen's test on the contour's own edge normals.
         let contacts: Vec<usize> = grasp.contacts.iter().map(|c| c.index).collect();
-        let reachable = hand.reachable(&surface, &contacts);
-        let closure = surface.quality(&contacts, 0.5).force_closure;
+        let (a, b) = (
+            point(&grasp.contacts[0].point),
+            point(&grasp.contacts[1].point),
+        );
+        let reachable = naive_reachable(&shape.contour, a, b, 0.0, 0.08, 0.02);
+        let closure = naive_antipodal(&shape.contour, a, b, 0.5);
         eprintln!(
             "{}: z {} z' {} reachable sets {} admitted {} r {:?}; grasp {:?} reachable {reachable} force closure {closure} ε {:.4}",
             shape.name,

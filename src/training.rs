@@ -260,6 +260,12 @@ fn check_settings(s: &TrainingSettings) -> Result<(), TrainingError> {
     positive("set_negative_ratio", s.set_negative_ratio)?;
     positive("point_ambiguity", s.point_ambiguity)?;
     positive("set_ambiguity", s.set_ambiguity)?;
+    s.sampling
+        .check()
+        .map_err(|reason| TrainingError::Settings {
+            field: "sampling",
+            reason,
+        })?;
     s.features
         .check()
         .map_err(|reason| TrainingError::Settings {

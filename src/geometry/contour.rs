@@ -5,6 +5,9 @@ use parry2d_f64::bounding_volume::Aabb;
 use parry2d_f64::shape::Polyline;
 use std::sync::OnceLock;
 
+/// Most samples a contour may be resampled to.
+pub const MAX_SAMPLES: usize = 10_000_000;
+
 /// Why a list of points is not a usable contour. Indices are the caller's.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -291,7 +294,7 @@ impl Contour {
     /// `count` points at equal arc length, starting at vertex 0, counter-clockwise.
     ///
     /// # Errors
-    /// [`ContourError::InvalidSampling`] when `count < 3`.
+    /// [`ContourError::InvalidSampling`] unless `3 ≤ count ≤ MAX_SAMPLES`.
     pub fn resample_count(&self, count: usize) -> Result<Vec<Vec2>, ContourError> {
         Ok(self
             .resample_with_edges(count)?
@@ -306,9 +309,9 @@ impl Contour {
     /// # Errors
     /// [`ContourError::InvalidSampling`] when `count < 3`.
     pub fn resample_with_edges(&self, count: usize) -> Result<Vec<(Vec2, usize)>, ContourError> {
-        if count < 3 {
+        if !(3..=MAX_SAMPLES).contains(&count) {
             return Err(ContourError::InvalidSampling {
-                reason: format!("at least 3 samples are needed, asked for {count}"),
+                reason: format!("3 to {MAX_SAMPLES} samples can be asked for, not {count}"),
             });
         }
         let step = self.perimeter / count as f64;
@@ -376,21 +379,29 @@ impl Contour {
     /// Points at (about) `spacing` metres of arc apart: the count is `round(L / spacing)`.
     ///
     /// # Errors
-    /// [`ContourError::InvalidSampling`] when the spacing is not positive and finite, or leaves
-    /// fewer than three points.
+    /// [`ContourError::InvalidSampling`] when the spacing is not positive and finite, or gives
+    /// fewer than three or more than [`MAX_SAMPLES`] points.
     pub fn resample_spacing(&self, spacing: f64) -> Result<Vec<Vec2>, ContourError> {
+        self.resample_count(self.count_for_spacing(spacing)?)
+    }
+
+    /// The sample count `round(L / spacing)`.
+    ///
+    /// # Errors
+    /// As [`Contour::resample_spacing`].
+    pub fn count_for_spacing(&self, spacing: f64) -> Result<usize, ContourError> {
         if !(spacing.is_finite() && spacing > 0.0) {
             return Err(ContourError::InvalidSampling {
                 reason: format!("spacing must be a positive number of metres, got {spacing}"),
             });
         }
         let count = (self.perimeter / spacing).round();
-        if count > 10_000_000.0 {
+        if count > MAX_SAMPLES as f64 {
             return Err(ContourError::InvalidSampling {
-                reason: format!("spacing {spacing} m gives more than 10,000,000 samples"),
+                reason: format!("spacing {spacing} m gives more than {MAX_SAMPLES} samples"),
             });
         }
-        self.resample_count(count as usize)
+        Ok(count as usize)
     }
 }
 

@@ -205,7 +205,8 @@ pub(crate) fn convex_hull_2d(pts: &[Vec2]) -> Vec<Vec2> {
 pub(crate) fn global_features_2d(s: &ContourSurface, contacts: &[usize]) -> GlobalFeatures {
     let mut scratch = FeatureScratch::default();
     let mut values = Vec::new();
-    global_features_2d_into(s, contacts, &mut scratch, &mut values);
+    global_begin_2d(s, contacts, &mut scratch);
+    global_finish_2d(s, contacts, &mut scratch, &mut values);
     GlobalFeatures {
         values,
         order: scratch.order,
@@ -229,51 +230,8 @@ impl FeatureScratch {
     }
 }
 
-/// [`global_features_2d`] into `values` (cleared first), reusing `scratch`.
-pub(crate) fn global_features_2d_into(
-    s: &ContourSurface,
-    contacts: &[usize],
-    scratch: &mut FeatureScratch,
-    values: &mut Vec<f64>,
-) {
-    let scales = s.settings.scales.len();
-    scratch.pts.clear();
-    scratch.pts.extend(contacts.iter().map(|&i| s.points[i]));
-    let r = hull_centroid_2d(&scratch.pts);
-    let radius = if s.radius > 0.0 { s.radius } else { 1.0 };
-    let alphas = &mut scratch.alphas;
-    alphas.clear();
-    for (&i, &p) in contacts.iter().zip(&scratch.pts) {
-        // A contact at the reference point has no direction to it: call it perpendicular.
-        if (r - p).length() <= 1e-9 * radius {
-            alphas.extend(std::iter::repeat_n(std::f64::consts::FRAC_PI_2, scales));
-            continue;
-        }
-        alphas.extend((0..scales).map(|sc| angle_between(-s.normals[1 + sc][i], r - p)));
-    }
-    let mid = s.settings.middle_scale();
-    let alpha = |k: usize| &alphas[k * scales..(k + 1) * scales];
-    scratch.order.clear();
-    scratch.order.extend(0..contacts.len());
-    // Ties at the middle scale are broken by the other scales, compared on values rounded to
-    // 1e-9 rad so that rounding noise does not decide the order of contacts that tie.
-    let key = |k: usize, sc: usize| (alpha(k)[sc] * 1e9).round() as i64;
-    scratch.order.sort_by(|&a, &b| {
-        key(a, mid).cmp(&key(b, mid)).then_with(|| {
-            (0..scales)
-                .map(|sc| key(a, sc).cmp(&key(b, sc)))
-                .fold(std::cmp::Ordering::Equal, |o, c| o.then(c))
-        })
-    });
-    values.clear();
-    values.push((s.center_of_mass - r).length() / radius);
-    for &k in &scratch.order {
-        values.extend_from_slice(alpha(k));
-    }
-}
-
-/// α of contact `k` (position in `contacts`) at scale `sc`, as [`global_features_2d_into`]
-/// computes it.
+/// α of contact `k` (position in `contacts`) at scale `sc`: the angle between the inward
+/// normal there and the direction to the reference point.
 fn alpha_2d(
     s: &ContourSurface,
     contacts: &[usize],
@@ -291,7 +249,7 @@ fn alpha_2d(
 
 /// Starts an on-demand evaluation of a set's global features: the reference point, `d_ref`
 /// and the middle-scale α that fix the canonical order; other α wait for
-/// [`global_value_2d`]. Values equal [`global_features_2d_into`]'s.
+/// [`global_value_2d`].
 pub(crate) fn global_begin_2d(
     s: &ContourSurface,
     contacts: &[usize],
@@ -466,7 +424,7 @@ mod tests {
     }
 
     #[test]
-    fn lazy_global_features_equal_the_eager_ones() {
+    fn global_features_read_in_any_order_give_the_same_vector() {
         let s = surface(star(300, 5, 0.05, 0.012), 300);
         let Surface::Contour(c) = &s;
         let mut scratch = FeatureScratch::default();

@@ -36,25 +36,13 @@ pub enum GeometryError {
         /// What is wrong.
         reason: String,
     },
-    /// The object has more points than the configured limit.
-    #[error("{field}: {found} points is more than the limit of {limit}")]
-    TooManyPoints {
-        /// Where in the object.
-        field: String,
-        /// How many points were given.
-        found: usize,
-        /// The limit.
-        limit: usize,
-    },
 }
 
 impl GeometryError {
     /// The field the error is about, relative to the object.
     pub fn field(&self) -> &str {
         match self {
-            Self::Contour { field, .. }
-            | Self::Invalid { field, .. }
-            | Self::TooManyPoints { field, .. } => field,
+            Self::Contour { field, .. } | Self::Invalid { field, .. } => field,
         }
     }
 }

@@ -1,7 +1,7 @@
 //! The object surface the planner works on: the contour resampled to equal arc length, with
 //! its center of mass, R, L, outward normals at every smoothing scale and a BVH for queries.
 
-use super::contour::Contour;
+use super::contour::{Contour, ContourError, MAX_SAMPLES};
 use super::features::{self, FeatureScratch, FeatureSettings, GlobalFeatures};
 use super::quality::{self, Quality};
 use super::{GeometryError, Vec2};
@@ -34,6 +34,28 @@ pub enum Sampling {
     Count(usize),
     /// About this spacing in metres.
     Spacing(f64),
+}
+
+impl Sampling {
+    /// Checks the ranges: 3 ≤ min ≤ max ≤ [`MAX_SAMPLES`], 3 ≤ count ≤ [`MAX_SAMPLES`],
+    /// spacing positive and finite.
+    ///
+    /// # Errors
+    /// A reason when the sampling is unusable.
+    pub fn check(&self) -> Result<(), String> {
+        let ok = match *self {
+            Self::Auto { min, max } => min >= 3 && min <= max && max <= MAX_SAMPLES,
+            Self::Count(n) => (3..=MAX_SAMPLES).contains(&n),
+            Self::Spacing(s) => s.is_finite() && s > 0.0,
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(format!(
+                "{self:?} is out of range (counts 3 to {MAX_SAMPLES}, min ≤ max, spacing > 0)"
+            ))
+        }
+    }
 }
 
 impl Default for Sampling {
@@ -126,6 +148,13 @@ impl Surface {
         }
     }
 
+    /// The feature settings the surface computes features with.
+    pub fn feature_settings(&self) -> &FeatureSettings {
+        match self {
+            Self::Contour(c) => &c.settings,
+        }
+    }
+
     /// R: the largest distance from the center of mass to the surface.
     pub fn radius(&self) -> f64 {
         match self {
@@ -144,19 +173,6 @@ impl Surface {
     pub fn global_features(&self, contacts: &[usize]) -> GlobalFeatures {
         match self {
             Self::Contour(c) => features::global_features_2d(c, contacts),
-        }
-    }
-
-    /// [`Surface::global_features`] into `values`, reusing `scratch` (no allocation once the
-    /// buffers have grown): the planner calls it once per reachable set.
-    pub fn global_features_into(
-        &self,
-        contacts: &[usize],
-        scratch: &mut FeatureScratch,
-        values: &mut Vec<f64>,
-    ) {
-        match self {
-            Self::Contour(c) => features::global_features_2d_into(c, contacts, scratch, values),
         }
     }
 
@@ -271,38 +287,19 @@ impl ContourSurface {
             }
             None => contour.centroid(),
         };
-        let count = match *sampling {
-            Sampling::Auto { min, max } => {
-                if min < 3 || max < min {
-                    return Err(GeometryError::Invalid {
-                        field: "sampling".into(),
-                        reason: format!(
-                            "auto sampling needs 3 <= min <= max, got min {min}, max {max}"
-                        ),
-                    });
-                }
-                contour.len().clamp(min, max)
-            }
-            Sampling::Count(n) => n,
-            Sampling::Spacing(s) => {
-                if !(s.is_finite() && s > 0.0) || contour.perimeter() / s > 10_000_000.0 {
-                    return Err(GeometryError::Invalid {
-                        field: "sampling".into(),
-                        reason: format!(
-                            "spacing must be a positive number of metres giving at most 10,000,000 samples, got {s}"
-                        ),
-                    });
-                }
-                (contour.perimeter() / s).round() as usize
-            }
+        let invalid = |source| GeometryError::Contour {
+            field: "sampling".into(),
+            source,
         };
-        let samples =
-            contour
-                .resample_with_edges(count)
-                .map_err(|source| GeometryError::Contour {
-                    field: "sampling".into(),
-                    source,
-                })?;
+        sampling
+            .check()
+            .map_err(|reason| invalid(ContourError::InvalidSampling { reason }))?;
+        let count = match *sampling {
+            Sampling::Auto { min, max } => contour.len().clamp(min, max),
+            Sampling::Count(n) => n,
+            Sampling::Spacing(s) => contour.count_for_spacing(s).map_err(invalid)?,
+        };
+        let samples = contour.resample_with_edges(count).map_err(invalid)?;
         Self::from_parts(contour, samples, center_of_mass, settings)
     }
 

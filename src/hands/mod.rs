@@ -43,14 +43,6 @@ pub enum HandError {
         /// What is wrong with it.
         reason: String,
     },
-    /// The hand cannot work on this kind of surface.
-    #[error("the {plugin} hand does not work on {dims}D objects")]
-    UnsupportedDims {
-        /// The plugin.
-        plugin: &'static str,
-        /// The object's dimensions.
-        dims: usize,
-    },
 }
 
 /// How a joint moves.

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 /// Feature vectors standardised with their own mean and deviation, each with the caller's id.
 #[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(try_from = "KnnStoreData", into = "KnnStoreData")]
 pub struct KnnStore {
     dim: usize,
     mean: Vec<f64>,
@@ -17,8 +18,68 @@ pub struct KnnStore {
     ids: Vec<i64>,
     /// The same values column-major (built on first use), so that a query read one component
     /// at a time sweeps contiguous memory.
-    #[serde(skip)]
     columns: std::sync::OnceLock<Vec<f64>>,
+}
+
+/// The serialised form of a [`KnnStore`], checked when read back.
+#[derive(Serialize, Deserialize)]
+struct KnnStoreData {
+    dim: usize,
+    mean: Vec<f64>,
+    std: Vec<f64>,
+    data: Vec<f64>,
+    ids: Vec<i64>,
+}
+
+impl From<KnnStore> for KnnStoreData {
+    fn from(k: KnnStore) -> Self {
+        Self {
+            dim: k.dim,
+            mean: k.mean,
+            std: k.std,
+            data: k.data,
+            ids: k.ids,
+        }
+    }
+}
+
+impl TryFrom<KnnStoreData> for KnnStore {
+    type Error = LearningError;
+
+    fn try_from(d: KnnStoreData) -> Result<Self, LearningError> {
+        let invalid = |reason: String| LearningError::InvalidModel { reason };
+        if d.mean.len() != d.dim || d.std.len() != d.dim {
+            return Err(invalid(format!(
+                "k-NN store of dimension {} has {} means and {} deviations",
+                d.dim,
+                d.mean.len(),
+                d.std.len()
+            )));
+        }
+        if d.data.len() != d.ids.len() * d.dim {
+            return Err(invalid(format!(
+                "k-NN store holds {} values for {} vectors of {}",
+                d.data.len(),
+                d.ids.len(),
+                d.dim
+            )));
+        }
+        if d.std.iter().any(|s| !(s.is_finite() && *s > 0.0))
+            || d.mean.iter().chain(&d.data).any(|x| !x.is_finite())
+        {
+            return Err(invalid(
+                "k-NN store has a non-finite value or a deviation ≤ 0".into(),
+            ));
+        }
+        Ok(Self {
+            dim: d.dim,
+            mean: d.mean,
+            std: d.std,
+            data: d.data,
+            ids: d.ids,
+            columns: std::sync::OnceLock::new(),
+        })
+    }
 }
 
 impl PartialEq for KnnStore {
@@ -30,6 +91,26 @@ impl PartialEq for KnnStore {
             && self.data == other.data
             && self.ids == other.ids
     }
+}
+
+/// Checks that every row has `dim` finite values.
+fn check_rows(rows: &[Vec<f64>], dim: usize) -> Result<(), LearningError> {
+    for (row, v) in rows.iter().enumerate() {
+        if v.len() != dim {
+            return Err(LearningError::DimensionMismatch {
+                expected: dim,
+                found: v.len(),
+            });
+        }
+        if let Some(j) = v.iter().position(|x| !x.is_finite()) {
+            return Err(LearningError::BadValue {
+                row,
+                attribute: format!("feature {j}"),
+                reason: "not a finite number".into(),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// One stored vector near a query.
@@ -73,36 +154,8 @@ impl KnnStore {
             });
         }
         let dim = first.len();
-        for (row, v) in vectors.iter().enumerate() {
-            if v.len() != dim {
-                return Err(LearningError::DimensionMismatch {
-                    expected: dim,
-                    found: v.len(),
-                });
-            }
-            if let Some(j) = v.iter().position(|x| !x.is_finite()) {
-                return Err(LearningError::BadValue {
-                    row,
-                    attribute: format!("feature {j}"),
-                    reason: "not a finite number".into(),
-                });
-            }
-        }
-        for (row, v) in reference.iter().enumerate() {
-            if v.len() != dim {
-                return Err(LearningError::DimensionMismatch {
-                    expected: dim,
-                    found: v.len(),
-                });
-            }
-            if let Some(j) = v.iter().position(|x| !x.is_finite()) {
-                return Err(LearningError::BadValue {
-                    row,
-                    attribute: format!("feature {j}"),
-                    reason: "not a finite number".into(),
-                });
-            }
-        }
+        check_rows(vectors, dim)?;
+        check_rows(reference, dim)?;
         if reference.is_empty() {
             return Err(LearningError::EmptyDataset);
         }
@@ -172,42 +225,6 @@ impl KnnStore {
             .zip(&self.std)
             .map(|((x, m), s)| (x - m) / s)
             .collect()
-    }
-
-    /// The nearest stored vector to `x` (raw units), without allocating; None when the store
-    /// is empty or `x` has the wrong length.
-    pub fn nearest_one(&self, x: &[f64]) -> Option<Neighbour> {
-        if x.len() != self.dim || self.ids.is_empty() {
-            return None;
-        }
-        // Standardise once, on the stack for the usual sizes.
-        let mut buf = [0.0; 64];
-        let owned;
-        let q: &[f64] = if self.dim <= buf.len() {
-            for (((b, x), m), s) in buf.iter_mut().zip(x).zip(&self.mean).zip(&self.std) {
-                *b = (x - m) / s;
-            }
-            &buf[..self.dim]
-        } else {
-            owned = self.standardize(x);
-            &owned
-        };
-        let mut best = (f64::INFINITY, 0usize);
-        for (index, row) in self.data.chunks_exact(self.dim.max(1)).enumerate() {
-            let mut d2 = 0.0;
-            for (r, q) in row.iter().zip(q) {
-                let d = q - r;
-                d2 += d * d;
-            }
-            if d2 < best.0 {
-                best = (d2, index);
-            }
-        }
-        Some(Neighbour {
-            index: best.1,
-            id: self.ids[best.1],
-            distance: best.0.sqrt(),
-        })
     }
 
     /// The nearest stored vector, if nearer than `bound`, with the query's components read on
@@ -325,7 +342,6 @@ mod tests {
         assert_eq!(n[0].id, 12);
         assert_eq!(n[1].id, 10);
         assert!(n[0].distance < n[1].distance);
-        assert_eq!(s.nearest_one(&[100.0, 0.9]), Some(n[0]));
         let mut partial = Vec::new();
         let q = [100.0, 0.9];
         let lazy = s
@@ -354,6 +370,17 @@ mod tests {
         let s = KnnStore::fit(&[vec![1.0, 2.0]], &[1]).unwrap();
         assert!(s.nearest(&[1.0], 1).is_err());
         assert_eq!(s.nearest(&[1.0, 2.0], 5).unwrap().len(), 1);
+    }
+
+    #[test]
+    fn a_corrupt_stored_store_is_refused() {
+        let s = KnnStore::fit(&[vec![1.0, 5.0], vec![3.0, 9.0]], &[1, 2]).unwrap();
+        let mut v = serde_json::to_value(&s).unwrap();
+        v["ids"] = serde_json::json!([1, 2, 3]);
+        assert!(serde_json::from_value::<KnnStore>(v).is_err());
+        let mut v = serde_json::to_value(&s).unwrap();
+        v["std"] = serde_json::json!([1.0, 0.0]);
+        assert!(serde_json::from_value::<KnnStore>(v).is_err());
     }
 
     #[test]

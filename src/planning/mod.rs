@@ -152,6 +152,9 @@ pub struct Contact {
 pub struct Explanation {
     /// For each contact, the point-tree rule that admitted it.
     pub point_rules: Vec<DecisionPath>,
+    /// For each contact, the probability of "valid" the point tree gave it (step 1 keeps
+    /// points at or above `point_threshold`).
+    pub point_probabilities: Vec<f64>,
     /// The set-tree rule that admitted the set.
     pub set_rule: DecisionPath,
     /// Id of the nearest good example.
@@ -395,6 +398,12 @@ impl<'a> Planner<'a> {
         settings: &PlannerSettings,
     ) -> Result<Plan, PlanError> {
         settings.check()?;
+        if surface.feature_settings() != &self.model.features {
+            return Err(PlanError::Settings {
+                field: "surface",
+                reason: "the surface was built with other feature settings than the model's; use Planner::surface".into(),
+            });
+        }
         let t_all = Instant::now();
         let n = self.hand.fingers();
         let z = surface.len();
@@ -452,10 +461,15 @@ impl<'a> Planner<'a> {
             let reason = EmptyReason {
                 stage: Stage::SetEnumeration,
                 reason: format!(
-                    "none of the {} sets of valid points within the hand's span of {:.3} m is reachable by the {} hand",
+                    "none of the {} sets of valid points within the hand's span of {:.3} m is reachable by the {} hand{}",
                     sets.candidates,
                     self.hand.span(),
-                    self.hand.plugin()
+                    self.hand.plugin(),
+                    if sets.truncated {
+                        format!(" (enumeration stopped at max_sets = {})", settings.max_sets)
+                    } else {
+                        String::new()
+                    }
                 ),
             };
             return Ok(finish(stages, timings, Vec::new(), Some(reason)));
@@ -468,11 +482,14 @@ impl<'a> Planner<'a> {
         let mut selection = self.set_selection(surface, &sets.sets, settings, Some(keep));
         timings.set_selection = micros(t);
         stages.admitted_sets = selection.admitted;
-        if selection.admitted == 0 {
-            let why = if settings.require_force_closure {
-                "the set tree admitted none of them, or none it admitted is force closure"
+        if selection.ranked.is_empty() {
+            let why = if selection.admitted == 0 {
+                "the set tree admitted none of them".to_string()
             } else {
-                "the set tree admitted none of them"
+                format!(
+                    "none of the {} the set tree admitted is force closure at μ = {}",
+                    selection.admitted, settings.mu
+                )
             };
             let reason = EmptyReason {
                 stage: Stage::SetSelection,
@@ -511,13 +528,7 @@ impl<'a> Planner<'a> {
             features
                 .chunks_exact(width)
                 .enumerate()
-                .filter(|(_, row)| {
-                    if threshold == 0.5 {
-                        tree.predict_class(row) == 1
-                    } else {
-                        tree.class_probability(row, 1) >= threshold
-                    }
-                })
+                .filter(|(_, row)| tree.class_probability(row, 1) >= threshold)
                 .map(|(i, _)| i)
                 .collect()
         } else {
@@ -570,6 +581,7 @@ impl<'a> Planner<'a> {
         // Max-heap of the best `keep` by (distance, set): its top is the bound to beat.
         let mut best: BinaryHeap<Ranked> = BinaryHeap::new();
         let mut admitted = 0;
+        let mut evicted = false;
         for (k, set) in sets.chunks_exact(n).enumerate() {
             // Only the features the tree's path tests are computed for a rejected set.
             surface.global_begin(set, &mut scratch);
@@ -584,10 +596,10 @@ impl<'a> Planner<'a> {
             if class != 1 {
                 continue;
             }
+            admitted += 1;
             if settings.require_force_closure && !surface.quality(set, settings.mu).force_closure {
                 continue;
             }
-            admitted += 1;
             let bound = match keep {
                 Some(m) if best.len() >= m => best.peek().map_or(f64::INFINITY, |r| r.0.distance),
                 _ => f64::INFINITY,
@@ -608,11 +620,12 @@ impl<'a> Planner<'a> {
             }));
             if keep.is_some_and(|m| best.len() > m) {
                 best.pop();
+                evicted = true;
             }
         }
         let mut ranked: Vec<RankedSet> = best.into_iter().map(|r| r.0).collect();
         ranked.sort_by(|a, b| a.distance.total_cmp(&b.distance).then(a.set.cmp(&b.set)));
-        let complete = ranked.len() == admitted;
+        let complete = !evicted;
         SetSelectionOutput {
             admitted,
             ranked,
@@ -653,13 +666,14 @@ impl<'a> Planner<'a> {
                 continue;
             };
             let features = surface.global_features(contacts).values;
+            let row = |i: usize| &filtered.features[i * width..(i + 1) * width];
             let point_rules = contacts
                 .iter()
-                .map(|&i| {
-                    self.model
-                        .point_tree
-                        .decision_path(&filtered.features[i * width..(i + 1) * width])
-                })
+                .map(|&i| self.model.point_tree.decision_path(row(i)))
+                .collect();
+            let point_probabilities = contacts
+                .iter()
+                .map(|&i| self.model.point_tree.class_probability(row(i), 1))
                 .collect();
             let grasp_contacts = contacts
                 .iter()
@@ -677,6 +691,7 @@ impl<'a> Planner<'a> {
                 quality: surface.quality(contacts, settings.mu),
                 explanation: Explanation {
                     point_rules,
+                    point_probabilities,
                     set_rule: self.model.set_tree.decision_path(&features),
                     nearest_example: cand.nearest_example,
                     distance: cand.distance,

@@ -232,10 +232,26 @@ impl KnnStore {
     /// within `bound`, so a far query costs a few components. `partial` is scratch space.
     pub fn nearest_within(
         &self,
-        mut value: impl FnMut(usize) -> f64,
+        value: impl FnMut(usize) -> f64,
         bound: f64,
         partial: &mut Vec<f64>,
     ) -> Option<Neighbour> {
+        let order: Vec<usize> = (0..self.dim).collect();
+        self.nearest_within_ordered(value, bound, partial, &order)
+    }
+
+    /// [`KnnStore::nearest_within`], reading the components in `order` (a permutation of
+    /// `0..dim`): components that are cheap or already known first make an early stop cheaper.
+    pub fn nearest_within_ordered(
+        &self,
+        mut value: impl FnMut(usize) -> f64,
+        bound: f64,
+        partial: &mut Vec<f64>,
+        order: &[usize],
+    ) -> Option<Neighbour> {
+        if order.len() != self.dim {
+            return None;
+        }
         let rows = self.ids.len();
         if rows == 0 {
             return None;
@@ -258,7 +274,7 @@ impl KnnStore {
         } else {
             f64::INFINITY
         };
-        for d in 0..self.dim {
+        for &d in order {
             let q = (value(d) - self.mean[d]) / self.std[d];
             for (acc, x) in partial.iter_mut().zip(&columns[d * rows..(d + 1) * rows]) {
                 let diff = q - x;

@@ -580,6 +580,19 @@ impl<'a> Planner<'a> {
         let mut partial = Vec::new();
         // Max-heap of the best `keep` by (distance, set): its top is the bound to beat.
         let mut best: BinaryHeap<Ranked> = BinaryHeap::new();
+        // The nearest-example distance reads d_ref and the middle-scale α (known already from
+        // ordering the contacts) first, then the rest.
+        let scales = self.model.features.scales.len();
+        let mid = self.model.features.middle_scale();
+        let width = 1 + n * scales;
+        let first: Vec<usize> = std::iter::once(0)
+            .chain((0..n).map(|k| 1 + k * scales + mid))
+            .collect();
+        let dims: Vec<usize> = first
+            .iter()
+            .copied()
+            .chain((0..width).filter(|f| !first.contains(f)))
+            .collect();
         let mut admitted = 0;
         let mut evicted = false;
         for (k, set) in sets.chunks_exact(n).enumerate() {
@@ -606,10 +619,11 @@ impl<'a> Planner<'a> {
             };
             // A later set at the bound's distance ranks after it (ties go by set index), so
             // "strictly nearer than the bound" is exactly "belongs in the heap".
-            let Some(nb) = self.model.good_sets.nearest_within(
+            let Some(nb) = self.model.good_sets.nearest_within_ordered(
                 |f| surface.global_value(set, &mut scratch, f),
                 bound,
                 &mut partial,
+                &dims,
             ) else {
                 continue;
             };

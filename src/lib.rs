@@ -6,6 +6,11 @@
 //! operator examples into a [`training::ModelBundle`]. Data flows one way:
 //! planning → (learning, hands, geometry).
 
+// The README's example is compiled as a doc test, so that it stays true.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;
+
 pub mod geometry;
 pub mod hands;
 pub mod learning;

@@ -417,6 +417,33 @@ fn ranking_only_the_best_candidates_gives_the_head_of_the_full_ranking() {
         let full = planner.set_selection(&surface, &sets.sets, &settings, None);
         assert!(full.complete);
         assert_eq!(full.ranked.len(), full.admitted);
+        // The set tree's fast evaluation (cosines, features read on demand) admits exactly
+        // what the tree admits on the full feature vectors.
+        let admitted: Vec<usize> = sets
+            .sets
+            .chunks(2)
+            .enumerate()
+            .filter(|(_, set)| {
+                model
+                    .set_tree
+                    .predict_class(&surface.global_features(set).values)
+                    == 1
+            })
+            .map(|(k, _)| k)
+            .collect();
+        let mut ranked: Vec<usize> = full.ranked.iter().map(|r| r.set).collect();
+        ranked.sort_unstable();
+        assert_eq!(ranked, admitted, "{kind:?}");
+        for r in &full.ranked {
+            let set = &sets.sets[r.set * 2..r.set * 2 + 2];
+            let all = model
+                .good_sets
+                .nearest(&surface.global_features(set).values, usize::MAX)
+                .unwrap();
+            assert!((all[0].distance - r.distance).abs() < 1e-9);
+            // Examples at the same distance (two circles) may be named either way.
+            assert!(all.iter().any(|nb| nb.id == r.nearest_example && (nb.distance - r.distance).abs() < 1e-9));
+        }
         for keep in [1, 5, 32] {
             let head = planner.set_selection(&surface, &sets.sets, &settings, Some(keep));
             assert_eq!(head.admitted, full.admitted);

@@ -221,6 +221,10 @@ pub struct FeatureScratch {
     order: Vec<usize>,
     reference: Vec2,
     d_ref: f64,
+    /// Unit direction from each contact to the reference point (zero when they coincide).
+    dirs: Vec<Vec2>,
+    /// cos α per (contact, scale), NaN until computed.
+    cosines: Vec<f64>,
 }
 
 impl FeatureScratch {
@@ -231,7 +235,8 @@ impl FeatureScratch {
 }
 
 /// α of contact `k` (position in `contacts`) at scale `sc`: the angle between the inward
-/// normal there and the direction to the reference point.
+/// normal there and the direction to the reference point (π/2 for a contact at the reference
+/// point, which has no direction to it).
 fn alpha_2d(
     s: &ContourSurface,
     contacts: &[usize],
@@ -239,12 +244,23 @@ fn alpha_2d(
     k: usize,
     sc: usize,
 ) -> f64 {
-    let p = scratch.pts[k];
-    let radius = if s.radius > 0.0 { s.radius } else { 1.0 };
-    if (scratch.reference - p).length() <= 1e-9 * radius {
+    let dir = scratch.dirs[k];
+    if dir == Vec2::ZERO {
         return std::f64::consts::FRAC_PI_2;
     }
-    angle_between(-s.normals[1 + sc][contacts[k]], scratch.reference - p)
+    angle_between(-s.normals[1 + sc][contacts[k]], dir)
+}
+
+/// cos α of contact `k` at scale `sc` (0 for a contact at the reference point): a dot product,
+/// monotone in α, for tests and orderings that need no angle.
+fn cos_alpha_2d(
+    s: &ContourSurface,
+    contacts: &[usize],
+    scratch: &FeatureScratch,
+    k: usize,
+    sc: usize,
+) -> f64 {
+    -s.normals[1 + sc][contacts[k]].dot(scratch.dirs[k])
 }
 
 /// Starts an on-demand evaluation of a set's global features: the reference point, `d_ref`
@@ -262,9 +278,42 @@ pub(crate) fn global_begin_2d(
     scratch.reference = hull_centroid_2d(&scratch.pts);
     let radius = if s.radius > 0.0 { s.radius } else { 1.0 };
     scratch.d_ref = (s.center_of_mass - scratch.reference).length() / radius;
+    scratch.dirs.clear();
+    for k in 0..n {
+        let v = scratch.reference - scratch.pts[k];
+        let l = v.length();
+        scratch.dirs.push(if l <= 1e-9 * radius {
+            Vec2::ZERO
+        } else {
+            v / l
+        });
+    }
     scratch.alphas.clear();
     scratch.alphas.resize(n * scales, f64::NAN);
+    scratch.cosines.clear();
+    scratch.cosines.resize(n * scales, f64::NAN);
     let mid = s.settings.middle_scale();
+    for k in 0..n {
+        scratch.cosines[k * scales + mid] = cos_alpha_2d(s, contacts, scratch, k, mid);
+    }
+    // Ascending α is descending cos α. Where the cosines at the middle scale differ by more
+    // than 1e-9 so do the angles, and the order is the one of the α rounded to 1e-9 below;
+    // only closer contacts need their angles.
+    scratch.order.clear();
+    scratch.order.extend(0..n);
+    let cos = &scratch.cosines;
+    scratch.order.sort_by(|&a, &b| {
+        cos[b * scales + mid]
+            .total_cmp(&cos[a * scales + mid])
+            .then(a.cmp(&b))
+    });
+    let close = scratch
+        .order
+        .windows(2)
+        .any(|w| (cos[w[0] * scales + mid] - cos[w[1] * scales + mid]).abs() <= 1e-9);
+    if !close {
+        return;
+    }
     for k in 0..n {
         scratch.alphas[k * scales + mid] = alpha_2d(s, contacts, scratch, k, mid);
     }
@@ -329,6 +378,29 @@ pub(crate) fn global_value_2d(
         scratch.alphas[i] = alpha_2d(s, contacts, scratch, k, sc);
     }
     scratch.alphas[i]
+}
+
+/// cos of global feature `f` when it is an angle α (NaN for `d_ref`), without computing
+/// the angle: `α ≤ θ` exactly when `cos α ≥ cos θ`.
+pub(crate) fn global_cos_2d(
+    s: &ContourSurface,
+    contacts: &[usize],
+    scratch: &mut FeatureScratch,
+    f: usize,
+) -> f64 {
+    if f == 0 {
+        return f64::NAN;
+    }
+    let scales = s.settings.scales.len();
+    let (slot, sc) = ((f - 1) / scales, (f - 1) % scales);
+    let Some(&k) = scratch.order.get(slot) else {
+        return f64::NAN;
+    };
+    let i = k * scales + sc;
+    if scratch.cosines[i].is_nan() {
+        scratch.cosines[i] = cos_alpha_2d(s, contacts, scratch, k, sc);
+    }
+    scratch.cosines[i]
 }
 
 /// All global features of the set started with [`global_begin_2d`], into `values`.

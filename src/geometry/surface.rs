@@ -191,6 +191,14 @@ impl Surface {
         }
     }
 
+    /// cos of global feature `f` of the set passed to [`Surface::global_begin`] when it is
+    /// an angle (NaN otherwise): a dot product, cheaper than the angle.
+    pub fn global_cos(&self, contacts: &[usize], scratch: &mut FeatureScratch, f: usize) -> f64 {
+        match self {
+            Self::Contour(c) => features::global_cos_2d(c, contacts, scratch, f),
+        }
+    }
+
     /// All global features of the set passed to [`Surface::global_begin`], into `values`;
     /// equal to [`Surface::global_features`].
     pub fn global_finish(

@@ -313,7 +313,7 @@ impl KnnStore {
             });
         }
         let q = self.standardize(x);
-        let mut best: Vec<Neighbour> = Vec::with_capacity(k + 1);
+        let mut best: Vec<Neighbour> = Vec::with_capacity(k.min(self.len()) + 1);
         if k == 0 {
             return Ok(best);
         }
@@ -386,6 +386,7 @@ mod tests {
         let s = KnnStore::fit(&[vec![1.0, 2.0]], &[1]).unwrap();
         assert!(s.nearest(&[1.0], 1).is_err());
         assert_eq!(s.nearest(&[1.0, 2.0], 5).unwrap().len(), 1);
+        assert_eq!(s.nearest(&[1.0, 2.0], usize::MAX).unwrap().len(), 1);
     }
 
     #[test]

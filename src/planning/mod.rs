@@ -9,6 +9,7 @@
 use crate::geometry::{FeatureScratch, GeometryError, ObjectInput, Quality, Surface};
 use crate::hands::{Configuration, Hand, JointKind};
 use crate::learning::DecisionPath;
+use crate::learning::c45::Split;
 use crate::training::ModelBundle;
 use serde::{Deserialize, Serialize};
 use std::collections::BinaryHeap;
@@ -315,10 +316,88 @@ impl Ord for Ranked {
 }
 
 /// Runs the four steps with one model and one hand.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Planner<'a> {
     model: &'a ModelBundle,
     hand: &'a dyn Hand,
+    set_tree: Option<SetTreeKernel>,
+}
+
+/// The set tree with the cosine of each angle threshold, so that most of its tests are a dot
+/// product instead of an angle: `α ≤ θ` exactly when `cos α ≥ cos θ` (α, θ in [0, π]).
+#[derive(Debug, Clone)]
+struct SetTreeKernel {
+    root: usize,
+    nodes: Vec<KernelNode>,
+}
+
+#[derive(Debug, Clone)]
+enum KernelNode {
+    Leaf(usize),
+    Test {
+        attribute: usize,
+        threshold: f64,
+        cos_threshold: f64,
+        children: [usize; 2],
+    },
+}
+
+impl SetTreeKernel {
+    /// None when the tree has a test this kernel does not handle (a discrete attribute).
+    fn new(tree: &crate::learning::DecisionTree) -> Option<Self> {
+        let nodes = tree
+            .nodes()
+            .iter()
+            .map(|node| match node.split {
+                Split::Leaf => Some(KernelNode::Leaf(node.class)),
+                Split::Threshold {
+                    attribute,
+                    threshold,
+                    children,
+                } => Some(KernelNode::Test {
+                    attribute,
+                    threshold,
+                    cos_threshold: threshold.cos(),
+                    children,
+                }),
+                Split::Discrete { .. } => None,
+            })
+            .collect::<Option<Vec<_>>>()?;
+        Some(Self {
+            root: tree.root(),
+            nodes,
+        })
+    }
+
+    /// The class of the set begun in `scratch`. Feature 0 is `d_ref`, every other an angle;
+    /// where a cosine is within 1e-9 of the threshold's the angle itself decides, so the
+    /// answer is the tree's own on the full feature vector.
+    fn classify(&self, surface: &Surface, set: &[usize], scratch: &mut FeatureScratch) -> usize {
+        let mut n = self.root;
+        loop {
+            match &self.nodes[n] {
+                KernelNode::Leaf(class) => return *class,
+                KernelNode::Test {
+                    attribute,
+                    threshold,
+                    cos_threshold,
+                    children,
+                } => {
+                    let above = if *attribute == 0 {
+                        surface.global_value(set, scratch, 0) > *threshold
+                    } else {
+                        let c = surface.global_cos(set, scratch, *attribute);
+                        if (c - cos_threshold).abs() > 1e-9 {
+                            c < *cos_threshold
+                        } else {
+                            surface.global_value(set, scratch, *attribute) > *threshold
+                        }
+                    };
+                    n = children[usize::from(above)];
+                }
+            }
+        }
+    }
 }
 
 /// Admitted sets ranked per requested grasp before step 4 (the rest are only counted).
@@ -353,7 +432,11 @@ impl<'a> Planner<'a> {
                 hand_fingers: hand.fingers(),
             });
         }
-        Ok(Self { model, hand })
+        Ok(Self {
+            model,
+            hand,
+            set_tree: SetTreeKernel::new(&model.set_tree),
+        })
     }
 
     /// Builds the surface of `object` with the model's sampling and feature settings.
@@ -598,14 +681,13 @@ impl<'a> Planner<'a> {
         for (k, set) in sets.chunks_exact(n).enumerate() {
             // Only the features the tree's path tests are computed for a rejected set.
             surface.global_begin(set, &mut scratch);
-            let class =
-                match tree.predict_class_lazy(|f| surface.global_value(set, &mut scratch, f)) {
-                    Some(c) => c,
-                    None => {
-                        surface.global_finish(set, &mut scratch, &mut values);
-                        tree.predict_class(&values)
-                    }
-                };
+            let class = match &self.set_tree {
+                Some(kernel) => kernel.classify(surface, set, &mut scratch),
+                None => {
+                    surface.global_finish(set, &mut scratch, &mut values);
+                    tree.predict_class(&values)
+                }
+            };
             if class != 1 {
                 continue;
             }

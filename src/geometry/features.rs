@@ -275,19 +275,24 @@ pub(crate) fn global_begin_2d(
     let n = contacts.len();
     scratch.pts.clear();
     scratch.pts.extend(contacts.iter().map(|&i| s.points[i]));
-    scratch.reference = hull_centroid_2d(&scratch.pts);
     let radius = if s.radius > 0.0 { s.radius } else { 1.0 };
-    scratch.d_ref = (s.center_of_mass - scratch.reference).length() / radius;
     scratch.dirs.clear();
-    for k in 0..n {
-        let v = scratch.reference - scratch.pts[k];
-        let l = v.length();
-        scratch.dirs.push(if l <= 1e-9 * radius {
-            Vec2::ZERO
-        } else {
-            v / l
-        });
+    if n == 2 {
+        // The common case: the reference is the midpoint, the directions to it ±u.
+        let (a, b) = (scratch.pts[0], scratch.pts[1]);
+        scratch.reference = (a + b) * 0.5;
+        let l = (b - a).length() * 0.5;
+        let u = if l <= 1e-9 * radius { Vec2::ZERO } else { (b - a) * (0.5 / l) };
+        scratch.dirs.extend([u, -u]);
+    } else {
+        scratch.reference = hull_centroid_2d(&scratch.pts);
+        for k in 0..n {
+            let v = scratch.reference - scratch.pts[k];
+            let l = v.length();
+            scratch.dirs.push(if l <= 1e-9 * radius { Vec2::ZERO } else { v / l });
+        }
     }
+    scratch.d_ref = (s.center_of_mass - scratch.reference).length() / radius;
     scratch.alphas.clear();
     scratch.alphas.resize(n * scales, f64::NAN);
     scratch.cosines.clear();
@@ -300,13 +305,19 @@ pub(crate) fn global_begin_2d(
     // than 1e-9 so do the angles, and the order is the one of the α rounded to 1e-9 below;
     // only closer contacts need their angles.
     scratch.order.clear();
-    scratch.order.extend(0..n);
     let cos = &scratch.cosines;
-    scratch.order.sort_by(|&a, &b| {
-        cos[b * scales + mid]
-            .total_cmp(&cos[a * scales + mid])
-            .then(a.cmp(&b))
-    });
+    if n == 2 {
+        scratch
+            .order
+            .extend(if cos[scales + mid] > cos[mid] { [1, 0] } else { [0, 1] });
+    } else {
+        scratch.order.extend(0..n);
+        scratch.order.sort_by(|&a, &b| {
+            cos[b * scales + mid]
+                .total_cmp(&cos[a * scales + mid])
+                .then(a.cmp(&b))
+        });
+    }
     let close = scratch
         .order
         .windows(2)

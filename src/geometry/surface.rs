@@ -233,6 +233,13 @@ impl Surface {
         }
     }
 
+    /// Squared Euclidean distance between two points (cheaper, for comparisons).
+    pub fn distance_squared(&self, a: usize, b: usize) -> f64 {
+        match self {
+            Self::Contour(c) => (c.points[a] - c.points[b]).length_squared(),
+        }
+    }
+
     /// Euclidean distance between two points.
     pub fn distance(&self, a: usize, b: usize) -> f64 {
         match self {
@@ -259,6 +266,8 @@ pub struct ContourSurface {
     /// Per sample, the polygon edges it lies on (edge e runs from vertex e to e + 1; twice the
     /// same edge when it is not on a vertex).
     edges: Vec<[usize; 2]>,
+    /// Unit direction of each polygon edge.
+    edge_dirs: Vec<Vec2>,
 }
 
 impl ContourSurface {
@@ -350,6 +359,9 @@ impl ContourSurface {
                 }
             })
             .collect();
+        let edge_dirs: Vec<Vec2> = (0..nv)
+            .map(|e| (contour.points()[(e + 1) % nv] - contour.points()[e]).normalize_or_zero())
+            .collect();
         let points: Vec<Vec2> = samples.into_iter().map(|(p, _)| p).collect();
         let z = points.len();
         let spacing = contour.perimeter() / z as f64;
@@ -382,6 +394,7 @@ impl ContourSurface {
             on_hull,
             convex,
             edges,
+            edge_dirs,
         })
     }
 
@@ -389,14 +402,11 @@ impl ContourSurface {
     /// line of an edge through `i` (or the other way round). On a convex contour every other
     /// chord between two boundary points is strictly inside.
     pub fn chord_on_boundary(&self, i: usize, j: usize) -> bool {
-        let pts = self.contour.points();
-        let n = pts.len();
         let tol = 1e-9 * self.contour.perimeter();
         let on_line = |from: usize, to: usize| {
-            self.edges[from].iter().any(|&e| {
-                let dir = (pts[(e + 1) % n] - pts[e]).normalize();
-                dir.perp_dot(self.points[to] - self.points[from]).abs() <= tol
-            })
+            self.edges[from]
+                .iter()
+                .any(|&e| self.edge_dirs[e].perp_dot(self.points[to] - self.points[from]).abs() <= tol)
         };
         on_line(i, j) || on_line(j, i)
     }

@@ -854,7 +854,7 @@ fn enumerate(
             break;
         }
         let p = valid[k];
-        if chosen.iter().any(|&q| surface.distance(p, q) > span) {
+        if chosen.iter().any(|&q| surface.distance_squared(p, q) > span * span) {
             continue;
         }
         chosen.push(p);

@@ -282,14 +282,22 @@ pub(crate) fn global_begin_2d(
         let (a, b) = (scratch.pts[0], scratch.pts[1]);
         scratch.reference = (a + b) * 0.5;
         let l = (b - a).length() * 0.5;
-        let u = if l <= 1e-9 * radius { Vec2::ZERO } else { (b - a) * (0.5 / l) };
+        let u = if l <= 1e-9 * radius {
+            Vec2::ZERO
+        } else {
+            (b - a) * (0.5 / l)
+        };
         scratch.dirs.extend([u, -u]);
     } else {
         scratch.reference = hull_centroid_2d(&scratch.pts);
         for k in 0..n {
             let v = scratch.reference - scratch.pts[k];
             let l = v.length();
-            scratch.dirs.push(if l <= 1e-9 * radius { Vec2::ZERO } else { v / l });
+            scratch.dirs.push(if l <= 1e-9 * radius {
+                Vec2::ZERO
+            } else {
+                v / l
+            });
         }
     }
     scratch.d_ref = (s.center_of_mass - scratch.reference).length() / radius;
@@ -307,9 +315,11 @@ pub(crate) fn global_begin_2d(
     scratch.order.clear();
     let cos = &scratch.cosines;
     if n == 2 {
-        scratch
-            .order
-            .extend(if cos[scales + mid] > cos[mid] { [1, 0] } else { [0, 1] });
+        scratch.order.extend(if cos[scales + mid] > cos[mid] {
+            [1, 0]
+        } else {
+            [0, 1]
+        });
     } else {
         scratch.order.extend(0..n);
         scratch.order.sort_by(|&a, &b| {

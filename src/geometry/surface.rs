@@ -404,9 +404,12 @@ impl ContourSurface {
     pub fn chord_on_boundary(&self, i: usize, j: usize) -> bool {
         let tol = 1e-9 * self.contour.perimeter();
         let on_line = |from: usize, to: usize| {
-            self.edges[from]
-                .iter()
-                .any(|&e| self.edge_dirs[e].perp_dot(self.points[to] - self.points[from]).abs() <= tol)
+            self.edges[from].iter().any(|&e| {
+                self.edge_dirs[e]
+                    .perp_dot(self.points[to] - self.points[from])
+                    .abs()
+                    <= tol
+            })
         };
         on_line(i, j) || on_line(j, i)
     }

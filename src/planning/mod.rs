@@ -401,7 +401,7 @@ impl SetTreeKernel {
 }
 
 /// Admitted sets ranked per requested grasp before step 4 (the rest are only counted).
-const CANDIDATES_PER_GRASP: usize = 32;
+const CANDIDATES_PER_GRASP: usize = 16;
 
 /// C(z, n) as a float (exact up to 2^53, then approximate).
 pub fn binomial(z: usize, n: usize) -> f64 {
@@ -854,7 +854,10 @@ fn enumerate(
             break;
         }
         let p = valid[k];
-        if chosen.iter().any(|&q| surface.distance_squared(p, q) > span * span) {
+        if chosen
+            .iter()
+            .any(|&q| surface.distance_squared(p, q) > span * span)
+        {
             continue;
         }
         chosen.push(p);

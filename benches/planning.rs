@@ -3,56 +3,18 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use grasp_synth::geometry::ObjectInput;
-use grasp_synth::hands::{Hand, Registry};
+use grasp_synth::hands::{ParallelJaw, ParallelJawParams};
 use grasp_synth::planning::{Planner, PlannerSettings};
-use grasp_synth::rng::SplitMix64;
 use grasp_synth::sim::{ScriptedOperator, Shape, ShapeKind};
-use grasp_synth::training::{TrainingExample, TrainingSettings, train};
+use grasp_synth::training::{TrainingSettings, train};
 use std::hint::black_box;
-use std::sync::Arc;
-
-fn jaw() -> Arc<dyn Hand> {
-    Registry::default()
-        .build(
-            "parallel_jaw",
-            &serde_json::json!({"min_aperture": 0.0, "max_aperture": 0.08, "finger_width": 0.01, "finger_depth": 0.02}),
-        )
-        .expect("valid parameters")
-}
-
-fn examples(hand: &dyn Hand) -> Vec<TrainingExample> {
-    let kinds = [
-        ShapeKind::Circle,
-        ShapeKind::Ellipse,
-        ShapeKind::Rectangle,
-        ShapeKind::Square,
-        ShapeKind::Triangle,
-        ShapeKind::Hexagon,
-        ShapeKind::Star,
-        ShapeKind::LShape,
-        ShapeKind::TShape,
-        ShapeKind::Cross,
-    ];
-    let mut rng = SplitMix64::new(11);
-    let operator = ScriptedOperator::default();
-    let mut out = Vec::new();
-    let mut k = 0;
-    while out.len() < 40 {
-        let shape = Shape::random(kinds[k % kinds.len()], &mut rng, 240);
-        k += 1;
-        if let Some(ex) = operator.example(hand, &shape, out.len() as i64 + 1, "default") {
-            out.push(ex);
-        }
-    }
-    out
-}
 
 fn benches(c: &mut Criterion) {
-    let hand = jaw();
-    let examples = examples(hand.as_ref());
+    let hand = ParallelJaw::new(ParallelJawParams::EXAMPLE).expect("valid parameters");
+    let examples = ScriptedOperator::default().examples(&hand, &ShapeKind::TRAINING, 40, 11, 240);
     let settings = TrainingSettings::default();
-    let model = train(hand.as_ref(), "default", &examples, &settings).expect("training works");
-    let planner = Planner::new(&model, hand.as_ref()).expect("same hand");
+    let model = train(&hand, "default", &examples, &settings).expect("training works");
+    let planner = Planner::new(&model, &hand).expect("same hand");
     let shape = Shape::new(
         ShapeKind::RoundedRectangle,
         0.06,
@@ -96,7 +58,7 @@ fn benches(c: &mut Criterion) {
     let mut g = c.benchmark_group("train");
     g.sample_size(20);
     g.bench_function("train_40_examples", |bch| {
-        bch.iter(|| train(hand.as_ref(), "default", black_box(&examples), &settings))
+        bch.iter(|| train(&hand, "default", black_box(&examples), &settings))
     });
     g.finish();
 }

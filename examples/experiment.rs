@@ -1,6 +1,6 @@
 //! How often a plan on a shape the model never saw is force closure, and how much step 1
-//! filters: 4 training seeds × 7 unseen kinds × 3 random variants at z = 1,000, each model
-//! trained on 40 scripted examples from 11 other kinds.
+//! filters: 4 training seeds × 7 unseen kinds × 3 random variants (stretched along one axis
+//! by 0.75–1.25) at z = 1,000, each model trained on 40 scripted examples from 11 other kinds.
 //!
 //! `cargo run --release --example experiment` runs the defaults; optional positional
 //! arguments override, in order: point_negative_ratio, point_ambiguity, extended features
@@ -67,26 +67,19 @@ fn main() {
     let (mut ok, mut total, mut empty) = (0, 0, 0);
     let (mut valid, mut micros) = (Vec::new(), Vec::new());
     for seed in 0..4u64 {
-        let mut rng = SplitMix64::new(seed + 100);
-        let operator = ScriptedOperator::default();
-        let mut examples = Vec::new();
-        let mut k = 0;
-        while examples.len() < 40 {
-            let shape = Shape::random(kinds[k % kinds.len()], &mut rng, 240);
-            k += 1;
-            if let Some(e) =
-                operator.example(hand.as_ref(), &shape, examples.len() as i64 + 1, "default")
-            {
-                examples.push(e);
-            }
-        }
+        let mut rng = SplitMix64::new(seed + 1000);
+        let examples =
+            ScriptedOperator::default().examples(hand.as_ref(), &kinds, 40, seed + 100, 240);
         let model = train(hand.as_ref(), "default", &examples, &settings).expect("training works");
         let planner = Planner::new(&model, hand.as_ref()).expect("same hand");
         for kind in unseen {
             for _ in 0..3 {
+                // Size, rotation and position change nothing (the features are invariant to
+                // them), so each variant is also stretched along one axis by 0.75–1.25.
                 let shape = Shape::random(kind, &mut rng, 1000);
+                let stretch = rng.range(0.75, 1.25);
                 let object = ObjectInput {
-                    contour: shape.contour,
+                    contour: shape.contour.iter().map(|p| [p[0] * stretch, p[1]]).collect(),
                     center_of_mass: None,
                 };
                 let p = planner.plan(&object, &plan_settings).expect("valid object");

@@ -5,7 +5,6 @@
 use grasp_synth::geometry::ObjectInput;
 use grasp_synth::hands::Registry;
 use grasp_synth::planning::{Planner, PlannerSettings};
-use grasp_synth::rng::SplitMix64;
 use grasp_synth::sim::{ScriptedOperator, Shape, ShapeKind};
 use grasp_synth::training::{TrainingSettings, train};
 
@@ -15,32 +14,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &serde_json::json!({"min_aperture": 0.0, "max_aperture": 0.08, "finger_width": 0.01, "finger_depth": 0.02}),
     )?;
     // 40 examples from a scripted operator on ten kinds of shape.
-    let kinds = [
-        ShapeKind::Circle,
-        ShapeKind::Ellipse,
-        ShapeKind::Rectangle,
-        ShapeKind::Square,
-        ShapeKind::Triangle,
-        ShapeKind::Hexagon,
-        ShapeKind::Star,
-        ShapeKind::LShape,
-        ShapeKind::TShape,
-        ShapeKind::Cross,
-    ];
-    let mut rng = SplitMix64::new(7);
-    let operator = ScriptedOperator::default();
-    let mut examples = Vec::new();
-    for k in 0..400 {
-        if examples.len() == 40 {
-            break;
-        }
-        let shape = Shape::random(kinds[k % kinds.len()], &mut rng, 240);
-        if let Some(ex) =
-            operator.example(hand.as_ref(), &shape, examples.len() as i64 + 1, "default")
-        {
-            examples.push(ex);
-        }
-    }
+    let examples =
+        ScriptedOperator::default().examples(hand.as_ref(), &ShapeKind::TRAINING, 40, 7, 240);
     let model = train(
         hand.as_ref(),
         "default",

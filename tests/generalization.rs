@@ -41,19 +41,8 @@ fn jaw() -> Arc<dyn Hand> {
 }
 
 fn examples(hand: &dyn Hand, count: usize, seed: u64) -> Vec<TrainingExample> {
-    let mut rng = SplitMix64::new(seed);
-    let operator = ScriptedOperator::default();
-    let mut out = Vec::new();
-    let mut k = 0;
-    while out.len() < count {
-        let kind = TRAIN_KINDS[k % TRAIN_KINDS.len()];
-        k += 1;
-        let shape = Shape::random(kind, &mut rng, 240);
-        if let Some(ex) = operator.example(hand, &shape, out.len() as i64 + 1, "default") {
-            out.push(ex);
-        }
-        assert!(k < 10 * count, "the operator found too few grasps");
-    }
+    let out = ScriptedOperator::default().examples(hand, &TRAIN_KINDS, count, seed, 240);
+    assert_eq!(out.len(), count, "the operator found too few grasps");
     out
 }
 

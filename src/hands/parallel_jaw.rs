@@ -23,6 +23,14 @@ pub struct ParallelJawParams {
 }
 
 impl ParallelJawParams {
+    /// The gripper of the README and the benchmarks: opens 0–8 cm, 1 cm pads, 2 cm deep jaws.
+    pub const EXAMPLE: Self = Self {
+        min_aperture: 0.0,
+        max_aperture: 0.08,
+        finger_width: 0.01,
+        finger_depth: 0.02,
+    };
+
     /// Names of the parameters.
     pub const FIELDS: [&'static str; 4] = [
         "min_aperture",

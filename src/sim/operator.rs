@@ -1,8 +1,9 @@
 //! A scripted operator: on a shape it picks the reachable force-closure set with the best ε.
 
-use super::shapes::Shape;
+use super::shapes::{Shape, ShapeKind};
 use crate::geometry::{FeatureSettings, ObjectInput, Quality, Sampling, Surface};
 use crate::hands::Hand;
+use crate::rng::SplitMix64;
 use crate::training::{Label, TrainingExample};
 
 /// Chooses, among every pair of the shape's vertices, the reachable force-closure pair with
@@ -69,6 +70,31 @@ impl ScriptedOperator {
             contacts: set.iter().map(|&i| surface.source_index(i)).collect(),
             quality,
         })
+    }
+
+    /// `count` good examples on seeded random variants (`vertices` points each) of `kinds`,
+    /// taken in turn; ids 1, 2, …. Fewer when the operator finds no grasp on most shapes (it
+    /// gives up after `10 × count` shapes).
+    pub fn examples(
+        &self,
+        hand: &dyn Hand,
+        kinds: &[ShapeKind],
+        count: usize,
+        seed: u64,
+        vertices: usize,
+    ) -> Vec<TrainingExample> {
+        let mut rng = SplitMix64::new(seed);
+        let mut out = Vec::with_capacity(count);
+        for k in 0..10 * count {
+            if out.len() == count || kinds.is_empty() {
+                break;
+            }
+            let shape = Shape::random(kinds[k % kinds.len()], &mut rng, vertices);
+            if let Some(ex) = self.example(hand, &shape, out.len() as i64 + 1, "default") {
+                out.push(ex);
+            }
+        }
+        out
     }
 
     /// A good training example on `shape`, if the operator finds a grasp.

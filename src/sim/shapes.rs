@@ -70,6 +70,20 @@ impl ShapeKind {
         Self::Semicircle,
     ];
 
+    /// Ten kinds to train demos and benchmarks on (the rest stay unseen).
+    pub const TRAINING: [ShapeKind; 10] = [
+        Self::Circle,
+        Self::Ellipse,
+        Self::Rectangle,
+        Self::Square,
+        Self::Triangle,
+        Self::Hexagon,
+        Self::Star,
+        Self::LShape,
+        Self::TShape,
+        Self::Cross,
+    ];
+
     /// Snake-case name.
     pub fn name(self) -> &'static str {
         match self {

@@ -79,7 +79,11 @@ fn main() {
                 let shape = Shape::random(kind, &mut rng, 1000);
                 let stretch = rng.range(0.75, 1.25);
                 let object = ObjectInput {
-                    contour: shape.contour.iter().map(|p| [p[0] * stretch, p[1]]).collect(),
+                    contour: shape
+                        .contour
+                        .iter()
+                        .map(|p| [p[0] * stretch, p[1]])
+                        .collect(),
                     center_of_mass: None,
                 };
                 let p = planner.plan(&object, &plan_settings).expect("valid object");

@@ -343,33 +343,11 @@ impl Contour {
         if self.convex {
             return vec![true; n];
         }
-        let p = &self.points;
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|&a, &b| p[a].x.total_cmp(&p[b].x).then(p[a].y.total_cmp(&p[b].y)));
-        // Andrew's monotone chain keeping collinear points (pop only on a right turn).
-        let tol = 1e-12 * self.perimeter * self.perimeter;
+        // Keep collinear points: a point on a hull edge is on the hull's boundary.
+        let tol = -1e-12 * self.perimeter * self.perimeter;
         let mut on = vec![false; n];
-        let mut chain: Vec<usize> = Vec::with_capacity(n);
-        for pass in 0..2 {
-            chain.clear();
-            for k in 0..n {
-                let q = if pass == 0 {
-                    order[k]
-                } else {
-                    order[n - 1 - k]
-                };
-                while chain.len() >= 2 {
-                    let a = p[chain[chain.len() - 2]];
-                    let b = p[chain[chain.len() - 1]];
-                    if (b - a).perp_dot(p[q] - a) < -tol {
-                        chain.pop();
-                    } else {
-                        break;
-                    }
-                }
-                chain.push(q);
-            }
-            for &i in &chain {
+        for chain in super::monotone_chains(&self.points, tol) {
+            for i in chain {
                 on[i] = true;
             }
         }

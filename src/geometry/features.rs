@@ -170,35 +170,14 @@ pub(crate) fn hull_centroid_2d(pts: &[Vec2]) -> Vec2 {
 
 /// Andrew's monotone chain; collinear points dropped; counter-clockwise.
 pub(crate) fn convex_hull_2d(pts: &[Vec2]) -> Vec<Vec2> {
-    let mut p: Vec<Vec2> = pts.to_vec();
-    p.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-    p.dedup();
-    if p.len() < 3 {
-        return p;
+    let [mut lower, upper] = super::monotone_chains(pts, 0.0);
+    if lower.len() < 2 {
+        return lower.into_iter().map(|i| pts[i]).collect();
     }
-    let mut hull: Vec<Vec2> = Vec::with_capacity(2 * p.len());
-    for pass in 0..2 {
-        let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &Vec2>> = if pass == 0 {
-            Box::new(p.iter())
-        } else {
-            Box::new(p.iter().rev())
-        };
-        for &q in iter {
-            while hull.len() >= start + 2 {
-                let a = hull[hull.len() - 2];
-                let b = hull[hull.len() - 1];
-                if (b - a).perp_dot(q - a) <= 0.0 {
-                    hull.pop();
-                } else {
-                    break;
-                }
-            }
-            hull.push(q);
-        }
-        hull.pop();
-    }
-    hull
+    // Each chain ends where the other starts.
+    lower.pop();
+    lower.extend(&upper[..upper.len() - 1]);
+    lower.into_iter().map(|i| pts[i]).collect()
 }
 
 /// `d_ref` and `α_{i,s}` for the contact set, contacts in ascending α at the middle scale.

@@ -55,3 +55,38 @@ pub(crate) fn angle_between(a: Vec2, b: Vec2) -> f64 {
     // atan2 stays accurate near 0 and π, where acos of a rounded cosine does not.
     a.perp_dot(b).abs().atan2(a.dot(b))
 }
+
+/// Andrew's monotone chain over `points`: the indices of the lower chain, then of the upper,
+/// each from its first point to its last (so the hull's end points appear in both). A point
+/// is dropped from a chain when the turn it makes is at most `turn` (pass 0 to drop collinear
+/// points, a small negative number to keep them).
+pub(crate) fn monotone_chains(points: &[Vec2], turn: f64) -> [Vec<usize>; 2] {
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    order.sort_by(|&a, &b| {
+        points[a]
+            .x
+            .total_cmp(&points[b].x)
+            .then(points[a].y.total_cmp(&points[b].y))
+    });
+    order.dedup_by(|a, b| points[*a] == points[*b]);
+    let chain = |iter: &mut dyn Iterator<Item = usize>| {
+        let mut c: Vec<usize> = Vec::with_capacity(points.len());
+        for q in iter {
+            while c.len() >= 2 {
+                let a = points[c[c.len() - 2]];
+                let b = points[c[c.len() - 1]];
+                if (b - a).perp_dot(points[q] - a) <= turn {
+                    c.pop();
+                } else {
+                    break;
+                }
+            }
+            c.push(q);
+        }
+        c
+    };
+    [
+        chain(&mut order.iter().copied()),
+        chain(&mut order.iter().rev().copied()),
+    ]
+}

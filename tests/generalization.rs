@@ -149,7 +149,7 @@ fn naive_antipodal(poly: &[[f64; 2]], a: [f64; 2], b: [f64; 2], mu: f64) -> bool
 }
 
 #[test]
-fn the_independent_checks_agree_with_the_planner_on_known_cases() {
+fn the_independent_checks_are_right_on_known_cases() {
     // A 4 cm square: across is reachable and closes, along a side is neither.
     let sq = vec![[0.0, 0.0], [0.04, 0.0], [0.04, 0.04], [0.0, 0.04]];
     assert!(naive_reachable(
@@ -346,6 +346,25 @@ fn a_model_survives_serialisation_and_plans_the_same() {
         .unwrap();
     assert_eq!(a.grasps, b.grasps);
     assert_eq!(a.stages, b.stages);
+}
+
+#[test]
+fn a_model_that_does_not_fit_its_own_settings_is_refused() {
+    let hand = jaw();
+    let model = model(hand.as_ref());
+    let mut edited = model.clone();
+    edited.features.scales.pop();
+    let err = Planner::new(&edited, hand.as_ref())
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("model"), "{err}");
+    let other = Registry::default()
+        .build("parallel_jaw", &serde_json::json!({"max_aperture": 0.05}))
+        .unwrap();
+    assert!(
+        Planner::new(&model, other.as_ref()).is_ok(),
+        "same plugin, other parameters: fine"
+    );
 }
 
 #[test]

@@ -495,6 +495,80 @@ mod tests {
         }
     }
 
+    /// The global features as DESIGN §1.2 states them, computed naively: every α by
+    /// `angle_between`, contacts sorted by α at the middle scale rounded to 1e-9, then by the
+    /// other scales.
+    fn naive_global(s: &ContourSurface, contacts: &[usize]) -> Vec<f64> {
+        let pts: Vec<Vec2> = contacts.iter().map(|&i| s.points[i]).collect();
+        let r = hull_centroid_2d(&pts);
+        let scales = s.settings.scales.len();
+        let alphas: Vec<Vec<f64>> = contacts
+            .iter()
+            .zip(&pts)
+            .map(|(&i, &p)| {
+                (0..scales)
+                    .map(|sc| {
+                        if (r - p).length() <= 1e-9 * s.radius {
+                            std::f64::consts::FRAC_PI_2
+                        } else {
+                            angle_between(-s.normals[1 + sc][i], r - p)
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let mid = s.settings.middle_scale();
+        let key = |a: &[f64], sc: usize| (a[sc] * 1e9).round() as i64;
+        let mut order: Vec<usize> = (0..contacts.len()).collect();
+        order.sort_by(|&a, &b| {
+            key(&alphas[a], mid)
+                .cmp(&key(&alphas[b], mid))
+                .then_with(|| {
+                    (0..scales)
+                        .map(|sc| key(&alphas[a], sc).cmp(&key(&alphas[b], sc)))
+                        .fold(std::cmp::Ordering::Equal, |o, c| o.then(c))
+                })
+        });
+        let mut v = vec![(s.center_of_mass - r).length() / s.radius];
+        for k in order {
+            v.extend(&alphas[k]);
+        }
+        v
+    }
+
+    #[test]
+    fn global_features_match_a_naive_computation() {
+        let mut rng = crate::rng::SplitMix64::new(9);
+        for (shape, z) in [
+            (star(300, 5, 0.05, 0.012), 300),
+            (star(400, 4, 0.05, 0.01), 400),
+        ] {
+            let s = surface(shape, z);
+            let Surface::Contour(c) = &s;
+            let mut sets: Vec<Vec<usize>> = (0..400)
+                .map(|_| {
+                    let n = 2 + rng.below(3);
+                    let mut set: Vec<usize> = (0..n).map(|_| rng.below(z)).collect();
+                    set.dedup();
+                    set
+                })
+                .collect();
+            // Symmetric contacts (equal α at every scale, so the tie-break decides) and two
+            // coincident contacts (both at the reference point).
+            sets.push(vec![0, z / 4, z / 2, 3 * z / 4]);
+            sets.push(vec![z / 8, 3 * z / 8, 5 * z / 8, 7 * z / 8]);
+            sets.push(vec![7, 7]);
+            for set in &sets {
+                let fast = s.global_features(set).values;
+                let naive = naive_global(c, set);
+                assert_eq!(fast.len(), naive.len());
+                for (a, b) in fast.iter().zip(&naive) {
+                    assert!((a - b).abs() < 1e-12, "{set:?}: {fast:?} vs {naive:?}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn global_features_read_in_any_order_give_the_same_vector() {
         let s = surface(star(300, 5, 0.05, 0.012), 300);

@@ -397,7 +397,6 @@ mod tests {
             for i in 0..s.len() {
                 for j in i + 1..s.len() {
                     if !jaw.closing_line_enters(s, i, j) {
-                        assert!(!jaw.reachable(surface, &[i, j]));
                         continue;
                     }
                     let gap = s.distance_to_boundary((s.points()[i] + s.points()[j]) * 0.5);

@@ -281,6 +281,8 @@ pub struct RankedSet {
 pub struct SetSelectionOutput {
     /// How many reachable sets the tree admitted.
     pub admitted: usize,
+    /// How many of those passed the force-closure filter (all of them without it).
+    pub rankable: usize,
     /// The admitted sets nearest to a good example (all of them when `complete`), nearest
     /// first.
     pub ranked: Vec<RankedSet>,
@@ -432,6 +434,34 @@ impl<'a> Planner<'a> {
                 hand_fingers: hand.fingers(),
             });
         }
+        let n = hand.fingers();
+        let local = model.features.local_names().len();
+        let global = model.features.global_names(n).len();
+        let invalid = |reason: String| {
+            Err(PlanError::Settings {
+                field: "model",
+                reason,
+            })
+        };
+        if model.features.check().is_err() || model.sampling.check().is_err() {
+            return invalid("the model's feature or sampling settings are out of range".into());
+        }
+        if model.point_tree.attributes().len() != local {
+            return invalid(format!(
+                "the point tree tests {} attributes, the feature settings give {local}",
+                model.point_tree.attributes().len()
+            ));
+        }
+        if model.set_tree.attributes().len() != global || model.good_sets.dim() != global {
+            return invalid(format!(
+                "the set tree ({} attributes) and the good sets ({} values) do not match the {global} global features of {n} contacts",
+                model.set_tree.attributes().len(),
+                model.good_sets.dim()
+            ));
+        }
+        if model.good_sets.is_empty() {
+            return invalid("the model stores no good example".into());
+        }
         Ok(Self {
             model,
             hand,
@@ -568,10 +598,15 @@ impl<'a> Planner<'a> {
         if selection.ranked.is_empty() {
             let why = if selection.admitted == 0 {
                 "the set tree admitted none of them".to_string()
-            } else {
+            } else if selection.rankable == 0 {
                 format!(
                     "none of the {} the set tree admitted is force closure at μ = {}",
                     selection.admitted, settings.mu
+                )
+            } else {
+                format!(
+                    "no nearest good example could be found for the {} sets the tree admitted",
+                    selection.rankable
                 )
             };
             let reason = EmptyReason {
@@ -663,8 +698,8 @@ impl<'a> Planner<'a> {
         let mut partial = Vec::new();
         // Max-heap of the best `keep` by (distance, set): its top is the bound to beat.
         let mut best: BinaryHeap<Ranked> = BinaryHeap::new();
-        // The nearest-example distance reads d_ref and the middle-scale α (known already from
-        // ordering the contacts) first, then the rest.
+        // The nearest-example distance reads d_ref, then the middle-scale α (the scale that
+        // orders the contacts), then the rest: a far set usually stops after the first few.
         let scales = self.model.features.scales.len();
         let mid = self.model.features.middle_scale();
         let width = 1 + n * scales;
@@ -676,8 +711,8 @@ impl<'a> Planner<'a> {
             .copied()
             .chain((0..width).filter(|f| !first.contains(f)))
             .collect();
-        let mut admitted = 0;
-        let mut evicted = false;
+        let (mut admitted, mut rankable) = (0, 0);
+        let mut dropped = false;
         for (k, set) in sets.chunks_exact(n).enumerate() {
             // Only the features the tree's path tests are computed for a rejected set.
             surface.global_begin(set, &mut scratch);
@@ -701,12 +736,15 @@ impl<'a> Planner<'a> {
             };
             // A later set at the bound's distance ranks after it (ties go by set index), so
             // "strictly nearer than the bound" is exactly "belongs in the heap".
+            rankable += 1;
             let Some(nb) = self.model.good_sets.nearest_within_ordered(
                 |f| surface.global_value(set, &mut scratch, f),
                 bound,
                 &mut partial,
                 &dims,
             ) else {
+                // Beyond the bound: not among the best `keep`.
+                dropped = true;
                 continue;
             };
             best.push(Ranked(RankedSet {
@@ -716,14 +754,15 @@ impl<'a> Planner<'a> {
             }));
             if keep.is_some_and(|m| best.len() > m) {
                 best.pop();
-                evicted = true;
+                dropped = true;
             }
         }
         let mut ranked: Vec<RankedSet> = best.into_iter().map(|r| r.0).collect();
         ranked.sort_by(|a, b| a.distance.total_cmp(&b.distance).then(a.set.cmp(&b.set)));
-        let complete = !evicted;
+        let complete = !dropped;
         SetSelectionOutput {
             admitted,
+            rankable,
             ranked,
             complete,
         }

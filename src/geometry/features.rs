@@ -368,16 +368,26 @@ pub(crate) fn global_value_2d(
     if f == 0 {
         return scratch.d_ref;
     }
-    let scales = s.settings.scales.len();
-    let (slot, sc) = ((f - 1) / scales, (f - 1) % scales);
-    let Some(&k) = scratch.order.get(slot) else {
+    let Some((k, sc, i)) = angle_slot(s, scratch, f) else {
         return f64::NAN;
     };
-    let i = k * scales + sc;
     if scratch.alphas[i].is_nan() {
         scratch.alphas[i] = alpha_2d(s, contacts, scratch, k, sc);
     }
     scratch.alphas[i]
+}
+
+/// For global feature `f` ≥ 1 (an angle): the contact (position in the caller's list), the
+/// scale, and the slot in the scratch buffers; None for `d_ref` or out of range.
+fn angle_slot(
+    s: &ContourSurface,
+    scratch: &FeatureScratch,
+    f: usize,
+) -> Option<(usize, usize, usize)> {
+    let scales = s.settings.scales.len();
+    let (slot, sc) = (f.checked_sub(1)? / scales, (f.checked_sub(1)?) % scales);
+    let &k = scratch.order.get(slot)?;
+    Some((k, sc, k * scales + sc))
 }
 
 /// cos of global feature `f` when it is an angle α (NaN for `d_ref`), without computing
@@ -388,15 +398,9 @@ pub(crate) fn global_cos_2d(
     scratch: &mut FeatureScratch,
     f: usize,
 ) -> f64 {
-    if f == 0 {
-        return f64::NAN;
-    }
-    let scales = s.settings.scales.len();
-    let (slot, sc) = ((f - 1) / scales, (f - 1) % scales);
-    let Some(&k) = scratch.order.get(slot) else {
+    let Some((k, sc, i)) = angle_slot(s, scratch, f) else {
         return f64::NAN;
     };
-    let i = k * scales + sc;
     if scratch.cosines[i].is_nan() {
         scratch.cosines[i] = cos_alpha_2d(s, contacts, scratch, k, sc);
     }

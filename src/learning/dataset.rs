@@ -122,7 +122,7 @@ pub enum LearningError {
     /// Two attributes, two classes or two values of one attribute share a name.
     #[error("{what} name `{name}` is used twice")]
     DuplicateName {
-        /// "attribute", "class" or "value of <attribute>".
+        /// "attribute", "class" or "value of `<attribute>`".
         what: String,
         /// The repeated name.
         name: String,

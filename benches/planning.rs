@@ -2,31 +2,16 @@
 //! filter (the reduction shows as their ratio), and training on 40 examples.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use grasp_synth::geometry::ObjectInput;
-use grasp_synth::hands::{ParallelJaw, ParallelJawParams};
 use grasp_synth::planning::{Planner, PlannerSettings};
-use grasp_synth::sim::{ScriptedOperator, Shape, ShapeKind};
+use grasp_synth::sim::benchmark_scene;
 use grasp_synth::training::{TrainingSettings, train};
 use std::hint::black_box;
 
 fn benches(c: &mut Criterion) {
-    let hand = ParallelJaw::new(ParallelJawParams::EXAMPLE).expect("valid parameters");
-    let examples = ScriptedOperator::default().examples(&hand, &ShapeKind::TRAINING, 40, 11, 240);
+    let (hand, examples, object) = benchmark_scene();
     let settings = TrainingSettings::default();
     let model = train(&hand, "default", &examples, &settings).expect("training works");
     let planner = Planner::new(&model, &hand).expect("same hand");
-    let shape = Shape::new(
-        ShapeKind::RoundedRectangle,
-        0.06,
-        0.6,
-        0.4,
-        [0.0, 0.0],
-        1000,
-    );
-    let object = ObjectInput {
-        contour: shape.contour,
-        center_of_mass: None,
-    };
     let filtered = PlannerSettings::default();
     let brute = PlannerSettings {
         point_filter: false,

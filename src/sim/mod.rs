@@ -5,3 +5,29 @@ pub mod shapes;
 
 pub use operator::ScriptedOperator;
 pub use shapes::{Shape, ShapeKind};
+
+use crate::geometry::ObjectInput;
+use crate::hands::{ParallelJaw, ParallelJawParams};
+use crate::training::TrainingExample;
+
+/// The scene the README's planning figures are measured on (`benches/planning.rs`,
+/// `examples/loop_plan.rs`): the example gripper, 40 scripted examples on the ten training
+/// kinds, and a 1,000-point rounded rectangle none of them is.
+pub fn benchmark_scene() -> (ParallelJaw, Vec<TrainingExample>, ObjectInput) {
+    let hand =
+        ParallelJaw::new(ParallelJawParams::EXAMPLE).expect("the example parameters are valid");
+    let examples = ScriptedOperator::default().examples(&hand, &ShapeKind::TRAINING, 40, 11, 240);
+    let shape = Shape::new(
+        ShapeKind::RoundedRectangle,
+        0.06,
+        0.6,
+        0.4,
+        [0.0, 0.0],
+        1000,
+    );
+    let object = ObjectInput {
+        contour: shape.contour,
+        center_of_mass: None,
+    };
+    (hand, examples, object)
+}

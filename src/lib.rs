@@ -3,18 +3,22 @@
 //!
 //! The four steps — C4.5 point filter, reachable contact sets, C4.5 + nearest-neighbour set
 //! selection, weighted-NN hand configuration — live in [`planning`]; [`training`] turns
-//! operator examples into a [`training::ModelBundle`]. Data flows one way:
-//! planning → (learning, hands, geometry).
+//! operator examples into a [`training::ModelBundle`]; [`api`] serves it over HTTP with
+//! [`storage`] in SQLite. Data flows one way: api → planning → (learning, hands, geometry);
+//! api → storage. The domain modules know nothing of HTTP or SQL.
 
 // The README's example is compiled as a doc test, so that it stays true.
 #[doc = include_str!("../README.md")]
 #[cfg(doctest)]
 pub struct ReadmeDoctests;
 
+pub mod api;
+pub mod config;
 pub mod geometry;
 pub mod hands;
 pub mod learning;
 pub mod planning;
 pub mod rng;
 pub mod sim;
+pub mod storage;
 pub mod training;

@@ -1,0 +1,187 @@
+//! `/v1/plugins` and `/v1/hands`: the kinematics plugins and the hands registered with them.
+
+use super::AppState;
+use super::error::ApiError;
+use super::extract::Json;
+use crate::hands::{Dims, HandError};
+use crate::storage::{self, HandRow};
+use axum::Router;
+use axum::extract::{Path, State};
+use axum::http::StatusCode;
+use axum::routing::get;
+use serde::{Deserialize, Serialize};
+
+/// The routes of this module.
+pub fn routes() -> Router<AppState> {
+    Router::new()
+        .route("/v1/plugins", get(list_plugins))
+        .route("/v1/hands", get(list_hands).post(create_hand))
+        .route("/v1/hands/{name}", get(get_hand).delete(delete_hand))
+}
+
+/// A kinematics plugin.
+#[derive(Debug, Serialize, Deserialize)]
+pub struct PluginDto {
+    /// Registry name.
+    pub name: String,
+    /// What it models.
+    pub description: String,
+    /// Dimensions it works in.
+    pub dims: Vec<Dims>,
+    /// Fingers of the hands it builds.
+    pub fingers: usize,
+    /// JSON Schema of its parameters.
+    pub params: serde_json::Value,
+}
+
+/// `POST /v1/hands` body.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CreateHand {
+    /// Unique name: 1 to 64 of `A–Z a–z 0–9 . _ -`.
+    pub name: String,
+    /// Plugin name, see `/v1/plugins`.
+    pub plugin: String,
+    /// Plugin parameters.
+    #[serde(default = "empty_object")]
+    pub params: serde_json::Value,
+}
+
+fn empty_object() -> serde_json::Value {
+    serde_json::Value::Object(serde_json::Map::new())
+}
+
+/// A stored hand.
+#[derive(Debug, Serialize, Deserialize)]
+pub struct HandDto {
+    /// Name.
+    pub name: String,
+    /// Plugin.
+    pub plugin: String,
+    /// Dimension it works in.
+    pub dims: Dims,
+    /// Fingers.
+    pub fingers: usize,
+    /// Validated parameters, defaults filled in.
+    pub params: serde_json::Value,
+    /// When it was registered (UTC).
+    pub created_at: String,
+}
+
+/// Checks a hand name; the error names the field.
+pub(crate) fn check_name(name: &str) -> Result<(), ApiError> {
+    let ok = !name.is_empty()
+        && name.len() <= 64
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-'));
+    if ok {
+        Ok(())
+    } else {
+        Err(ApiError::validation(
+            "name",
+            "must be 1 to 64 characters of A–Z, a–z, 0–9, '.', '_', '-'",
+        ))
+    }
+}
+
+fn hand_error(e: HandError) -> ApiError {
+    match e {
+        HandError::UnknownPlugin { name, known } => ApiError::validation(
+            "plugin",
+            format!("unknown plugin '{name}' (known: {known})"),
+        ),
+        HandError::InvalidParam { field, reason } => {
+            let field = if field.is_empty() {
+                "params".to_string()
+            } else {
+                format!("params.{field}")
+            };
+            ApiError::validation(field, reason)
+        }
+    }
+}
+
+fn to_dto(state: &AppState, row: HandRow) -> Result<HandDto, ApiError> {
+    let hand = state
+        .registry
+        .build(&row.plugin, &row.params)
+        .map_err(|e| {
+            ApiError::internal(format!("stored hand '{}' no longer builds: {e}", row.name))
+        })?;
+    Ok(HandDto {
+        name: row.name,
+        plugin: row.plugin,
+        dims: hand.dims(),
+        fingers: hand.fingers(),
+        params: hand.params(),
+        created_at: row.created_at,
+    })
+}
+
+async fn list_plugins(State(state): State<AppState>) -> axum::Json<Vec<PluginDto>> {
+    axum::Json(
+        state
+            .registry
+            .plugins()
+            .iter()
+            .map(|p| PluginDto {
+                name: p.name().to_string(),
+                description: p.description().to_string(),
+                dims: p.dims(),
+                fingers: p.fingers(),
+                params: p.params_schema(),
+            })
+            .collect(),
+    )
+}
+
+async fn create_hand(
+    State(state): State<AppState>,
+    Json(body): Json<CreateHand>,
+) -> Result<(StatusCode, axum::Json<HandDto>), ApiError> {
+    check_name(&body.name)?;
+    let hand = state
+        .registry
+        .build(&body.plugin, &body.params)
+        .map_err(hand_error)?;
+    let mut tx = storage::begin_write(&state.pool).await?;
+    let row = storage::hands::insert(&mut tx, &body.name, &body.plugin, &hand.params()).await?;
+    tx.commit().await.map_err(ApiError::internal)?;
+    Ok((StatusCode::CREATED, axum::Json(to_dto(&state, row)?)))
+}
+
+async fn list_hands(State(state): State<AppState>) -> Result<axum::Json<Vec<HandDto>>, ApiError> {
+    let mut conn = state.pool.acquire().await.map_err(ApiError::internal)?;
+    let rows = storage::hands::list(&mut conn).await?;
+    let dtos = rows
+        .into_iter()
+        .map(|r| to_dto(&state, r))
+        .collect::<Result<_, _>>()?;
+    Ok(axum::Json(dtos))
+}
+
+async fn get_hand(
+    State(state): State<AppState>,
+    Path(name): Path<String>,
+) -> Result<axum::Json<HandDto>, ApiError> {
+    let mut conn = state.pool.acquire().await.map_err(ApiError::internal)?;
+    match storage::hands::get(&mut conn, &name).await? {
+        Some(row) => Ok(axum::Json(to_dto(&state, row)?)),
+        None => Err(ApiError::not_found(format!("no hand named '{name}'"))),
+    }
+}
+
+async fn delete_hand(
+    State(state): State<AppState>,
+    Path(name): Path<String>,
+) -> Result<StatusCode, ApiError> {
+    let mut tx = storage::begin_write(&state.pool).await?;
+    let existed = storage::hands::delete(&mut tx, &name).await?;
+    tx.commit().await.map_err(ApiError::internal)?;
+    if existed {
+        Ok(StatusCode::NO_CONTENT)
+    } else {
+        Err(ApiError::not_found(format!("no hand named '{name}'")))
+    }
+}

@@ -1,0 +1,158 @@
+//! The HTTP API (axum): routes, DTOs, problem+json errors. Converts DTOs to domain types and
+//! back; the domain modules know nothing of HTTP.
+
+pub mod error;
+pub mod extract;
+pub mod hands;
+
+use crate::config::Settings;
+use crate::hands::Registry;
+use axum::Router;
+use axum::extract::{DefaultBodyLimit, State};
+use axum::http::{HeaderName, Request, StatusCode};
+use axum::routing::get;
+use sqlx::SqlitePool;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use tower_http::request_id::{
+    MakeRequestId, PropagateRequestIdLayer, RequestId, SetRequestIdLayer,
+};
+use tower_http::timeout::TimeoutLayer;
+use tower_http::trace::TraceLayer;
+
+pub use error::ApiError;
+
+/// What every handler shares.
+#[derive(Clone)]
+pub struct AppState {
+    /// The database.
+    pub pool: SqlitePool,
+    /// Hand plugins by name.
+    pub registry: Arc<Registry>,
+    /// The settings the service runs with.
+    pub settings: Arc<Settings>,
+}
+
+/// Request ids `grasp-<n>`, unless the client sent one.
+#[derive(Clone, Default)]
+struct Counter(Arc<AtomicU64>);
+
+impl MakeRequestId for Counter {
+    fn make_request_id<B>(&mut self, _: &Request<B>) -> Option<RequestId> {
+        let n = self.0.fetch_add(1, Ordering::Relaxed);
+        format!("grasp-{n}").parse().ok().map(RequestId::new)
+    }
+}
+
+/// The router with every route and layer.
+pub fn router(state: AppState) -> Router {
+    let request_id = HeaderName::from_static("x-request-id");
+    let limit = state.settings.body_limit;
+    let timeout = state.settings.timeout();
+    Router::new()
+        .route("/healthz", get(|| async { StatusCode::OK }))
+        .route("/readyz", get(readyz))
+        .merge(hands::routes())
+        .fallback(|| async { ApiError::not_found("no such route") })
+        .with_state(state)
+        // axum's own extractor limit and tower-http's limit must both allow the body.
+        .layer(DefaultBodyLimit::max(limit))
+        .layer(tower_http::limit::RequestBodyLimitLayer::new(limit))
+        .layer(TimeoutLayer::with_status_code(
+            StatusCode::SERVICE_UNAVAILABLE,
+            timeout,
+        ))
+        .layer(axum::middleware::map_response(problem_for_layer_errors))
+        .layer(TraceLayer::new_for_http())
+        .layer(PropagateRequestIdLayer::new(request_id.clone()))
+        .layer(SetRequestIdLayer::new(request_id, Counter::default()))
+}
+
+/// The body-limit and timeout layers answer with plain text; give those answers our format.
+async fn problem_for_layer_errors(response: axum::response::Response) -> axum::response::Response {
+    use axum::response::IntoResponse;
+    let is_problem = response
+        .headers()
+        .get(axum::http::header::CONTENT_TYPE)
+        .is_some_and(|v| v.as_bytes().starts_with(b"application/problem+json"));
+    if is_problem {
+        return response;
+    }
+    match response.status() {
+        StatusCode::PAYLOAD_TOO_LARGE => {
+            ApiError::too_large("the request body is larger than the configured limit")
+                .into_response()
+        }
+        StatusCode::SERVICE_UNAVAILABLE => {
+            ApiError::unavailable("the request took longer than the configured timeout")
+                .into_response()
+        }
+        _ => response,
+    }
+}
+
+async fn readyz(State(state): State<AppState>) -> Result<StatusCode, ApiError> {
+    sqlx::query("SELECT 1")
+        .execute(&state.pool)
+        .await
+        .map(|_| StatusCode::OK)
+        .map_err(|e| ApiError::unavailable(format!("the database does not answer: {e}")))
+}
+
+/// A bound, migrated service, ready to run (`port()` tells where it listens).
+pub struct Application {
+    listener: tokio::net::TcpListener,
+    router: Router,
+}
+
+impl Application {
+    /// Opens and migrates the database and binds the listener.
+    ///
+    /// # Errors
+    /// When the database cannot be opened or migrated, or the address cannot be bound.
+    pub async fn build(settings: Settings) -> anyhow::Result<Self> {
+        let pool = crate::storage::connect(&settings.database).await?;
+        crate::storage::migrate(&pool).await?;
+        let listener = tokio::net::TcpListener::bind(settings.bind).await?;
+        let state = AppState {
+            pool,
+            registry: Arc::new(Registry::default()),
+            settings: Arc::new(settings),
+        };
+        Ok(Self {
+            listener,
+            router: router(state),
+        })
+    }
+
+    /// The port it listens on.
+    pub fn port(&self) -> u16 {
+        self.listener.local_addr().map(|a| a.port()).unwrap_or(0)
+    }
+
+    /// Serves until ctrl-c (or SIGTERM).
+    ///
+    /// # Errors
+    /// When the server fails.
+    pub async fn run_until_stopped(self) -> std::io::Result<()> {
+        axum::serve(self.listener, self.router)
+            .with_graceful_shutdown(shutdown())
+            .await
+    }
+}
+
+async fn shutdown() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let term = async {
+        if let Ok(mut s) = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
+        {
+            s.recv().await;
+        }
+    };
+    #[cfg(not(unix))]
+    let term = std::future::pending::<()>();
+    tokio::select! { _ = ctrl_c => {}, _ = term => {} }
+}

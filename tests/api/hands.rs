@@ -1,0 +1,160 @@
+//! Health, plugins and hands.
+
+use crate::helpers::{problem, spawn_app, spawn_with, temp_database};
+use grasp_synth::config::Settings;
+use serde_json::json;
+
+fn jaw(name: &str) -> serde_json::Value {
+    json!({"name": name, "plugin": "parallel_jaw",
+           "params": {"min_aperture": 0.0, "max_aperture": 0.08, "finger_width": 0.01, "finger_depth": 0.02}})
+}
+
+#[tokio::test]
+async fn health_and_readiness_answer_with_a_request_id() {
+    let app = spawn_app().await;
+    let r = app.get("/healthz").await;
+    assert_eq!(r.status().as_u16(), 200);
+    assert!(r.headers().contains_key("x-request-id"));
+    assert_eq!(app.get("/readyz").await.status().as_u16(), 200);
+}
+
+#[tokio::test]
+async fn plugins_list_parallel_jaw_with_its_parameter_schema() {
+    let app = spawn_app().await;
+    let plugins: serde_json::Value = app.get("/v1/plugins").await.json().await.unwrap();
+    let jaw = plugins
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == "parallel_jaw")
+        .expect("listed");
+    assert_eq!(jaw["fingers"], 2);
+    assert_eq!(jaw["dims"], json!(["2d"]));
+    assert_eq!(jaw["params"]["required"], json!(["max_aperture"]));
+}
+
+#[tokio::test]
+async fn a_hand_is_registered_read_listed_and_deleted() {
+    let app = spawn_app().await;
+    let r = app.post_json("/v1/hands", &jaw("scara-jaw")).await;
+    assert_eq!(r.status().as_u16(), 201);
+    let hand: serde_json::Value = r.json().await.unwrap();
+    assert_eq!(hand["name"], "scara-jaw");
+    assert_eq!(hand["fingers"], 2);
+    assert_eq!(hand["params"]["max_aperture"], 0.08);
+    let got: serde_json::Value = app.get("/v1/hands/scara-jaw").await.json().await.unwrap();
+    assert_eq!(got, hand);
+    let all: serde_json::Value = app.get("/v1/hands").await.json().await.unwrap();
+    assert_eq!(all.as_array().unwrap().len(), 1);
+    assert_eq!(
+        app.delete("/v1/hands/scara-jaw").await.status().as_u16(),
+        204
+    );
+    problem(app.get("/v1/hands/scara-jaw").await, 404).await;
+    problem(app.delete("/v1/hands/scara-jaw").await, 404).await;
+}
+
+#[tokio::test]
+async fn a_taken_name_is_a_conflict_and_stores_nothing_more() {
+    let app = spawn_app().await;
+    assert_eq!(
+        app.post_json("/v1/hands", &jaw("a"))
+            .await
+            .status()
+            .as_u16(),
+        201
+    );
+    let body = problem(app.post_json("/v1/hands", &jaw("a")).await, 409).await;
+    assert_eq!(body["code"], "conflict");
+    let all: serde_json::Value = app.get("/v1/hands").await.json().await.unwrap();
+    assert_eq!(all.as_array().unwrap().len(), 1);
+}
+
+#[tokio::test]
+async fn bad_hands_get_problem_json_naming_the_field_and_nothing_is_stored() {
+    let app = spawn_app().await;
+    let cases = [
+        (
+            json!({"name": "h", "plugin": "vacuum", "params": {}}),
+            "plugin",
+        ),
+        (
+            json!({"name": "h", "plugin": "parallel_jaw", "params": {"max_aperture": -1.0}}),
+            "params.max_aperture",
+        ),
+        (
+            json!({"name": "h", "plugin": "parallel_jaw", "params": {"max_aperture": 0.05, "min_aperture": 0.06}}),
+            "params.min_aperture",
+        ),
+        (
+            json!({"name": "h", "plugin": "parallel_jaw", "params": {"max_aperture": "wide"}}),
+            "params.max_aperture",
+        ),
+        (
+            json!({"name": "no spaces", "plugin": "parallel_jaw", "params": {"max_aperture": 0.05}}),
+            "name",
+        ),
+        (json!({"name": 7, "plugin": "parallel_jaw"}), "name"),
+        (json!({"plugin": "parallel_jaw"}), "body"),
+    ];
+    for (body, field) in cases {
+        let p = problem(app.post_json("/v1/hands", &body).await, 422).await;
+        assert_eq!(p["code"], "validation_failed", "{body}");
+        let named = p["errors"][0]["field"]
+            .as_str()
+            .unwrap_or_default()
+            .to_string();
+        assert!(
+            named == field || (field == "body" && p["detail"].as_str().unwrap().contains("name")),
+            "{body}: {p}"
+        );
+    }
+    let p = problem(app.post_raw("/v1/hands", "{\"name\": ").await, 400).await;
+    assert_eq!(p["code"], "malformed_json");
+    let p = problem(app.post_raw("/v1/hands", "{\"name\": NaN}").await, 400).await;
+    assert_eq!(p["code"], "malformed_json");
+    let r = app
+        .client
+        .post(app.url("/v1/hands"))
+        .body("{}")
+        .send()
+        .await
+        .unwrap();
+    problem(r, 415).await;
+    let all: serde_json::Value = app.get("/v1/hands").await.json().await.unwrap();
+    assert_eq!(all, json!([]));
+}
+
+#[tokio::test]
+async fn too_large_a_body_is_413() {
+    let mut settings = Settings::for_tests(temp_database());
+    settings.body_limit = 1024;
+    let app = spawn_with(settings).await;
+    let big = json!({"name": "x".repeat(4096), "plugin": "parallel_jaw"});
+    let p = problem(app.post_json("/v1/hands", &big).await, 413).await;
+    assert_eq!(p["code"], "body_too_large");
+}
+
+#[tokio::test]
+async fn an_unknown_route_is_a_problem_too() {
+    let app = spawn_app().await;
+    let p = problem(app.get("/v2/nothing").await, 404).await;
+    assert_eq!(p["code"], "not_found");
+}
+
+#[tokio::test]
+async fn a_restarted_server_has_the_same_hands() {
+    let database = temp_database();
+    let first = spawn_with(Settings::for_tests(database.clone())).await;
+    assert_eq!(
+        first
+            .post_json("/v1/hands", &jaw("kept"))
+            .await
+            .status()
+            .as_u16(),
+        201
+    );
+    let second = spawn_with(Settings::for_tests(database)).await;
+    let got: serde_json::Value = second.get("/v1/hands/kept").await.json().await.unwrap();
+    assert_eq!(got["plugin"], "parallel_jaw");
+}

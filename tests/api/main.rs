@@ -1,0 +1,4 @@
+//! Integration tests over real HTTP: a server on port 0 with its own temporary database file.
+
+mod hands;
+mod helpers;

@@ -2,6 +2,7 @@
 //! back; the domain modules know nothing of HTTP.
 
 pub mod error;
+pub mod examples;
 pub mod extract;
 pub mod hands;
 
@@ -53,6 +54,7 @@ pub fn router(state: AppState) -> Router {
         .route("/healthz", get(|| async { StatusCode::OK }))
         .route("/readyz", get(readyz))
         .merge(hands::routes())
+        .merge(examples::routes())
         .fallback(|| async { ApiError::not_found("no such route") })
         .with_state(state)
         // axum's own extractor limit and tower-http's limit must both allow the body.

@@ -2,6 +2,7 @@
 //! repositories. Repository functions take a connection or a transaction: the caller owns
 //! `begin`/`commit`, so a request writes all of its rows or none.
 
+pub mod examples;
 pub mod hands;
 
 use sqlx::sqlite::{

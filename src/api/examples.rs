@@ -1,0 +1,394 @@
+//! `/v1/hands/{name}/examples`: the grasps operators show, one at a time or in batches.
+
+use super::AppState;
+use super::error::ApiError;
+use super::extract::Json;
+use crate::geometry::{FeatureSettings, ObjectInput, Sampling};
+use crate::hands::Hand;
+use crate::storage::{self, HandRow, examples::ExampleRow, examples::NewExample};
+use crate::training::{Label, TrainingError, TrainingExample, prepare_example};
+use axum::Router;
+use axum::body::Bytes;
+use axum::extract::{Path, Query, State};
+use axum::http::StatusCode;
+use axum::routing::{get, post};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+/// The routes of this module.
+pub fn routes() -> Router<AppState> {
+    Router::new()
+        .route(
+            "/v1/hands/{name}/examples",
+            get(list_examples).post(create_example),
+        )
+        .route("/v1/hands/{name}/examples:batch", post(create_batch))
+        .route(
+            "/v1/hands/{name}/examples/{id}",
+            get(get_example).delete(delete_example),
+        )
+}
+
+/// An object as posted: a 2D contour, an optional center of mass and name.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectDto {
+    /// Closed polygon `[[x, y], …]`, metres.
+    pub contour: Vec<[f64; 2]>,
+    /// Center of mass; the area centroid when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center_of_mass: Option<[f64; 2]>,
+    /// A name for people.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+}
+
+impl ObjectDto {
+    /// The domain object.
+    pub fn input(&self) -> ObjectInput {
+        ObjectInput {
+            contour: self.contour.clone(),
+            center_of_mass: self.center_of_mass,
+        }
+    }
+}
+
+fn default_task() -> String {
+    "default".into()
+}
+
+/// `POST …/examples` body.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NewExampleDto {
+    /// The object.
+    pub object: ObjectDto,
+    /// Indices into `object.contour`, one per finger.
+    pub contacts: Vec<usize>,
+    /// Joint values the operator used.
+    #[serde(default)]
+    pub joints: Option<BTreeMap<String, f64>>,
+    /// `good` (default) or `bad`.
+    #[serde(default)]
+    pub label: Label,
+    /// Task (default `default`).
+    #[serde(default = "default_task")]
+    pub task: String,
+    /// Who gave it.
+    #[serde(default)]
+    pub operator: Option<String>,
+}
+
+/// A stored example.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ExampleDto {
+    /// Id.
+    pub id: i64,
+    /// The object as posted.
+    pub object: serde_json::Value,
+    /// Contacts.
+    pub contacts: Vec<usize>,
+    /// Joints.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub joints: Option<BTreeMap<String, f64>>,
+    /// Label.
+    pub label: Label,
+    /// Task.
+    pub task: String,
+    /// Operator.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub operator: Option<String>,
+    /// When it was stored (UTC).
+    pub created_at: String,
+}
+
+impl From<ExampleRow> for ExampleDto {
+    fn from(r: ExampleRow) -> Self {
+        Self {
+            id: r.id,
+            object: r.object,
+            contacts: r.contacts,
+            joints: r.joints,
+            label: r.label,
+            task: r.task,
+            operator: r.operator,
+            created_at: r.created_at,
+        }
+    }
+}
+
+/// Checks a task name (1 to 64 of `A–Z a–z 0–9 . _ -`).
+pub(crate) fn check_task(field: &str, task: &str) -> Result<(), ApiError> {
+    let ok = !task.is_empty()
+        && task.len() <= 64
+        && task
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-'));
+    if ok {
+        Ok(())
+    } else {
+        Err(ApiError::validation(
+            field,
+            "must be 1 to 64 characters of A–Z, a–z, 0–9, '.', '_', '-'",
+        ))
+    }
+}
+
+/// Checks an object's size against the configured limit.
+pub(crate) fn check_points(
+    state: &AppState,
+    field: &str,
+    object: &ObjectDto,
+) -> Result<(), ApiError> {
+    let limit = state.settings.max_points;
+    if object.contour.len() > limit {
+        return Err(ApiError::validation(
+            format!("{field}.contour"),
+            format!(
+                "{} points is more than the limit of {limit}",
+                object.contour.len()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The stored hand called `name` and the hand it builds, or 404.
+pub(crate) async fn load_hand(
+    state: &AppState,
+    name: &str,
+) -> Result<(HandRow, Arc<dyn Hand>), ApiError> {
+    let mut conn = state.pool.acquire().await.map_err(ApiError::internal)?;
+    let row = storage::hands::get(&mut conn, name)
+        .await?
+        .ok_or_else(|| ApiError::not_found(format!("no hand named '{name}'")))?;
+    let hand = state
+        .registry
+        .build(&row.plugin, &row.params)
+        .map_err(|e| ApiError::internal(format!("stored hand '{name}' no longer builds: {e}")))?;
+    Ok((row, hand))
+}
+
+/// Validates one example against the hand; field names get `prefix`.
+fn validate(
+    state: &AppState,
+    hand: &dyn Hand,
+    prefix: &str,
+    dto: &NewExampleDto,
+) -> Result<(), ApiError> {
+    check_points(state, &format!("{prefix}object"), &dto.object)?;
+    check_task(&format!("{prefix}task"), &dto.task)?;
+    let example = TrainingExample {
+        id: 0,
+        object: dto.object.input(),
+        contacts: dto.contacts.clone(),
+        joints: dto.joints.clone(),
+        label: dto.label,
+        task: dto.task.clone(),
+    };
+    match prepare_example(
+        hand,
+        0,
+        &example,
+        &Sampling::default(),
+        &FeatureSettings::default(),
+    ) {
+        Ok(_) => Ok(()),
+        Err(TrainingError::Example { field, reason, .. }) => {
+            Err(ApiError::validation(format!("{prefix}{field}"), reason))
+        }
+        Err(other) => Err(ApiError::validation(
+            format!("{prefix}object"),
+            other.to_string(),
+        )),
+    }
+}
+
+async fn store(
+    state: &AppState,
+    hand_id: i64,
+    dtos: &[NewExampleDto],
+) -> Result<Vec<ExampleRow>, ApiError> {
+    let mut tx = storage::begin_write(&state.pool).await?;
+    let mut rows = Vec::with_capacity(dtos.len());
+    for dto in dtos {
+        let object = serde_json::to_value(&dto.object).map_err(ApiError::internal)?;
+        let new = NewExample {
+            object: &object,
+            contacts: &dto.contacts,
+            joints: dto.joints.as_ref(),
+            label: dto.label,
+            task: &dto.task,
+            operator: dto.operator.as_deref(),
+        };
+        rows.push(storage::examples::insert(&mut tx, hand_id, &new).await?);
+    }
+    tx.commit().await.map_err(ApiError::internal)?;
+    Ok(rows)
+}
+
+async fn create_example(
+    State(state): State<AppState>,
+    Path(name): Path<String>,
+    Json(dto): Json<NewExampleDto>,
+) -> Result<(StatusCode, axum::Json<ExampleDto>), ApiError> {
+    let (row, hand) = load_hand(&state, &name).await?;
+    validate(&state, hand.as_ref(), "", &dto)?;
+    let mut rows = store(&state, row.id, std::slice::from_ref(&dto)).await?;
+    let stored = rows
+        .pop()
+        .ok_or_else(|| ApiError::internal("insert returned no row"))?;
+    Ok((StatusCode::CREATED, axum::Json(stored.into())))
+}
+
+/// `POST …/examples:batch` answer.
+#[derive(Debug, Serialize, Deserialize)]
+pub struct BatchDto {
+    /// How many were stored.
+    pub count: usize,
+    /// Their ids, in the order given.
+    pub ids: Vec<i64>,
+}
+
+/// Parses a JSON array or NDJSON (one object per line) of examples; errors name `[i]`.
+fn parse_batch(body: &[u8]) -> Result<Vec<NewExampleDto>, ApiError> {
+    let text = std::str::from_utf8(body)
+        .map_err(|e| ApiError::malformed(format!("the body is not UTF-8: {e}")))?;
+    let parse = |i: usize, s: &str| -> Result<NewExampleDto, ApiError> {
+        serde_json::from_str(s).map_err(|e| {
+            if e.is_syntax() || e.is_eof() {
+                ApiError::malformed(format!("[{i}]: {e}"))
+            } else {
+                ApiError::validation(format!("[{i}]"), e.to_string())
+            }
+        })
+    };
+    if text.trim_start().starts_with('[') {
+        let items: Vec<serde_json::Value> =
+            serde_json::from_str(text).map_err(|e| ApiError::malformed(e.to_string()))?;
+        items
+            .into_iter()
+            .enumerate()
+            .map(|(i, v)| {
+                serde_json::from_value(v)
+                    .map_err(|e| ApiError::validation(format!("[{i}]"), e.to_string()))
+            })
+            .collect()
+    } else {
+        text.lines()
+            .filter(|l| !l.trim().is_empty())
+            .enumerate()
+            .map(|(i, l)| parse(i, l))
+            .collect()
+    }
+}
+
+async fn create_batch(
+    State(state): State<AppState>,
+    Path(name): Path<String>,
+    body: Bytes,
+) -> Result<(StatusCode, axum::Json<BatchDto>), ApiError> {
+    let (row, hand) = load_hand(&state, &name).await?;
+    let dtos = parse_batch(&body)?;
+    if dtos.is_empty() {
+        return Err(ApiError::validation("body", "the batch holds no example"));
+    }
+    for (i, dto) in dtos.iter().enumerate() {
+        validate(&state, hand.as_ref(), &format!("[{i}]."), dto)?;
+    }
+    let rows = store(&state, row.id, &dtos).await?;
+    Ok((
+        StatusCode::CREATED,
+        axum::Json(BatchDto {
+            count: rows.len(),
+            ids: rows.iter().map(|r| r.id).collect(),
+        }),
+    ))
+}
+
+/// Paging and filter of `GET …/examples`.
+#[derive(Debug, Deserialize)]
+pub struct ListQuery {
+    /// At most this many (1–1000, default 100).
+    pub limit: Option<i64>,
+    /// Ids greater than this.
+    pub after: Option<i64>,
+    /// Only this task.
+    pub task: Option<String>,
+}
+
+/// A page of examples.
+#[derive(Debug, Serialize, Deserialize)]
+pub struct ExamplePage {
+    /// The examples, by id.
+    pub examples: Vec<ExampleDto>,
+    /// Pass as `after` for the next page; absent on the last.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub next_after: Option<i64>,
+}
+
+async fn list_examples(
+    State(state): State<AppState>,
+    Path(name): Path<String>,
+    Query(q): Query<ListQuery>,
+) -> Result<axum::Json<ExamplePage>, ApiError> {
+    let limit = q.limit.unwrap_or(100);
+    if !(1..=1000).contains(&limit) {
+        return Err(ApiError::validation("limit", "must be in 1..=1000"));
+    }
+    let (row, _) = load_hand(&state, &name).await?;
+    let mut conn = state.pool.acquire().await.map_err(ApiError::internal)?;
+    let rows = storage::examples::list(
+        &mut conn,
+        row.id,
+        q.task.as_deref(),
+        q.after.unwrap_or(0),
+        limit + 1,
+    )
+    .await?;
+    let more = rows.len() as i64 > limit;
+    let examples: Vec<ExampleDto> = rows
+        .into_iter()
+        .take(limit as usize)
+        .map(Into::into)
+        .collect();
+    let next_after = if more {
+        examples.last().map(|e| e.id)
+    } else {
+        None
+    };
+    Ok(axum::Json(ExamplePage {
+        examples,
+        next_after,
+    }))
+}
+
+async fn get_example(
+    State(state): State<AppState>,
+    Path((name, id)): Path<(String, i64)>,
+) -> Result<axum::Json<ExampleDto>, ApiError> {
+    let (row, _) = load_hand(&state, &name).await?;
+    let mut conn = state.pool.acquire().await.map_err(ApiError::internal)?;
+    storage::examples::get(&mut conn, row.id, id)
+        .await?
+        .map(|e| axum::Json(e.into()))
+        .ok_or_else(|| ApiError::not_found(format!("hand '{name}' has no example {id}")))
+}
+
+async fn delete_example(
+    State(state): State<AppState>,
+    Path((name, id)): Path<(String, i64)>,
+) -> Result<StatusCode, ApiError> {
+    let (row, _) = load_hand(&state, &name).await?;
+    let mut tx = storage::begin_write(&state.pool).await?;
+    let existed = storage::examples::delete(&mut tx, row.id, id).await?;
+    tx.commit().await.map_err(ApiError::internal)?;
+    if existed {
+        Ok(StatusCode::NO_CONTENT)
+    } else {
+        Err(ApiError::not_found(format!(
+            "hand '{name}' has no example {id}"
+        )))
+    }
+}

@@ -23,6 +23,7 @@ pub struct ApiError {
     title: &'static str,
     detail: String,
     errors: Vec<FieldError>,
+    needed: Option<usize>,
 }
 
 #[derive(Serialize)]
@@ -35,6 +36,8 @@ struct Problem<'a> {
     code: &'a str,
     #[serde(skip_serializing_if = "<[FieldError]>::is_empty")]
     errors: &'a [FieldError],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    needed: Option<usize>,
 }
 
 impl ApiError {
@@ -50,6 +53,7 @@ impl ApiError {
             title,
             detail: detail.into(),
             errors: Vec::new(),
+            needed: None,
         }
     }
 
@@ -106,6 +110,24 @@ impl ApiError {
         Self::new(StatusCode::CONFLICT, "conflict", "Conflict", detail)
     }
 
+    /// 422 `too_few_examples`: training needs more good examples; `needed` is in the body.
+    pub fn too_few_examples(needed: usize, found: usize, task: &str) -> Self {
+        let mut e = Self::validation(
+            "task",
+            format!(
+                "training needs at least {needed} good examples for task '{task}', found {found}"
+            ),
+        );
+        e.code = "too_few_examples";
+        e.needed = Some(needed);
+        e
+    }
+
+    /// 409 `no_model`: nothing trained for that hand and task.
+    pub fn no_model(detail: impl Into<String>) -> Self {
+        Self::new(StatusCode::CONFLICT, "no_model", "No trained model", detail)
+    }
+
     /// 503 `unavailable`.
     pub fn unavailable(detail: impl Into<String>) -> Self {
         Self::new(
@@ -142,6 +164,7 @@ impl IntoResponse for ApiError {
             detail: &self.detail,
             code: self.code,
             errors: &self.errors,
+            needed: self.needed,
         };
         let bytes = serde_json::to_vec(&body).unwrap_or_default();
         let mut response = (self.status, bytes).into_response();

@@ -177,8 +177,12 @@ async fn delete_hand(
     Path(name): Path<String>,
 ) -> Result<StatusCode, ApiError> {
     let mut tx = storage::begin_write(&state.pool).await?;
+    let hand_id = storage::hands::get(&mut tx, &name).await?.map(|h| h.id);
     let existed = storage::hands::delete(&mut tx, &name).await?;
     tx.commit().await.map_err(ApiError::internal)?;
+    if let Some(id) = hand_id {
+        state.forget_hand(id);
+    }
     if existed {
         Ok(StatusCode::NO_CONTENT)
     } else {

@@ -4,7 +4,9 @@
 pub mod error;
 pub mod examples;
 pub mod extract;
+pub mod grasps;
 pub mod hands;
+pub mod models;
 
 use crate::config::Settings;
 use crate::hands::Registry;
@@ -13,8 +15,9 @@ use axum::extract::{DefaultBodyLimit, State};
 use axum::http::{HeaderName, Request, StatusCode};
 use axum::routing::get;
 use sqlx::SqlitePool;
-use std::sync::Arc;
+use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, RwLock};
 use tower_http::request_id::{
     MakeRequestId, PropagateRequestIdLayer, RequestId, SetRequestIdLayer,
 };
@@ -32,6 +35,43 @@ pub struct AppState {
     pub registry: Arc<Registry>,
     /// The settings the service runs with.
     pub settings: Arc<Settings>,
+    /// The active model of each (hand id, task). A new model replaces the `Arc` in one write:
+    /// plans in flight keep the one they took, none sees a half-loaded model.
+    pub models: Arc<RwLock<HashMap<(i64, String), Arc<ActiveModel>>>>,
+}
+
+/// A loaded active model.
+#[derive(Debug)]
+pub struct ActiveModel {
+    /// Its version.
+    pub version: i64,
+    /// The bundle.
+    pub bundle: crate::training::ModelBundle,
+}
+
+impl AppState {
+    /// The active model of (hand, task), if any.
+    pub fn model(&self, hand_id: i64, task: &str) -> Option<Arc<ActiveModel>> {
+        self.models
+            .read()
+            .ok()?
+            .get(&(hand_id, task.to_string()))
+            .cloned()
+    }
+
+    /// Makes `model` the active one of (hand, task).
+    pub fn activate(&self, hand_id: i64, task: &str, model: ActiveModel) {
+        if let Ok(mut m) = self.models.write() {
+            m.insert((hand_id, task.to_string()), Arc::new(model));
+        }
+    }
+
+    /// Forgets every model of a hand.
+    pub fn forget_hand(&self, hand_id: i64) {
+        if let Ok(mut m) = self.models.write() {
+            m.retain(|(h, _), _| *h != hand_id);
+        }
+    }
 }
 
 /// Request ids `grasp-<n>`, unless the client sent one.
@@ -55,6 +95,8 @@ pub fn router(state: AppState) -> Router {
         .route("/readyz", get(readyz))
         .merge(hands::routes())
         .merge(examples::routes())
+        .merge(models::routes())
+        .merge(grasps::routes())
         .fallback(|| async { ApiError::not_found("no such route") })
         .with_state(state)
         // axum's own extractor limit and tower-http's limit must both allow the body.
@@ -120,7 +162,31 @@ impl Application {
             pool,
             registry: Arc::new(Registry::default()),
             settings: Arc::new(settings),
+            models: Arc::default(),
         };
+        // A restarted server answers with the models it had.
+        let mut conn = state.pool.acquire().await?;
+        for (hand_id, row) in crate::storage::models::all_active(&mut conn).await? {
+            let parsed = row
+                .bundle
+                .as_deref()
+                .map(serde_json::from_str::<crate::training::ModelBundle>);
+            match parsed {
+                Some(Ok(bundle)) => state.activate(
+                    hand_id,
+                    &row.task,
+                    ActiveModel {
+                        version: row.version,
+                        bundle,
+                    },
+                ),
+                Some(Err(e)) => {
+                    tracing::warn!(hand_id, version = row.version, error = %e, "stored model unreadable; skipped")
+                }
+                None => {}
+            }
+        }
+        drop(conn);
         Ok(Self {
             listener,
             router: router(state),

@@ -4,6 +4,7 @@
 
 pub mod examples;
 pub mod hands;
+pub mod models;
 
 use sqlx::sqlite::{
     SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous,

@@ -11,6 +11,7 @@ static NEXT: AtomicU32 = AtomicU32::new(0);
 pub struct TestApp {
     pub address: String,
     pub client: reqwest::Client,
+    pub database: PathBuf,
 }
 
 impl TestApp {
@@ -71,12 +72,14 @@ pub async fn spawn_app() -> TestApp {
 
 /// Starts a server with these settings.
 pub async fn spawn_with(settings: Settings) -> TestApp {
+    let database = settings.database.clone();
     let app = Application::build(settings).await.expect("the app builds");
     let address = format!("http://127.0.0.1:{}", app.port());
     tokio::spawn(app.run_until_stopped());
     TestApp {
         address,
         client: reqwest::Client::new(),
+        database,
     }
 }
 

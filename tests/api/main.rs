@@ -3,3 +3,4 @@
 mod examples;
 mod hands;
 mod helpers;
+mod planning;

@@ -1,0 +1,97 @@
+//! `POST /v1/hands/{name}/grasps`: plan with the active model of a task.
+
+use super::AppState;
+use super::error::ApiError;
+use super::examples::{ObjectDto, check_points, check_task, load_hand};
+use super::extract::Json;
+use crate::planning::{Plan, PlanError, Planner, PlannerSettings};
+use axum::Router;
+use axum::extract::{Path, State};
+use axum::routing::post;
+use serde::{Deserialize, Serialize};
+
+/// The routes of this module.
+pub fn routes() -> Router<AppState> {
+    Router::new().route("/v1/hands/{name}/grasps", post(plan_grasps))
+}
+
+fn default_task() -> String {
+    "default".into()
+}
+
+fn default_top_k() -> usize {
+    1
+}
+
+/// `POST …/grasps` body.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraspRequest {
+    /// The object.
+    pub object: ObjectDto,
+    /// Task whose model plans (default `default`).
+    #[serde(default = "default_task")]
+    pub task: String,
+    /// How many grasps (default 1, at most 100).
+    #[serde(default = "default_top_k")]
+    pub top_k: usize,
+    /// Friction coefficient for the quality figures (default 0.5).
+    #[serde(default)]
+    pub mu: Option<f64>,
+    /// Drop sets that are not force closure (default false).
+    #[serde(default)]
+    pub require_force_closure: bool,
+}
+
+/// The plan, with the model that made it.
+#[derive(Debug, Serialize, Deserialize)]
+pub struct GraspResponse {
+    /// Version of the model.
+    pub model_version: i64,
+    /// Grasps, stage counts, timings, and a reason when there is no grasp.
+    #[serde(flatten)]
+    pub plan: Plan,
+}
+
+async fn plan_grasps(
+    State(state): State<AppState>,
+    Path(name): Path<String>,
+    Json(body): Json<GraspRequest>,
+) -> Result<axum::Json<GraspResponse>, ApiError> {
+    check_task("task", &body.task)?;
+    check_points(&state, "object", &body.object)?;
+    let (hand_row, hand) = load_hand(&state, &name).await?;
+    let model = state.model(hand_row.id, &body.task).ok_or_else(|| {
+        ApiError::no_model(format!(
+            "hand '{name}' has no trained model for task '{}'",
+            body.task
+        ))
+    })?;
+    let settings = PlannerSettings {
+        top_k: body.top_k,
+        mu: body.mu.unwrap_or(PlannerSettings::default().mu),
+        require_force_closure: body.require_force_closure,
+        ..PlannerSettings::default()
+    };
+    let object = body.object.input();
+    let span = tracing::Span::current();
+    let version = model.version;
+    let plan = tokio::task::spawn_blocking(move || {
+        let _enter = span.enter();
+        let planner = Planner::new(&model.bundle, hand.as_ref())?;
+        planner.plan(&object, &settings)
+    })
+    .await
+    .map_err(ApiError::internal)?
+    .map_err(|e| match e {
+        PlanError::Object(g) => {
+            ApiError::validation(format!("object.{}", g.field()), g.to_string())
+        }
+        PlanError::Settings { field, reason } => ApiError::validation(field, reason),
+        other => ApiError::internal(other),
+    })?;
+    Ok(axum::Json(GraspResponse {
+        model_version: version,
+        plan,
+    }))
+}

@@ -1,0 +1,190 @@
+//! `/v1/hands/{name}/train` and `/v1/hands/{name}/models`.
+
+use super::error::ApiError;
+use super::examples::{check_task, load_hand};
+use super::extract::Json;
+use super::{ActiveModel, AppState};
+use crate::storage;
+use crate::training::{ModelBundle, TrainingError, TrainingSettings, TreeStats, train};
+use axum::Router;
+use axum::extract::{Path, State};
+use axum::http::StatusCode;
+use axum::routing::{get, post};
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// The routes of this module.
+pub fn routes() -> Router<AppState> {
+    Router::new()
+        .route("/v1/hands/{name}/train", post(train_model))
+        .route("/v1/hands/{name}/models", get(list_models))
+        .route("/v1/hands/{name}/models/{version}", get(get_model))
+}
+
+fn default_task() -> String {
+    "default".into()
+}
+
+/// `POST …/train` body.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainRequest {
+    /// Task to train (default `default`).
+    #[serde(default = "default_task")]
+    pub task: String,
+}
+
+/// A trained model.
+#[derive(Debug, Serialize, Deserialize)]
+pub struct ModelDto {
+    /// Version (increasing per hand).
+    pub version: i64,
+    /// Task.
+    pub task: String,
+    /// Whether plans for the task use it.
+    pub active: bool,
+    /// Examples it was trained on.
+    pub examples: usize,
+    /// Good ones.
+    pub good_examples: usize,
+    /// Bad ones.
+    pub bad_examples: usize,
+    /// Step 1 tree.
+    pub point_tree: TreeStats,
+    /// Step 3 tree.
+    pub set_tree: TreeStats,
+    /// Training time, ms (only in the answer to `train`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub duration_ms: Option<u64>,
+    /// When it was trained (UTC).
+    pub created_at: String,
+}
+
+/// A model with its trees as text.
+#[derive(Debug, Serialize, Deserialize)]
+pub struct ModelDetailDto {
+    /// The summary.
+    #[serde(flatten)]
+    pub model: ModelDto,
+    /// The point tree as C4.5 prints it.
+    pub point_tree_text: String,
+    /// The set tree as C4.5 prints it.
+    pub set_tree_text: String,
+    /// The point tree as rules.
+    pub point_rules: String,
+    /// The set tree as rules.
+    pub set_rules: String,
+}
+
+fn dto(row: &storage::models::ModelRow, duration_ms: Option<u64>) -> Result<ModelDto, ApiError> {
+    let stats: crate::training::TrainingStats =
+        serde_json::from_value(row.stats.clone()).map_err(ApiError::internal)?;
+    Ok(ModelDto {
+        version: row.version,
+        task: row.task.clone(),
+        active: row.active,
+        examples: stats.examples,
+        good_examples: stats.good_examples,
+        bad_examples: stats.bad_examples,
+        point_tree: stats.point_tree,
+        set_tree: stats.set_tree,
+        duration_ms,
+        created_at: row.created_at.clone(),
+    })
+}
+
+async fn train_model(
+    State(state): State<AppState>,
+    Path(name): Path<String>,
+    Json(body): Json<TrainRequest>,
+) -> Result<(StatusCode, axum::Json<ModelDto>), ApiError> {
+    check_task("task", &body.task)?;
+    let (hand_row, hand) = load_hand(&state, &name).await?;
+    let mut conn = state.pool.acquire().await.map_err(ApiError::internal)?;
+    let examples = storage::examples::for_training(&mut conn, hand_row.id, &body.task).await?;
+    drop(conn);
+    let task = body.task.clone();
+    let started = Instant::now();
+    // CPU work off the async threads, inside the request's span.
+    let span = tracing::Span::current();
+    let bundle = tokio::task::spawn_blocking(move || {
+        let _enter = span.enter();
+        train(
+            hand.as_ref(),
+            &task,
+            &examples,
+            &TrainingSettings::default(),
+        )
+    })
+    .await
+    .map_err(ApiError::internal)?
+    .map_err(|e| match e {
+        TrainingError::TooFewExamples {
+            needed,
+            found,
+            task,
+        } => ApiError::too_few_examples(needed, found, &task),
+        TrainingError::Example {
+            index,
+            id,
+            field,
+            reason,
+        } => ApiError::validation(format!("examples[{index}] (id {id}).{field}"), reason),
+        other => ApiError::internal(other),
+    })?;
+    let duration_ms = started.elapsed().as_millis() as u64;
+    let json = serde_json::to_string(&bundle).map_err(ApiError::internal)?;
+    let stats = serde_json::to_value(&bundle.stats).map_err(ApiError::internal)?;
+    let mut tx = storage::begin_write(&state.pool).await?;
+    let row =
+        storage::models::insert_active(&mut tx, hand_row.id, &body.task, &json, &stats).await?;
+    tx.commit().await.map_err(ApiError::internal)?;
+    state.activate(
+        hand_row.id,
+        &body.task,
+        ActiveModel {
+            version: row.version,
+            bundle,
+        },
+    );
+    Ok((
+        StatusCode::CREATED,
+        axum::Json(dto(&row, Some(duration_ms))?),
+    ))
+}
+
+async fn list_models(
+    State(state): State<AppState>,
+    Path(name): Path<String>,
+) -> Result<axum::Json<Vec<ModelDto>>, ApiError> {
+    let (hand_row, _) = load_hand(&state, &name).await?;
+    let mut conn = state.pool.acquire().await.map_err(ApiError::internal)?;
+    let rows = storage::models::list(&mut conn, hand_row.id).await?;
+    Ok(axum::Json(
+        rows.iter()
+            .map(|r| dto(r, None))
+            .collect::<Result<_, _>>()?,
+    ))
+}
+
+async fn get_model(
+    State(state): State<AppState>,
+    Path((name, version)): Path<(String, i64)>,
+) -> Result<axum::Json<ModelDetailDto>, ApiError> {
+    let (hand_row, _) = load_hand(&state, &name).await?;
+    let mut conn = state.pool.acquire().await.map_err(ApiError::internal)?;
+    let row = storage::models::get(&mut conn, hand_row.id, version)
+        .await?
+        .ok_or_else(|| {
+            ApiError::not_found(format!("hand '{name}' has no model version {version}"))
+        })?;
+    let bundle: ModelBundle = serde_json::from_str(row.bundle.as_deref().unwrap_or_default())
+        .map_err(ApiError::internal)?;
+    Ok(axum::Json(ModelDetailDto {
+        model: dto(&row, None)?,
+        point_tree_text: bundle.point_tree.to_text(),
+        set_tree_text: bundle.set_tree.to_text(),
+        point_rules: bundle.point_tree.rules_text(),
+        set_rules: bundle.set_tree.rules_text(),
+    }))
+}

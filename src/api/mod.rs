@@ -37,8 +37,11 @@ pub struct AppState {
     pub settings: Arc<Settings>,
     /// The active model of each (hand id, task). A new model replaces the `Arc` in one write:
     /// plans in flight keep the one they took, none sees a half-loaded model.
-    pub models: Arc<RwLock<HashMap<(i64, String), Arc<ActiveModel>>>>,
+    pub models: Arc<ModelCache>,
 }
+
+/// Active models by (hand id, task).
+pub type ModelCache = RwLock<HashMap<(i64, String), Arc<ActiveModel>>>;
 
 /// A loaded active model.
 #[derive(Debug)]

@@ -1,6 +1,8 @@
 //! Integration tests over real HTTP: a server on port 0 with its own temporary database file.
 
+mod concurrency;
 mod examples;
 mod hands;
 mod helpers;
 mod planning;
+mod readme;

@@ -199,3 +199,34 @@ async fn deleting_a_hand_deletes_its_examples() {
     assert_eq!(r.status().as_u16(), 201);
     assert_eq!(count(&app).await, 0);
 }
+
+#[tokio::test]
+async fn objects_over_the_point_limit_are_refused() {
+    let mut settings = grasp_synth::config::Settings::for_tests(crate::helpers::temp_database());
+    settings.max_points = 6;
+    let app = crate::helpers::spawn_with(settings).await;
+    let r = app
+        .post_json(
+            "/v1/hands",
+            &json!({"name": "jaw", "plugin": "parallel_jaw", "params": {"max_aperture": 0.08}}),
+        )
+        .await;
+    assert_eq!(r.status().as_u16(), 201);
+    let octagon: Vec<[f64; 2]> = (0..8)
+        .map(|k| {
+            let a = k as f64 * std::f64::consts::TAU / 8.0;
+            [0.02 * a.cos(), 0.02 * a.sin()]
+        })
+        .collect();
+    let p = problem(
+        app.post_json(
+            "/v1/hands/jaw/examples",
+            &json!({"object": {"contour": octagon}, "contacts": [0, 4]}),
+        )
+        .await,
+        422,
+    )
+    .await;
+    assert_eq!(p["errors"][0]["field"], "object.contour");
+    assert_eq!(count(&app).await, 0);
+}

@@ -145,3 +145,38 @@ async fn a_bad_object_to_plan_names_the_field() {
     .await;
     assert_eq!(p["code"], "no_model");
 }
+
+#[tokio::test]
+async fn a_request_over_the_timeout_is_503_and_stores_no_model() {
+    let mut settings = Settings::for_tests(crate::helpers::temp_database());
+    settings.request_timeout = 0.001;
+    let app = spawn_with(settings).await;
+    // Registering and posting may or may not fit in 1 ms; training 30 examples does not.
+    let mut setup = Settings::for_tests(app.database.clone());
+    setup.bind = "127.0.0.1:0".parse().unwrap();
+    let writer = spawn_with(setup).await;
+    let r = writer
+        .post_json(
+            "/v1/hands",
+            &json!({"name": "jaw", "plugin": "parallel_jaw", "params": {"max_aperture": 0.08}}),
+        )
+        .await;
+    assert_eq!(r.status().as_u16(), 201);
+    assert_eq!(
+        writer
+            .post_json("/v1/hands/jaw/examples:batch", &scripted_batch(30))
+            .await
+            .status()
+            .as_u16(),
+        201
+    );
+    let p = problem(app.post_json("/v1/hands/jaw/train", &json!({})).await, 503).await;
+    assert_eq!(p["code"], "unavailable");
+    let models: serde_json::Value = writer
+        .get("/v1/hands/jaw/models")
+        .await
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(models, json!([]));
+}

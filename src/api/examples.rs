@@ -120,19 +120,7 @@ impl From<ExampleRow> for ExampleDto {
 
 /// Checks a task name (1 to 64 of `A–Z a–z 0–9 . _ -`).
 pub(crate) fn check_task(field: &str, task: &str) -> Result<(), ApiError> {
-    let ok = !task.is_empty()
-        && task.len() <= 64
-        && task
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-'));
-    if ok {
-        Ok(())
-    } else {
-        Err(ApiError::validation(
-            field,
-            "must be 1 to 64 characters of A–Z, a–z, 0–9, '.', '_', '-'",
-        ))
-    }
+    super::hands::check_identifier(field, task)
 }
 
 /// Checks an object's size against the configured limit.

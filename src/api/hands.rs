@@ -68,18 +68,19 @@ pub struct HandDto {
     pub created_at: String,
 }
 
-/// Checks a hand name; the error names the field.
-pub(crate) fn check_name(name: &str) -> Result<(), ApiError> {
-    let ok = !name.is_empty()
-        && name.len() <= 64
-        && name
+/// Checks a name (of a hand, a task): 1 to 64 of `A–Z a–z 0–9 . _ -`; the error names
+/// `field`.
+pub(crate) fn check_identifier(field: &str, value: &str) -> Result<(), ApiError> {
+    let ok = !value.is_empty()
+        && value.len() <= 64
+        && value
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-'));
     if ok {
         Ok(())
     } else {
         Err(ApiError::validation(
-            "name",
+            field,
             "must be 1 to 64 characters of A–Z, a–z, 0–9, '.', '_', '-'",
         ))
     }
@@ -140,7 +141,7 @@ async fn create_hand(
     State(state): State<AppState>,
     Json(body): Json<CreateHand>,
 ) -> Result<(StatusCode, axum::Json<HandDto>), ApiError> {
-    check_name(&body.name)?;
+    check_identifier("name", &body.name)?;
     let hand = state
         .registry
         .build(&body.plugin, &body.params)

@@ -42,19 +42,12 @@ fn main() {
     let hand = Registry::default()
         .build("parallel_jaw", &serde_json::json!({"max_aperture": 0.08}))
         .expect("valid parameters");
-    let kinds = [
-        ShapeKind::Circle,
-        ShapeKind::Ellipse,
-        ShapeKind::Rectangle,
-        ShapeKind::Square,
-        ShapeKind::Triangle,
-        ShapeKind::Hexagon,
-        ShapeKind::Star,
-        ShapeKind::LShape,
-        ShapeKind::TShape,
-        ShapeKind::Cross,
-        ShapeKind::RoundedRectangle,
-    ];
+    // The ten demo kinds and the rounded rectangle, as in tests/generalization.rs.
+    let kinds: Vec<ShapeKind> = ShapeKind::TRAINING
+        .iter()
+        .copied()
+        .chain([ShapeKind::RoundedRectangle])
+        .collect();
     let unseen = [
         ShapeKind::Pentagon,
         ShapeKind::Octagon,

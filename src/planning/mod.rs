@@ -491,6 +491,7 @@ impl<'a> Planner<'a> {
         object: &ObjectInput,
         settings: &PlannerSettings,
     ) -> Result<Plan, PlanError> {
+        // Checked here too so that invalid settings cost no surface.
         settings.check()?;
         let t0 = Instant::now();
         let surface = self.surface(object)?;

@@ -5,13 +5,7 @@ use serde_json::json;
 
 pub async fn with_hand() -> TestApp {
     let app = spawn_app().await;
-    let r = app
-        .post_json(
-            "/v1/hands",
-            &json!({"name": "jaw", "plugin": "parallel_jaw", "params": {"max_aperture": 0.08}}),
-        )
-        .await;
-    assert_eq!(r.status().as_u16(), 201);
+    app.register_jaw().await;
     app
 }
 
@@ -190,13 +184,7 @@ async fn deleting_a_hand_deletes_its_examples() {
         201
     );
     assert_eq!(app.delete("/v1/hands/jaw").await.status().as_u16(), 204);
-    let r = app
-        .post_json(
-            "/v1/hands",
-            &json!({"name": "jaw", "plugin": "parallel_jaw", "params": {"max_aperture": 0.08}}),
-        )
-        .await;
-    assert_eq!(r.status().as_u16(), 201);
+    app.register_jaw().await;
     assert_eq!(count(&app).await, 0);
 }
 
@@ -205,13 +193,7 @@ async fn objects_over_the_point_limit_are_refused() {
     let mut settings = grasp_synth::config::Settings::for_tests(crate::helpers::temp_database());
     settings.max_points = 6;
     let app = crate::helpers::spawn_with(settings).await;
-    let r = app
-        .post_json(
-            "/v1/hands",
-            &json!({"name": "jaw", "plugin": "parallel_jaw", "params": {"max_aperture": 0.08}}),
-        )
-        .await;
-    assert_eq!(r.status().as_u16(), 201);
+    app.register_jaw().await;
     let octagon: Vec<[f64; 2]> = (0..8)
         .map(|k| {
             let a = k as f64 * std::f64::consts::TAU / 8.0;

@@ -38,6 +38,15 @@ impl TestApp {
             .expect("request sent")
     }
 
+    /// Registers the parallel jaw `jaw` (0–8 cm), checking the 201.
+    pub async fn register_jaw(&self) {
+        let body = serde_json::json!({"name": "jaw", "plugin": "parallel_jaw", "params": {"max_aperture": 0.08}});
+        assert_eq!(
+            self.post_json("/v1/hands", &body).await.status().as_u16(),
+            201
+        );
+    }
+
     pub async fn get(&self, path: &str) -> reqwest::Response {
         self.client
             .get(self.url(path))

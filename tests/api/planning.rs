@@ -152,16 +152,8 @@ async fn a_request_over_the_timeout_is_503_and_stores_no_model() {
     settings.request_timeout = 0.001;
     let app = spawn_with(settings).await;
     // Registering and posting may or may not fit in 1 ms; training 30 examples does not.
-    let mut setup = Settings::for_tests(app.database.clone());
-    setup.bind = "127.0.0.1:0".parse().unwrap();
-    let writer = spawn_with(setup).await;
-    let r = writer
-        .post_json(
-            "/v1/hands",
-            &json!({"name": "jaw", "plugin": "parallel_jaw", "params": {"max_aperture": 0.08}}),
-        )
-        .await;
-    assert_eq!(r.status().as_u16(), 201);
+    let writer = spawn_with(Settings::for_tests(app.database.clone())).await;
+    writer.register_jaw().await;
     assert_eq!(
         writer
             .post_json("/v1/hands/jaw/examples:batch", &scripted_batch(30))

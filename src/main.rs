@@ -1,4 +1,5 @@
-//! The `grasp-synth` command: `serve` runs the HTTP service, `migrate` prepares the database.
+//! The `grasp-synth` command: `serve` runs the HTTP service, `migrate` prepares the database,
+//! `openapi` prints the API description.
 
 use clap::{Parser, Subcommand, ValueEnum};
 use grasp_synth::api::Application;
@@ -34,11 +35,17 @@ enum Command {
         #[arg(long, env = "GRASP_SYNTH_DATABASE", default_value = "./grasp-synth.db")]
         database: std::path::PathBuf,
     },
+    /// Print the OpenAPI 3.1 document (what `GET /openapi.json` serves) and exit.
+    Openapi,
 }
 
 #[tokio::main]
 async fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
+    if let Command::Openapi = cli.command {
+        print!("{}", grasp_synth::api::openapi_json());
+        return Ok(());
+    }
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,tower_http=info"));
     let builder = tracing_subscriber::fmt().with_env_filter(filter);
@@ -57,6 +64,7 @@ async fn main() -> anyhow::Result<()> {
             grasp_synth::storage::migrate(&pool).await?;
             tracing::info!(database = %database.display(), "migrations applied");
         }
+        Command::Openapi => {}
     }
     Ok(())
 }

@@ -17,7 +17,7 @@ pub const MIN_GOOD_EXAMPLES: usize = 2;
 pub const BUNDLE_FORMAT: u32 = 1;
 
 /// Whether an example shows a grasp to imitate or one to avoid.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Label {
     /// A grasp to imitate.
@@ -88,7 +88,7 @@ impl Default for TrainingSettings {
 }
 
 /// Size and training accuracy of one tree.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct TreeStats {
     /// Rows it was grown on (positive, negative).
     pub rows_positive: usize,
@@ -234,13 +234,13 @@ pub fn prepare_example(
         }
         samples.push(s);
     }
-    if let Some(joints) = &ex.joints {
-        if let Some((name, v)) = joints.iter().find(|(_, v)| !v.is_finite()) {
-            return Err(fail(
-                format!("joints.{name}"),
-                format!("{v} is not a finite number"),
-            ));
-        }
+    if let Some(joints) = &ex.joints
+        && let Some((name, v)) = joints.iter().find(|(_, v)| !v.is_finite())
+    {
+        return Err(fail(
+            format!("joints.{name}"),
+            format!("{v} is not a finite number"),
+        ));
     }
     Ok((surface, samples))
 }

@@ -7,7 +7,7 @@ use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 
 /// A field that failed validation.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct FieldError {
     /// JSON path, e.g. `object.contour[17][0]`.
     pub field: String,
@@ -26,18 +26,28 @@ pub struct ApiError {
     needed: Option<usize>,
 }
 
-#[derive(Serialize)]
-struct Problem<'a> {
+/// The body of every error response (RFC 9457 `application/problem+json`).
+#[derive(Debug, Serialize, utoipa::ToSchema)]
+pub struct Problem {
+    /// A URI reference naming the problem type, `/problems/<code>`.
     #[serde(rename = "type")]
-    kind: String,
-    title: &'a str,
-    status: u16,
-    detail: &'a str,
-    code: &'a str,
-    #[serde(skip_serializing_if = "<[FieldError]>::is_empty")]
-    errors: &'a [FieldError],
+    pub kind: String,
+    /// A short summary of the problem type.
+    pub title: String,
+    /// The HTTP status.
+    pub status: u16,
+    /// What went wrong in this request.
+    pub detail: String,
+    /// A stable machine-readable code: `validation_failed`, `malformed_json`,
+    /// `unsupported_media_type`, `body_too_large`, `not_found`, `conflict`,
+    /// `too_few_examples`, `no_model`, `unavailable`, `internal`.
+    pub code: String,
+    /// For validation errors: each field that failed, and why.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub errors: Vec<FieldError>,
+    /// For `too_few_examples`: how many good examples training needs.
     #[serde(skip_serializing_if = "Option::is_none")]
-    needed: Option<usize>,
+    pub needed: Option<usize>,
 }
 
 impl ApiError {
@@ -78,6 +88,30 @@ impl ApiError {
             "The body is not valid JSON",
             detail,
         )
+    }
+
+    /// 400 `malformed_json` at a known place of the body: `errors` names it.
+    pub fn malformed_at(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        let (field, reason) = (field.into(), reason.into());
+        let mut e = Self::malformed(format!("{field}: {reason}"));
+        e.errors.push(FieldError { field, reason });
+        e
+    }
+
+    /// The same error about an item of a list: `prefix` (e.g. `[3]`) goes before each field
+    /// name, and before the detail.
+    pub fn within(mut self, prefix: &str) -> Self {
+        for e in &mut self.errors {
+            e.field = if e.field.is_empty() || e.field == "body" {
+                prefix.to_string()
+            } else if e.field.starts_with('[') {
+                format!("{prefix}{}", e.field)
+            } else {
+                format!("{prefix}.{}", e.field)
+            };
+        }
+        self.detail = format!("{prefix}: {}", self.detail);
+        self
     }
 
     /// 415 `unsupported_media_type`.
@@ -159,11 +193,11 @@ impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         let body = Problem {
             kind: format!("/problems/{}", self.code),
-            title: self.title,
+            title: self.title.to_string(),
             status: self.status.as_u16(),
-            detail: &self.detail,
-            code: self.code,
-            errors: &self.errors,
+            detail: self.detail,
+            code: self.code.to_string(),
+            errors: self.errors,
             needed: self.needed,
         };
         let bytes = serde_json::to_vec(&body).unwrap_or_default();

@@ -1,40 +1,35 @@
 //! `/v1/hands/{name}/examples`: the grasps operators show, one at a time or in batches.
 
 use super::AppState;
-use super::error::ApiError;
+use super::error::{ApiError, Problem};
 use super::extract::Json;
 use crate::geometry::{FeatureSettings, ObjectInput, Sampling};
 use crate::hands::Hand;
 use crate::storage::{self, HandRow, examples::ExampleRow, examples::NewExample};
 use crate::training::{Label, TrainingError, TrainingExample, prepare_example};
-use axum::Router;
 use axum::body::Bytes;
 use axum::extract::{Path, Query, State};
 use axum::http::StatusCode;
-use axum::routing::{get, post};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::sync::Arc;
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
 
-/// The routes of this module.
-pub fn routes() -> Router<AppState> {
-    Router::new()
-        .route(
-            "/v1/hands/{name}/examples",
-            get(list_examples).post(create_example),
-        )
-        .route("/v1/hands/{name}/examples:batch", post(create_batch))
-        .route(
-            "/v1/hands/{name}/examples/{id}",
-            get(get_example).delete(delete_example),
-        )
+/// The routes of this module, with their OpenAPI description.
+pub fn routes() -> OpenApiRouter<AppState> {
+    OpenApiRouter::new()
+        .routes(routes!(list_examples, create_example))
+        .routes(routes!(create_batch))
+        .routes(routes!(get_example, delete_example))
 }
 
 /// An object as posted: a 2D contour, an optional center of mass and name.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectDto {
-    /// Closed polygon `[[x, y], …]`, metres.
+    /// Closed polygon `[[x, y], …]`, metres: at least 3 points, not self-intersecting.
+    #[schema(min_items = 3)]
     pub contour: Vec<[f64; 2]>,
     /// Center of mass; the area centroid when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -59,7 +54,7 @@ fn default_task() -> String {
 }
 
 /// `POST …/examples` body.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct NewExampleDto {
     /// The object.
@@ -74,6 +69,7 @@ pub struct NewExampleDto {
     pub label: Label,
     /// Task (default `default`).
     #[serde(default = "default_task")]
+    #[schema(default = "default")]
     pub task: String,
     /// Who gave it.
     #[serde(default)]
@@ -81,11 +77,12 @@ pub struct NewExampleDto {
 }
 
 /// A stored example.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct ExampleDto {
     /// Id.
     pub id: i64,
     /// The object as posted.
+    #[schema(value_type = ObjectDto)]
     pub object: serde_json::Value,
     /// Contacts.
     pub contacts: Vec<usize>,
@@ -216,6 +213,15 @@ async fn store(
     Ok(rows)
 }
 
+/// Stores one example: an object, the contacts the operator chose, and a label.
+#[utoipa::path(post, path = "/v1/hands/{name}/examples", tag = "examples",
+    params(("name" = String, Path, description = "Hand name")), request_body = NewExampleDto,
+    responses(
+        (status = 201, description = "The stored example", body = ExampleDto),
+        (status = 400, description = "The body is not JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such hand", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "A field is invalid (named in `errors`)", body = Problem, content_type = "application/problem+json"),
+    ))]
 async fn create_example(
     State(state): State<AppState>,
     Path(name): Path<String>,
@@ -231,7 +237,7 @@ async fn create_example(
 }
 
 /// `POST …/examples:batch` answer.
-#[derive(Debug, Serialize, Deserialize)]
+#[derive(Debug, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct BatchDto {
     /// How many were stored.
     pub count: usize,
@@ -243,35 +249,34 @@ pub struct BatchDto {
 fn parse_batch(body: &[u8]) -> Result<Vec<NewExampleDto>, ApiError> {
     let text = std::str::from_utf8(body)
         .map_err(|e| ApiError::malformed(format!("the body is not UTF-8: {e}")))?;
-    let parse = |i: usize, s: &str| -> Result<NewExampleDto, ApiError> {
-        serde_json::from_str(s).map_err(|e| {
-            if e.is_syntax() || e.is_eof() {
-                ApiError::malformed(format!("[{i}]: {e}"))
-            } else {
-                ApiError::validation(format!("[{i}]"), e.to_string())
-            }
-        })
-    };
     if text.trim_start().starts_with('[') {
-        let items: Vec<serde_json::Value> =
-            serde_json::from_str(text).map_err(|e| ApiError::malformed(e.to_string()))?;
-        items
-            .into_iter()
-            .enumerate()
-            .map(|(i, v)| {
-                serde_json::from_value(v)
-                    .map_err(|e| ApiError::validation(format!("[{i}]"), e.to_string()))
-            })
-            .collect()
-    } else {
-        text.lines()
-            .filter(|l| !l.trim().is_empty())
-            .enumerate()
-            .map(|(i, l)| parse(i, l))
-            .collect()
+        // serde's path starts at the array: `[1].contacts[0]`.
+        return axum::Json::<Vec<NewExampleDto>>::from_bytes(body)
+            .map(|axum::Json(v)| v)
+            .map_err(|r| super::extract::rejection_to_error(&r));
     }
+    text.lines()
+        .filter(|l| !l.trim().is_empty())
+        .enumerate()
+        .map(|(i, line)| {
+            axum::Json::<NewExampleDto>::from_bytes(line.as_bytes())
+                .map(|axum::Json(v)| v)
+                .map_err(|r| super::extract::rejection_to_error(&r).within(&format!("[{i}]")))
+        })
+        .collect()
 }
 
+/// Stores many examples, all or none: a JSON array, or NDJSON (one example per line).
+#[utoipa::path(post, path = "/v1/hands/{name}/examples:batch", tag = "examples",
+    params(("name" = String, Path, description = "Hand name")),
+    request_body(description = "A JSON array of examples, or one example per line (NDJSON)",
+        content(([NewExampleDto] = "application/json"), (NewExampleDto = "application/x-ndjson"))),
+    responses(
+        (status = 201, description = "How many were stored, and their ids", body = BatchDto),
+        (status = 400, description = "The body is not JSON or NDJSON", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such hand", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "An example is invalid (its index is in the field name); none was stored", body = Problem, content_type = "application/problem+json"),
+    ))]
 async fn create_batch(
     State(state): State<AppState>,
     Path(name): Path<String>,
@@ -296,7 +301,8 @@ async fn create_batch(
 }
 
 /// Paging and filter of `GET …/examples`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, utoipa::IntoParams)]
+#[into_params(parameter_in = Query)]
 pub struct ListQuery {
     /// At most this many (1–1000, default 100).
     pub limit: Option<i64>,
@@ -307,7 +313,7 @@ pub struct ListQuery {
 }
 
 /// A page of examples.
-#[derive(Debug, Serialize, Deserialize)]
+#[derive(Debug, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct ExamplePage {
     /// The examples, by id.
     pub examples: Vec<ExampleDto>,
@@ -316,6 +322,14 @@ pub struct ExamplePage {
     pub next_after: Option<i64>,
 }
 
+/// A page of a hand's examples, by id.
+#[utoipa::path(get, path = "/v1/hands/{name}/examples", tag = "examples",
+    params(("name" = String, Path, description = "Hand name"), ListQuery),
+    responses(
+        (status = 200, description = "A page of examples", body = ExamplePage),
+        (status = 404, description = "No such hand", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "`limit` out of range", body = Problem, content_type = "application/problem+json"),
+    ))]
 async fn list_examples(
     State(state): State<AppState>,
     Path(name): Path<String>,
@@ -352,6 +366,13 @@ async fn list_examples(
     }))
 }
 
+/// One example.
+#[utoipa::path(get, path = "/v1/hands/{name}/examples/{id}", tag = "examples",
+    params(("name" = String, Path, description = "Hand name"), ("id" = i64, Path, description = "Example id")),
+    responses(
+        (status = 200, description = "The example", body = ExampleDto),
+        (status = 404, description = "No such hand or example", body = Problem, content_type = "application/problem+json"),
+    ))]
 async fn get_example(
     State(state): State<AppState>,
     Path((name, id)): Path<(String, i64)>,
@@ -364,6 +385,13 @@ async fn get_example(
         .ok_or_else(|| ApiError::not_found(format!("hand '{name}' has no example {id}")))
 }
 
+/// Deletes one example.
+#[utoipa::path(delete, path = "/v1/hands/{name}/examples/{id}", tag = "examples",
+    params(("name" = String, Path, description = "Hand name"), ("id" = i64, Path, description = "Example id")),
+    responses(
+        (status = 204, description = "Deleted"),
+        (status = 404, description = "No such hand or example", body = Problem, content_type = "application/problem+json"),
+    ))]
 async fn delete_example(
     State(state): State<AppState>,
     Path((name, id)): Path<(String, i64)>,

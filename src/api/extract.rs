@@ -21,22 +21,41 @@ impl<T: DeserializeOwned, S: Send + Sync> FromRequest<S> for Json<T> {
     }
 }
 
+/// Splits axum's rejection text `"<prefix>: <path>: <reason>"` into the path (serde's, e.g.
+/// `object.contour[17][0]`) and the reason; the path is `None` when serde had none.
+fn path_and_reason<'t>(text: &'t str, after: &str) -> (Option<&'t str>, &'t str) {
+    let detail = text.split_once(after).map_or(text, |(_, d)| d);
+    match detail.split_once(": ") {
+        Some((path, reason)) if !path.is_empty() && !path.contains(' ') => (Some(path), reason),
+        _ => (None, detail),
+    }
+}
+
+/// serde_json's syntax messages, with what they mean for a number.
+fn syntax_reason(reason: &str) -> String {
+    if reason.starts_with("expected value") {
+        format!("{reason} (NaN and Infinity are not JSON numbers)")
+    } else if reason.starts_with("number out of range") {
+        format!("not a finite number: {reason}")
+    } else {
+        reason.to_string()
+    }
+}
+
 /// Maps axum's JSON rejections: wrong types and missing fields are 422 with the field named
-/// (axum reports serde's path), syntax errors 400, a wrong content type 415, an oversized
-/// body 413.
+/// (axum reports serde's path), syntax errors 400 (with the field where parsing stopped),
+/// a wrong content type 415, an oversized body 413.
 pub(crate) fn rejection_to_error(rejection: &JsonRejection) -> ApiError {
     let text = rejection.body_text();
     match rejection {
-        JsonRejection::JsonDataError(_) => {
-            let detail = text
-                .split_once("target type: ")
-                .map_or(text.as_str(), |(_, d)| d);
-            match detail.split_once(": ") {
-                Some((path, reason)) if !path.contains(' ') => ApiError::validation(path, reason),
-                _ => ApiError::validation("body", detail),
-            }
-        }
-        JsonRejection::JsonSyntaxError(_) => ApiError::malformed(text),
+        JsonRejection::JsonDataError(_) => match path_and_reason(&text, "target type: ") {
+            (Some(path), reason) => ApiError::validation(path, reason),
+            (None, reason) => ApiError::validation("body", reason),
+        },
+        JsonRejection::JsonSyntaxError(_) => match path_and_reason(&text, "as JSON: ") {
+            (Some(path), reason) => ApiError::malformed_at(path, syntax_reason(reason)),
+            (None, reason) => ApiError::malformed(syntax_reason(reason)),
+        },
         JsonRejection::MissingJsonContentType(_) => ApiError::media_type(text),
         JsonRejection::BytesRejection(_)
             if rejection.status() == axum::http::StatusCode::PAYLOAD_TOO_LARGE =>

@@ -1,18 +1,18 @@
 //! `POST /v1/hands/{name}/grasps`: plan with the active model of a task.
 
 use super::AppState;
-use super::error::ApiError;
+use super::error::{ApiError, Problem};
 use super::examples::{ObjectDto, check_points, check_task, load_hand};
 use super::extract::Json;
 use crate::planning::{Plan, PlanError, Planner, PlannerSettings};
-use axum::Router;
 use axum::extract::{Path, State};
-use axum::routing::post;
 use serde::{Deserialize, Serialize};
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
 
-/// The routes of this module.
-pub fn routes() -> Router<AppState> {
-    Router::new().route("/v1/hands/{name}/grasps", post(plan_grasps))
+/// The routes of this module, with their OpenAPI description.
+pub fn routes() -> OpenApiRouter<AppState> {
+    OpenApiRouter::new().routes(routes!(plan_grasps))
 }
 
 fn default_task() -> String {
@@ -24,16 +24,18 @@ fn default_top_k() -> usize {
 }
 
 /// `POST …/grasps` body.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GraspRequest {
     /// The object.
     pub object: ObjectDto,
     /// Task whose model plans (default `default`).
     #[serde(default = "default_task")]
+    #[schema(default = "default")]
     pub task: String,
     /// How many grasps (default 1, at most 100).
     #[serde(default = "default_top_k")]
+    #[schema(default = 1, minimum = 1, maximum = 100)]
     pub top_k: usize,
     /// Friction coefficient for the quality figures (default 0.5).
     #[serde(default)]
@@ -44,7 +46,7 @@ pub struct GraspRequest {
 }
 
 /// The plan, with the model that made it.
-#[derive(Debug, Serialize, Deserialize)]
+#[derive(Debug, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct GraspResponse {
     /// Version of the model.
     pub model_version: i64,
@@ -53,6 +55,16 @@ pub struct GraspResponse {
     pub plan: Plan,
 }
 
+/// Plans grasps on an object with the active model of a task.
+#[utoipa::path(post, path = "/v1/hands/{name}/grasps", tag = "grasps",
+    params(("name" = String, Path, description = "Hand name")), request_body = GraspRequest,
+    responses(
+        (status = 200, description = "The plan: grasps best first, or none and a `reason` naming the stage that left nothing", body = GraspResponse),
+        (status = 400, description = "The body is not JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such hand", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The hand has no trained model for the task (`code` = `no_model`)", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "A field is invalid (named in `errors`)", body = Problem, content_type = "application/problem+json"),
+    ))]
 async fn plan_grasps(
     State(state): State<AppState>,
     Path(name): Path<String>,
@@ -60,6 +72,14 @@ async fn plan_grasps(
 ) -> Result<axum::Json<GraspResponse>, ApiError> {
     check_task("task", &body.task)?;
     check_points(&state, "object", &body.object)?;
+    let settings = PlannerSettings {
+        top_k: body.top_k,
+        mu: body.mu.unwrap_or(PlannerSettings::default().mu),
+        require_force_closure: body.require_force_closure,
+        ..PlannerSettings::default()
+    };
+    // The whole body is checked before any lookup: a bad request is 422 whatever the state.
+    settings.check().map_err(plan_error)?;
     let (hand_row, hand) = load_hand(&state, &name).await?;
     let model = state.model(hand_row.id, &body.task).ok_or_else(|| {
         ApiError::no_model(format!(
@@ -67,12 +87,6 @@ async fn plan_grasps(
             body.task
         ))
     })?;
-    let settings = PlannerSettings {
-        top_k: body.top_k,
-        mu: body.mu.unwrap_or(PlannerSettings::default().mu),
-        require_force_closure: body.require_force_closure,
-        ..PlannerSettings::default()
-    };
     let object = body.object.input();
     let span = tracing::Span::current();
     let version = model.version;
@@ -83,15 +97,19 @@ async fn plan_grasps(
     })
     .await
     .map_err(ApiError::internal)?
-    .map_err(|e| match e {
+    .map_err(plan_error)?;
+    Ok(axum::Json(GraspResponse {
+        model_version: version,
+        plan,
+    }))
+}
+
+fn plan_error(e: PlanError) -> ApiError {
+    match e {
         PlanError::Object(g) => {
             ApiError::validation(format!("object.{}", g.field()), g.to_string())
         }
         PlanError::Settings { field, reason } => ApiError::validation(field, reason),
         other => ApiError::internal(other),
-    })?;
-    Ok(axum::Json(GraspResponse {
-        model_version: version,
-        plan,
-    }))
+    }
 }

@@ -1,26 +1,26 @@
 //! `/v1/plugins` and `/v1/hands`: the kinematics plugins and the hands registered with them.
 
 use super::AppState;
-use super::error::ApiError;
+use super::error::{ApiError, Problem};
 use super::extract::Json;
 use crate::hands::{Dims, HandError};
 use crate::storage::{self, HandRow};
-use axum::Router;
 use axum::extract::{Path, State};
 use axum::http::StatusCode;
-use axum::routing::get;
 use serde::{Deserialize, Serialize};
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
 
-/// The routes of this module.
-pub fn routes() -> Router<AppState> {
-    Router::new()
-        .route("/v1/plugins", get(list_plugins))
-        .route("/v1/hands", get(list_hands).post(create_hand))
-        .route("/v1/hands/{name}", get(get_hand).delete(delete_hand))
+/// The routes of this module, with their OpenAPI description.
+pub fn routes() -> OpenApiRouter<AppState> {
+    OpenApiRouter::new()
+        .routes(routes!(list_plugins))
+        .routes(routes!(list_hands, create_hand))
+        .routes(routes!(get_hand, delete_hand))
 }
 
 /// A kinematics plugin.
-#[derive(Debug, Serialize, Deserialize)]
+#[derive(Debug, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct PluginDto {
     /// Registry name.
     pub name: String,
@@ -35,7 +35,8 @@ pub struct PluginDto {
 }
 
 /// `POST /v1/hands` body.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, utoipa::ToSchema)]
+#[schema(example = json!({"name": "scara-jaw", "plugin": "parallel_jaw", "params": {"min_aperture": 0.0, "max_aperture": 0.08, "finger_width": 0.01, "finger_depth": 0.02}}))]
 #[serde(deny_unknown_fields)]
 pub struct CreateHand {
     /// Unique name: 1 to 64 of `A–Z a–z 0–9 . _ -`.
@@ -52,7 +53,7 @@ fn empty_object() -> serde_json::Value {
 }
 
 /// A stored hand.
-#[derive(Debug, Serialize, Deserialize)]
+#[derive(Debug, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct HandDto {
     /// Name.
     pub name: String,
@@ -120,6 +121,9 @@ fn to_dto(state: &AppState, row: HandRow) -> Result<HandDto, ApiError> {
     })
 }
 
+/// The kinematics plugins hands can be registered with.
+#[utoipa::path(get, path = "/v1/plugins", tag = "hands",
+    responses((status = 200, description = "Every registered plugin with a JSON Schema of its params", body = [PluginDto])))]
 async fn list_plugins(State(state): State<AppState>) -> axum::Json<Vec<PluginDto>> {
     axum::Json(
         state
@@ -137,6 +141,14 @@ async fn list_plugins(State(state): State<AppState>) -> axum::Json<Vec<PluginDto
     )
 }
 
+/// Registers a hand: a plugin and its parameters.
+#[utoipa::path(post, path = "/v1/hands", tag = "hands", request_body = CreateHand,
+    responses(
+        (status = 201, description = "The stored hand, defaults filled in", body = HandDto),
+        (status = 400, description = "The body is not JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The name is taken", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "A bad name, an unknown plugin, or params the plugin rejects", body = Problem, content_type = "application/problem+json"),
+    ))]
 async fn create_hand(
     State(state): State<AppState>,
     Json(body): Json<CreateHand>,
@@ -152,6 +164,9 @@ async fn create_hand(
     Ok((StatusCode::CREATED, axum::Json(to_dto(&state, row)?)))
 }
 
+/// Every registered hand, by name.
+#[utoipa::path(get, path = "/v1/hands", tag = "hands",
+    responses((status = 200, description = "The hands", body = [HandDto])))]
 async fn list_hands(State(state): State<AppState>) -> Result<axum::Json<Vec<HandDto>>, ApiError> {
     let mut conn = state.pool.acquire().await.map_err(ApiError::internal)?;
     let rows = storage::hands::list(&mut conn).await?;
@@ -162,6 +177,13 @@ async fn list_hands(State(state): State<AppState>) -> Result<axum::Json<Vec<Hand
     Ok(axum::Json(dtos))
 }
 
+/// One hand.
+#[utoipa::path(get, path = "/v1/hands/{name}", tag = "hands",
+    params(("name" = String, Path, description = "Hand name")),
+    responses(
+        (status = 200, description = "The hand", body = HandDto),
+        (status = 404, description = "No such hand", body = Problem, content_type = "application/problem+json"),
+    ))]
 async fn get_hand(
     State(state): State<AppState>,
     Path(name): Path<String>,
@@ -173,6 +195,13 @@ async fn get_hand(
     }
 }
 
+/// Deletes a hand with its examples and models, in one transaction.
+#[utoipa::path(delete, path = "/v1/hands/{name}", tag = "hands",
+    params(("name" = String, Path, description = "Hand name")),
+    responses(
+        (status = 204, description = "Deleted"),
+        (status = 404, description = "No such hand", body = Problem, content_type = "application/problem+json"),
+    ))]
 async fn delete_hand(
     State(state): State<AppState>,
     Path(name): Path<String>,

@@ -23,6 +23,8 @@ use tower_http::request_id::{
 };
 use tower_http::timeout::TimeoutLayer;
 use tower_http::trace::TraceLayer;
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
 
 pub use error::ApiError;
 
@@ -88,18 +90,69 @@ impl MakeRequestId for Counter {
     }
 }
 
+/// The document's header: title, version, description, tags.
+#[derive(utoipa::OpenApi)]
+#[openapi(
+    info(
+        title = "grasp-synth",
+        description = "Learning-based grasp synthesis: operators show grasps, grasp-synth learns per hand and task, \
+                       and plans grasps on objects it has not seen. Errors are RFC 9457 \
+                       `application/problem+json` bodies with a stable `code`.",
+        license(name = "Apache-2.0", identifier = "Apache-2.0"),
+    ),
+    tags(
+        (name = "service", description = "Health and readiness"),
+        (name = "hands", description = "Kinematics plugins and the hands registered with them"),
+        (name = "examples", description = "Grasps shown by operators"),
+        (name = "models", description = "Training and trained models"),
+        (name = "grasps", description = "Planning"),
+    )
+)]
+struct ApiDoc;
+
+/// Every documented route, and the OpenAPI document they make.
+fn documented_routes() -> OpenApiRouter<AppState> {
+    OpenApiRouter::with_openapi(<ApiDoc as utoipa::OpenApi>::openapi())
+        .routes(routes!(healthz))
+        .routes(routes!(readyz))
+        .merge(hands::routes())
+        .merge(examples::routes())
+        .merge(models::routes())
+        .merge(grasps::routes())
+}
+
+/// The OpenAPI 3.1 document of the API, generated from the handlers.
+pub fn openapi() -> utoipa::openapi::OpenApi {
+    documented_routes().split_for_parts().1
+}
+
+/// [`openapi`] as pretty JSON with a final newline: what `GET /openapi.json` serves and what
+/// `openapi/openapi.json` holds.
+pub fn openapi_json() -> String {
+    let mut text = openapi()
+        .to_pretty_json()
+        .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
+    text.push('\n');
+    text
+}
+
 /// The router with every route and layer.
 pub fn router(state: AppState) -> Router {
     let request_id = HeaderName::from_static("x-request-id");
     let limit = state.settings.body_limit;
     let timeout = state.settings.timeout();
-    Router::new()
-        .route("/healthz", get(|| async { StatusCode::OK }))
-        .route("/readyz", get(readyz))
-        .merge(hands::routes())
-        .merge(examples::routes())
-        .merge(models::routes())
-        .merge(grasps::routes())
+    let (routes, _) = documented_routes().split_for_parts();
+    let document = axum::body::Bytes::from(openapi_json());
+    routes
+        .route(
+            "/openapi.json",
+            get(move || async move {
+                (
+                    [(axum::http::header::CONTENT_TYPE, "application/json")],
+                    document,
+                )
+            }),
+        )
         .fallback(|| async { ApiError::not_found("no such route") })
         .with_state(state)
         // axum's own extractor limit and tower-http's limit must both allow the body.
@@ -149,6 +202,19 @@ async fn problem_for_layer_errors(response: axum::response::Response) -> axum::r
     }
 }
 
+/// Liveness: the process answers.
+#[utoipa::path(get, path = "/healthz", tag = "service",
+    responses((status = 200, description = "Alive")))]
+async fn healthz() -> StatusCode {
+    StatusCode::OK
+}
+
+/// Readiness: the database answers.
+#[utoipa::path(get, path = "/readyz", tag = "service",
+    responses(
+        (status = 200, description = "Ready"),
+        (status = 503, description = "The database does not answer", body = error::Problem, content_type = "application/problem+json"),
+    ))]
 async fn readyz(State(state): State<AppState>) -> Result<StatusCode, ApiError> {
     sqlx::query("SELECT 1")
         .execute(&state.pool)

@@ -1,24 +1,24 @@
 //! `/v1/hands/{name}/train` and `/v1/hands/{name}/models`.
 
-use super::error::ApiError;
+use super::error::{ApiError, Problem};
 use super::examples::{check_task, load_hand};
 use super::extract::Json;
 use super::{ActiveModel, AppState};
 use crate::storage;
 use crate::training::{ModelBundle, TrainingError, TrainingSettings, TreeStats, train};
-use axum::Router;
 use axum::extract::{Path, State};
 use axum::http::StatusCode;
-use axum::routing::{get, post};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
 
-/// The routes of this module.
-pub fn routes() -> Router<AppState> {
-    Router::new()
-        .route("/v1/hands/{name}/train", post(train_model))
-        .route("/v1/hands/{name}/models", get(list_models))
-        .route("/v1/hands/{name}/models/{version}", get(get_model))
+/// The routes of this module, with their OpenAPI description.
+pub fn routes() -> OpenApiRouter<AppState> {
+    OpenApiRouter::new()
+        .routes(routes!(train_model))
+        .routes(routes!(list_models))
+        .routes(routes!(get_model))
 }
 
 fn default_task() -> String {
@@ -26,16 +26,17 @@ fn default_task() -> String {
 }
 
 /// `POST …/train` body.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TrainRequest {
     /// Task to train (default `default`).
     #[serde(default = "default_task")]
+    #[schema(default = "default")]
     pub task: String,
 }
 
 /// A trained model.
-#[derive(Debug, Serialize, Deserialize)]
+#[derive(Debug, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct ModelDto {
     /// Version (increasing per hand).
     pub version: i64,
@@ -61,7 +62,7 @@ pub struct ModelDto {
 }
 
 /// A model with its trees as text.
-#[derive(Debug, Serialize, Deserialize)]
+#[derive(Debug, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct ModelDetailDto {
     /// The summary.
     #[serde(flatten)]
@@ -93,6 +94,15 @@ fn dto(row: &storage::models::ModelRow, duration_ms: Option<u64>) -> Result<Mode
     })
 }
 
+/// Trains a model on the task's examples; it becomes the active one atomically.
+#[utoipa::path(post, path = "/v1/hands/{name}/train", tag = "models",
+    params(("name" = String, Path, description = "Hand name")), request_body = TrainRequest,
+    responses(
+        (status = 201, description = "The new, active model", body = ModelDto),
+        (status = 400, description = "The body is not JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such hand", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Too few examples (`code` = `too_few_examples`, `needed` in the body), or a bad task name", body = Problem, content_type = "application/problem+json"),
+    ))]
 async fn train_model(
     State(state): State<AppState>,
     Path(name): Path<String>,
@@ -153,6 +163,13 @@ async fn train_model(
     ))
 }
 
+/// A hand's models, newest first.
+#[utoipa::path(get, path = "/v1/hands/{name}/models", tag = "models",
+    params(("name" = String, Path, description = "Hand name")),
+    responses(
+        (status = 200, description = "The models", body = [ModelDto]),
+        (status = 404, description = "No such hand", body = Problem, content_type = "application/problem+json"),
+    ))]
 async fn list_models(
     State(state): State<AppState>,
     Path(name): Path<String>,
@@ -167,6 +184,13 @@ async fn list_models(
     ))
 }
 
+/// One model, with both trees as text and as rules.
+#[utoipa::path(get, path = "/v1/hands/{name}/models/{version}", tag = "models",
+    params(("name" = String, Path, description = "Hand name"), ("version" = i64, Path, description = "Model version")),
+    responses(
+        (status = 200, description = "The model", body = ModelDetailDto),
+        (status = 404, description = "No such hand or version", body = Problem, content_type = "application/problem+json"),
+    ))]
 async fn get_model(
     State(state): State<AppState>,
     Path((name, version)): Path<(String, i64)>,

@@ -9,7 +9,7 @@ use parry3d_f64::math::Vector as Vec3;
 use serde::{Deserialize, Serialize};
 
 /// Quality of a contact set.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Quality {
     /// Whether the contacts can resist any external wrench.
     pub force_closure: bool,

@@ -13,7 +13,7 @@ use std::sync::Arc;
 pub use parallel_jaw::{ParallelJaw, ParallelJawParams, ParallelJawPlugin};
 
 /// Dimensions a plugin works in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, utoipa::ToSchema)]
 pub enum Dims {
     /// 2D contours.
     #[serde(rename = "2d")]
@@ -67,7 +67,7 @@ pub struct JointInfo {
 }
 
 /// Where the hand (palm / grasp frame) is.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Pose {
     /// 2D: `[x, y]`; 3D: `[x, y, z]`, metres.
     pub position: Vec<f64>,
@@ -76,7 +76,7 @@ pub struct Pose {
 }
 
 /// One way the hand can reach a contact set: a pose and joint values.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Configuration {
     /// Pose of the grasp frame.
     pub pose: Pose,

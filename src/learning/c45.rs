@@ -230,7 +230,7 @@ impl Prediction {
 }
 
 /// One condition met on the way from the root to a leaf.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct PathStep {
     /// Name of the attribute tested.
     pub attribute: String,
@@ -241,7 +241,7 @@ pub struct PathStep {
 }
 
 /// The root-to-leaf path a case follows, with the leaf that decides.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct DecisionPath {
     /// Conditions from the root down.
     pub steps: Vec<PathStep>,
@@ -1139,10 +1139,10 @@ impl<'a> Grower<'a> {
     }
 
     fn xlx(&self, x: f64) -> f64 {
-        if self.unit {
-            if let Some(&v) = self.xlogx.get(x as usize) {
-                return v;
-            }
+        if self.unit
+            && let Some(&v) = self.xlogx.get(x as usize)
+        {
+            return v;
         }
         xlogx(x)
     }

@@ -16,7 +16,7 @@ use std::collections::BinaryHeap;
 use std::time::Instant;
 
 /// The four stages, by name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Stage {
     /// Step 1.
@@ -136,7 +136,7 @@ pub enum PlanError {
 }
 
 /// A contact of a planned grasp.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Contact {
     /// Index of the point on the resampled surface the planner worked on.
     pub index: usize,
@@ -149,7 +149,7 @@ pub struct Contact {
 }
 
 /// Why a grasp was chosen.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Explanation {
     /// For each contact, the point-tree rule that admitted it.
     pub point_rules: Vec<DecisionPath>,
@@ -169,7 +169,7 @@ pub struct Explanation {
 }
 
 /// One planned grasp.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Grasp {
     /// The contacts, in the hand's finger order.
     pub contacts: Vec<Contact>,
@@ -184,7 +184,7 @@ pub struct Grasp {
 }
 
 /// What each stage counted, as measured.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct StageCounts {
     /// z: points on the surface.
     pub points: usize,
@@ -207,7 +207,7 @@ pub struct StageCounts {
 }
 
 /// Microseconds per stage.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct StageTimings {
     /// Surface building and local features.
     pub surface: u64,
@@ -224,7 +224,7 @@ pub struct StageTimings {
 }
 
 /// Which stage left nothing, and why.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct EmptyReason {
     /// The stage.
     pub stage: Stage,
@@ -233,7 +233,7 @@ pub struct EmptyReason {
 }
 
 /// The result of a plan.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Plan {
     /// Best first; empty only with a `reason`.
     pub grasps: Vec<Grasp>,

@@ -47,6 +47,27 @@ impl TestApp {
         );
     }
 
+    /// Rows in (hands, examples, models), read from the database file itself.
+    pub async fn rows(&self) -> [i64; 3] {
+        let pool = grasp_synth::storage::connect(&self.database)
+            .await
+            .expect("the test database opens");
+        let mut counts = [0; 3];
+        for (count, table) in counts.iter_mut().zip(["hands", "examples", "models"]) {
+            let sql = match table {
+                "hands" => "SELECT COUNT(*) FROM hands",
+                "examples" => "SELECT COUNT(*) FROM examples",
+                _ => "SELECT COUNT(*) FROM models",
+            };
+            *count = sqlx::query_scalar(sql)
+                .fetch_one(&pool)
+                .await
+                .expect("a count");
+        }
+        pool.close().await;
+        counts
+    }
+
     pub async fn get(&self, path: &str) -> reqwest::Response {
         self.client
             .get(self.url(path))

@@ -4,5 +4,7 @@ mod concurrency;
 mod examples;
 mod hands;
 mod helpers;
+mod openapi;
 mod planning;
 mod readme;
+mod rejections;

@@ -7,7 +7,7 @@ use grasp_synth::hands::{ParallelJaw, ParallelJawParams};
 use grasp_synth::sim::{ScriptedOperator, Shape, ShapeKind};
 use serde_json::json;
 
-fn scripted_batch(count: usize) -> serde_json::Value {
+pub(crate) fn scripted_batch(count: usize) -> serde_json::Value {
     let hand = ParallelJaw::new(ParallelJawParams {
         max_aperture: 0.08,
         ..ParallelJawParams::EXAMPLE
@@ -22,7 +22,7 @@ fn scripted_batch(count: usize) -> serde_json::Value {
     )
 }
 
-fn unseen() -> serde_json::Value {
+pub(crate) fn unseen() -> serde_json::Value {
     let shape = Shape::new(ShapeKind::Octagon, 0.05, 1.0, 0.2, [0.1, 0.0], 300);
     json!({"object": {"contour": shape.contour}, "top_k": 2})
 }

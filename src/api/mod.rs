@@ -216,10 +216,9 @@ async fn healthz() -> StatusCode {
         (status = 503, description = "The database does not answer", body = error::Problem, content_type = "application/problem+json"),
     ))]
 async fn readyz(State(state): State<AppState>) -> Result<StatusCode, ApiError> {
-    sqlx::query("SELECT 1")
-        .execute(&state.pool)
+    crate::storage::probe(&state.pool, &state.settings.database)
         .await
-        .map(|_| StatusCode::OK)
+        .map(|()| StatusCode::OK)
         .map_err(|e| ApiError::unavailable(format!("the database does not answer: {e}")))
 }
 

@@ -45,6 +45,30 @@ pub enum StorageError {
     Migration(#[from] sqlx::migrate::MigrateError),
 }
 
+/// Readiness: the pool answers a query on a table, and a new connection to the file (not
+/// created if missing) reads its schema. Pooled connections answer from their page cache even
+/// when the file underneath is gone or broken; a new one does not.
+///
+/// # Errors
+/// [`StorageError::Database`] with what failed.
+pub async fn probe(pool: &SqlitePool, path: &Path) -> Result<(), StorageError> {
+    use sqlx::Connection;
+    sqlx::query("SELECT 1 FROM hands LIMIT 1")
+        .execute(pool)
+        .await?;
+    let options = SqliteConnectOptions::new()
+        .filename(path)
+        .create_if_missing(false)
+        .read_only(true)
+        .busy_timeout(Duration::from_secs(1));
+    let mut conn = sqlx::SqliteConnection::connect_with(&options).await?;
+    sqlx::query("SELECT COUNT(*) FROM sqlite_master")
+        .execute(&mut conn)
+        .await?;
+    conn.close().await?;
+    Ok(())
+}
+
 /// Opens (creating if missing) the database file with WAL and foreign keys on.
 ///
 /// # Errors

@@ -19,6 +19,22 @@ async fn health_and_readiness_answer_with_a_request_id() {
 }
 
 #[tokio::test]
+async fn readiness_fails_when_the_database_file_is_broken() {
+    let app = spawn_app().await;
+    app.register_jaw().await;
+    assert_eq!(app.get("/readyz").await.status().as_u16(), 200);
+    // Overwrite the file (and drop its WAL) under the running server.
+    let size = std::fs::metadata(&app.database).unwrap().len() as usize;
+    std::fs::write(&app.database, vec![0x5a; size.max(4096)]).unwrap();
+    for suffix in ["-wal", "-shm"] {
+        let _ = std::fs::remove_file(format!("{}{suffix}", app.database.display()));
+    }
+    let p = problem(app.get("/readyz").await, 503).await;
+    assert_eq!(p["code"], "unavailable");
+    assert_eq!(app.get("/healthz").await.status().as_u16(), 200);
+}
+
+#[tokio::test]
 async fn plugins_list_parallel_jaw_with_its_parameter_schema() {
     let app = spawn_app().await;
     let plugins: serde_json::Value = app.get("/v1/plugins").await.json().await.unwrap();

@@ -22,6 +22,10 @@ pub struct Settings {
     /// Time a request may take, seconds, before it is answered 503.
     #[arg(long, env = "GRASP_SYNTH_REQUEST_TIMEOUT", default_value_t = 30.0)]
     pub request_timeout: f64,
+    /// Before serving, store a demo hand (`demo-jaw`) with operator examples and a trained
+    /// model, unless a hand of that name exists.
+    #[arg(long, env = "GRASP_SYNTH_DEMO")]
+    pub demo: bool,
 }
 
 impl Settings {
@@ -33,6 +37,7 @@ impl Settings {
             body_limit: 16 * 1024 * 1024,
             max_points: 200_000,
             request_timeout: 30.0,
+            demo: false,
         }
     }
 

@@ -14,6 +14,8 @@ pub struct ReadmeDoctests;
 
 pub mod api;
 pub mod config;
+pub mod demo;
+pub mod eval;
 pub mod geometry;
 pub mod hands;
 pub mod learning;

@@ -1,5 +1,6 @@
 //! The `grasp-synth` command: `serve` runs the HTTP service, `migrate` prepares the database,
-//! `openapi` prints the API description.
+//! `openapi` prints the API description, `demo` stores a demo hand, `eval` reproduces the
+//! paper's experiments.
 
 use clap::{Parser, Subcommand, ValueEnum};
 use grasp_synth::api::Application;
@@ -37,6 +38,70 @@ enum Command {
     },
     /// Print the OpenAPI 3.1 document (what `GET /openapi.json` serves) and exit.
     Openapi,
+    /// Store a demo hand (`demo-jaw`), simulated operator examples and a trained model.
+    Demo {
+        /// SQLite database file, created if missing.
+        #[arg(long, env = "GRASP_SYNTH_DATABASE", default_value = "./grasp-synth.db")]
+        database: std::path::PathBuf,
+    },
+    /// Reproduce the paper's experiments and write a report (Markdown, JSON, SVG).
+    Eval {
+        /// Directory of the report, created if missing.
+        #[arg(long, default_value = "eval-report")]
+        out: std::path::PathBuf,
+        /// A reduced protocol (well under a minute).
+        #[arg(long)]
+        quick: bool,
+        /// Seed of every draw.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
+}
+
+/// Runs `eval` with a progress bar on stderr and writes the report.
+fn eval(out: &std::path::Path, quick: bool, seed: u64) -> anyhow::Result<()> {
+    use grasp_synth::eval::{EvalSettings, run, write_report};
+    let settings = if quick {
+        EvalSettings::quick(seed)
+    } else {
+        EvalSettings::full(seed)
+    };
+    let bar = indicatif::ProgressBar::new(0);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg:40} [{bar:30}] {pos}/{len} {elapsed_precise}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    let mut stage = String::new();
+    let mut progress = |name: &str, done: usize, total: usize| {
+        if stage != name {
+            stage = name.to_string();
+            bar.set_message(stage.clone());
+            bar.set_length(total as u64);
+        }
+        bar.set_position(done as u64);
+    };
+    let report = run(&settings, &mut progress)?;
+    bar.finish_and_clear();
+    let written = write_report(&report, out)?;
+    for check in &report.checks {
+        eprintln!(
+            "{} {}: {} (target {})",
+            if check.met { "ok  " } else { "MISS" },
+            check.name,
+            check.value,
+            check.target
+        );
+    }
+    eprintln!(
+        "report in {} ({} files, {:.0} s)",
+        out.display(),
+        written.len(),
+        report.seconds
+    );
+    Ok(())
 }
 
 #[tokio::main]
@@ -65,6 +130,25 @@ async fn main() -> anyhow::Result<()> {
             tracing::info!(database = %database.display(), "migrations applied");
         }
         Command::Openapi => {}
+        Command::Demo { database } => {
+            let pool = grasp_synth::storage::connect(&database).await?;
+            grasp_synth::storage::migrate(&pool).await?;
+            match grasp_synth::demo::seed(&pool, 2026).await? {
+                Some(d) => println!(
+                    "stored hand '{}' with {} examples and model version {} in {}",
+                    d.hand,
+                    d.examples,
+                    d.model_version,
+                    database.display()
+                ),
+                None => println!(
+                    "hand '{}' exists in {}; left as it is",
+                    grasp_synth::demo::DEMO_HAND,
+                    database.display()
+                ),
+            }
+        }
+        Command::Eval { out, quick, seed } => eval(&out, quick, seed)?,
     }
     Ok(())
 }

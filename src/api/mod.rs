@@ -222,6 +222,9 @@ async fn readyz(State(state): State<AppState>) -> Result<StatusCode, ApiError> {
         .map_err(|e| ApiError::unavailable(format!("the database does not answer: {e}")))
 }
 
+/// Seed of the demo's operator draws.
+const DEMO_SEED: u64 = 2026;
+
 /// A bound, migrated service, ready to run (`port()` tells where it listens).
 pub struct Application {
     listener: tokio::net::TcpListener,
@@ -236,6 +239,17 @@ impl Application {
     pub async fn build(settings: Settings) -> anyhow::Result<Self> {
         let pool = crate::storage::connect(&settings.database).await?;
         crate::storage::migrate(&pool).await?;
+        if settings.demo {
+            match crate::demo::seed(&pool, DEMO_SEED).await? {
+                Some(d) => {
+                    tracing::info!(hand = %d.hand, examples = d.examples, model_version = d.model_version, "demo hand stored and trained")
+                }
+                None => tracing::info!(
+                    hand = crate::demo::DEMO_HAND,
+                    "demo hand exists; left as it is"
+                ),
+            }
+        }
         let listener = tokio::net::TcpListener::bind(settings.bind).await?;
         let state = AppState {
             pool,

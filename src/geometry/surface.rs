@@ -240,6 +240,20 @@ impl Surface {
         }
     }
 
+    /// The center of mass c the features are measured from.
+    pub fn center_of_mass(&self) -> Vec<f64> {
+        match self {
+            Self::Contour(c) => vec![c.center_of_mass.x, c.center_of_mass.y],
+        }
+    }
+
+    /// L: the perimeter (2D), the length the convexity windows are fractions of.
+    pub fn length_scale(&self) -> f64 {
+        match self {
+            Self::Contour(c) => c.perimeter(),
+        }
+    }
+
     /// Euclidean distance between two points.
     pub fn distance(&self, a: usize, b: usize) -> f64 {
         match self {

@@ -2,6 +2,7 @@
 //!
 //! Nothing here knows about grasps: rows are feature vectors with a class.
 
+pub mod baselines;
 pub mod c45;
 pub mod dataset;
 pub mod knn;

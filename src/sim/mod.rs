@@ -1,9 +1,13 @@
-//! Simulation: parametric shapes and a scripted operator, for tests, benchmarks and demos.
+//! Simulation: parametric shapes, the paper's 24-object library, a scripted operator (the
+//! best grasp) and a simulated one (a human-like grasp), for tests, benchmarks, demos and
+//! `eval`.
 
+pub mod library;
 pub mod operator;
 pub mod shapes;
 
-pub use operator::ScriptedOperator;
+pub use library::{Category, LibraryObject, LibraryShape};
+pub use operator::{ScriptedOperator, SimulatedOperator};
 pub use shapes::{Shape, ShapeKind};
 
 use crate::geometry::ObjectInput;

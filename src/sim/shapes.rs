@@ -45,11 +45,13 @@ pub enum ShapeKind {
     Egg,
     /// Semicircle.
     Semicircle,
+    /// Crescent: a disc with an offset smaller disc cut away.
+    Crescent,
 }
 
 impl ShapeKind {
     /// Every kind.
-    pub const ALL: [ShapeKind; 18] = [
+    pub const ALL: [ShapeKind; 19] = [
         Self::Circle,
         Self::Ellipse,
         Self::Square,
@@ -68,6 +70,7 @@ impl ShapeKind {
         Self::Squircle,
         Self::Egg,
         Self::Semicircle,
+        Self::Crescent,
     ];
 
     /// Ten kinds to train demos and benchmarks on (the rest stay unseen).
@@ -105,6 +108,7 @@ impl ShapeKind {
             Self::Squircle => "squircle",
             Self::Egg => "egg",
             Self::Semicircle => "semicircle",
+            Self::Crescent => "crescent",
         }
     }
 
@@ -219,6 +223,27 @@ impl ShapeKind {
                     })
                     .collect();
                 pts.push(Vec2::new(0.0, -0.4 * h));
+                pts
+            }
+            Self::Crescent => {
+                // Outer circle r = h at the origin minus a circle of radius 0.8 h at (d, 0):
+                // they cross at x = (h² − r² + d²) / 2d; the outer arc runs through the left,
+                // the inner arc back.
+                let (r, d) = (0.8 * h, 0.45 * h);
+                let x = (h * h - r * r + d * d) / (2.0 * d);
+                let y = (h * h - x * x).max(0.0).sqrt();
+                let theta = y.atan2(x);
+                let phi = y.atan2(x - d);
+                let mut pts: Vec<Vec2> = (0..=96)
+                    .map(|i| {
+                        let a = theta + i as f64 / 96.0 * (TAU - 2.0 * theta);
+                        Vec2::new(h * a.cos(), h * a.sin())
+                    })
+                    .collect();
+                pts.extend((1..96).map(|i| {
+                    let a = TAU - phi - i as f64 / 96.0 * (TAU - 2.0 * phi);
+                    Vec2::new(d + r * a.cos(), r * a.sin())
+                }));
                 pts
             }
         }

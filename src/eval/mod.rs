@@ -55,13 +55,13 @@ impl EvalSettings {
     pub fn full(seed: u64) -> Self {
         Self {
             seed,
-            variants_per_object: 20,
+            variants_per_object: 30,
             table1_good: 200,
             cv_repetitions: 40,
             curve_sizes: (1..=19).map(|k| 20 * k).collect(),
             curve_repetitions: 40,
             loo_examples: 40,
-            loo_repetitions: 5,
+            loo_repetitions: 10,
             training_vertices: 240,
             test_vertices: 300,
         }
@@ -126,6 +126,13 @@ pub struct ObjectResult {
     /// Plans that succeeded: force closure (geometric), both contacts on the handle
     /// (operational).
     pub successes: usize,
+    /// Plans whose grasp came from the relaxed pass (the strict one found nothing).
+    pub relaxed: usize,
+    /// Beyond the paper: plans with the analytic filter on (`require_force_closure`) whose
+    /// first grasp is force closure.
+    pub filtered_force_closure: usize,
+    /// For plans without a grasp, the stage that left nothing.
+    pub empty_stages: Vec<crate::planning::Stage>,
     /// z, z′ and r of each plan.
     pub complexity: Vec<Complexity>,
 }
@@ -303,6 +310,9 @@ pub fn run(settings: &EvalSettings, progress: Progress<'_>) -> Result<Report, Ev
                 force_closure: 0,
                 on_handle: 0,
                 successes: 0,
+                relaxed: 0,
+                filtered_force_closure: 0,
+                empty_stages: Vec::new(),
                 complexity: Vec::new(),
             };
             for rep in 0..settings.loo_repetitions {
@@ -320,6 +330,17 @@ pub fn run(settings: &EvalSettings, progress: Progress<'_>) -> Result<Report, Ev
                 };
                 let plan = planner.plan(&input, &PlannerSettings::default())?;
                 score(&mut result, &plan, &test);
+                let with_filter = PlannerSettings {
+                    require_force_closure: true,
+                    ..PlannerSettings::default()
+                };
+                let filtered = planner.plan(&input, &with_filter)?;
+                result.filtered_force_closure += usize::from(
+                    filtered
+                        .grasps
+                        .first()
+                        .is_some_and(|g| g.quality.force_closure),
+                );
                 let wanted = match object.category() {
                     Category::Geometric => name == "geometric",
                     Category::Operational => true,
@@ -591,9 +612,13 @@ fn score(result: &mut ObjectResult, plan: &Plan, test: &LibraryShape) {
         reduction: plan.stages.reduction,
     });
     let Some(grasp) = plan.grasps.first() else {
+        if let Some(r) = &plan.reason {
+            result.empty_stages.push(r.stage);
+        }
         return;
     };
     result.planned += 1;
+    result.relaxed += usize::from(plan.relaxed.is_some());
     let fc = grasp.quality.force_closure;
     let handle = grasp.contacts.iter().all(|c| test.on_handle(c.input_index));
     result.force_closure += usize::from(fc);
@@ -614,18 +639,32 @@ fn figure(
 ) -> Result<Figure, EvalError> {
     let settings = PlannerSettings::default();
     let surface = planner.surface(input)?;
-    let filtered = planner.point_filter(&surface, true, settings.point_threshold);
+    // The panels show the pass the grasp came from.
+    let relaxed = plan.relaxed.is_some();
+    let filtered = if relaxed {
+        let count = (settings.relaxed_fraction * surface.len() as f64).ceil() as usize;
+        planner.most_probable_points(&surface, count.max(2))
+    } else {
+        planner.point_filter(&surface, true, settings.point_threshold)
+    };
     let sets = planner.set_enumeration(&surface, &filtered.valid, settings.max_sets);
-    let selected = planner.set_selection(&surface, &sets.sets, &settings, None);
     let point = |i: usize| {
         let p = surface.point(i);
         [p[0], p[1]]
     };
-    let admitted: Vec<[[f64; 2]; 2]> = selected
-        .ranked
-        .iter()
-        .map(|r| [point(sets.sets[2 * r.set]), point(sets.sets[2 * r.set + 1])])
-        .collect();
+    let admitted: Vec<[[f64; 2]; 2]> = if relaxed {
+        sets.sets
+            .chunks_exact(2)
+            .map(|s| [point(s[0]), point(s[1])])
+            .collect()
+    } else {
+        planner
+            .set_selection(&surface, &sets.sets, &settings, None)
+            .ranked
+            .iter()
+            .map(|r| [point(sets.sets[2 * r.set]), point(sets.sets[2 * r.set + 1])])
+            .collect()
+    };
     let valid: Vec<[f64; 2]> = filtered.valid.iter().map(|&i| point(i)).collect();
     let chosen: Vec<[f64; 2]> = plan
         .grasps
@@ -645,7 +684,18 @@ fn figure(
     Ok(Figure {
         file: format!("figure-{name}.svg"),
         object: name.into(),
-        svg: svg::three_panels(name, &test.contour, &handle, &valid, &admitted, &chosen),
+        svg: svg::three_panels(
+            &if relaxed {
+                format!("{name} (relaxed)")
+            } else {
+                name.to_string()
+            },
+            &test.contour,
+            &handle,
+            &valid,
+            &admitted,
+            &chosen,
+        ),
     })
 }
 

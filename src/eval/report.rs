@@ -64,30 +64,57 @@ pub(super) fn checks(report: &Report) -> Vec<Check> {
     out
 }
 
+/// Plan-level rates of a mix: (successes, plans) per category.
+fn plan_rates(results: &[ObjectResult], category: Category) -> (usize, usize, usize) {
+    let of = results.iter().filter(|r| r.category == category);
+    let (mut ok, mut fc, mut n) = (0, 0, 0);
+    for r in of {
+        ok += r.successes;
+        fc += r.filtered_force_closure;
+        n += r.plans;
+    }
+    (ok, fc, n)
+}
+
 fn loo_table(out: &mut String, results: &[ObjectResult]) {
     let _ = writeln!(
         out,
-        "| object | category | plans | a grasp | force closure | both on handle | success |"
+        "| object | category | plans | a grasp | of which relaxed | force closure | both on handle | success | no grasp: stage | force closure, filter on |"
     );
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|");
     for r in results {
         let handle = match r.category {
             Category::Operational => r.on_handle.to_string(),
             Category::Geometric => "—".into(),
         };
+        let empty: Vec<String> = r.empty_stages.iter().map(|s| format!("{s:?}")).collect();
         let _ = writeln!(
             out,
-            "| {} | {:?} | {} | {} | {} | {} | {} of {}{} |",
+            "| {} | {:?} | {} | {} | {} | {} | {} | {} of {}{} | {} | {} |",
             r.object,
             r.category,
             r.plans,
             r.planned,
+            r.relaxed,
             r.force_closure,
             handle,
             r.successes,
             r.plans,
-            if r.succeeded() { "" } else { " ✗" }
+            if r.succeeded() { "" } else { " ✗" },
+            empty.join(", "),
+            r.filtered_force_closure
         );
+    }
+    for category in [Category::Geometric, Category::Operational] {
+        let (ok, fc, n) = plan_rates(results, category);
+        if n > 0 {
+            let _ = writeln!(
+                out,
+                "\n{category:?} objects: {ok} of {n} plans succeeded ({:.0} %); with the force-closure filter on, {fc} of {n} first grasps are force closure ({:.0} %).",
+                100.0 * ok as f64 / n as f64,
+                100.0 * fc as f64 / n as f64
+            );
+        }
     }
 }
 
@@ -156,7 +183,7 @@ pub fn markdown(report: &Report) -> String {
     let _ = writeln!(out, "\n## 3. Leave one object out\n");
     let _ = writeln!(
         out,
-        "Each model is trained on {} operator examples drawn from the other objects (an operational object is among those shown, as in the paper) and plans on a new draw of the object. Success: force closure for a geometric object; both contacts on the handle for an operational one. An object succeeds when most of its plans do (✗ marks the others).\n",
+        "Each model is trained on {} operator examples drawn from the other objects (an operational object is among those shown, as in the paper) and plans on a new draw of the object. Success: force closure for a geometric object; both contacts on the handle for an operational one. An object succeeds when most of its plans do (✗ marks the others). \"Relaxed\": the strict pass found nothing and the planner's relaxed pass (`PlannerSettings::relax`, on by default) gave the grasp. The last column is beyond the paper: the same models with the analytic force-closure filter on.\n",
         s.loo_examples
     );
     let (g, gn) = object_successes(&report.loo_geometric, Category::Geometric);

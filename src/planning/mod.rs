@@ -49,6 +49,14 @@ pub struct PlannerSettings {
     /// Two returned grasps must differ by more than this many contact-patch radii on some
     /// contact, so that top-k are alternatives rather than neighbours of one grasp.
     pub diversity: f64,
+    /// When the strict pass finds no grasp because step 1 kept too few points, no set of
+    /// valid points is reachable, or the set tree admitted no reachable set: plan again with
+    /// step 1 keeping its `relaxed_fraction` most probable points and step 3 ranking every
+    /// reachable set by its nearest good example (the tree's admission skipped). The plan
+    /// says so in `relaxed`.
+    pub relax: bool,
+    /// Share of the points the relaxed step 1 keeps (at least n).
+    pub relaxed_fraction: f64,
 }
 
 impl Default for PlannerSettings {
@@ -61,6 +69,8 @@ impl Default for PlannerSettings {
             require_force_closure: false,
             max_sets: 5_000_000,
             diversity: 2.0,
+            relax: true,
+            relaxed_fraction: 0.25,
         }
     }
 }
@@ -97,6 +107,15 @@ impl PlannerSettings {
             return Err(bad(
                 "diversity",
                 format!("must be a finite number ≥ 0, got {}", self.diversity),
+            ));
+        }
+        if !(self.relaxed_fraction.is_finite()
+            && self.relaxed_fraction > 0.0
+            && self.relaxed_fraction <= 1.0)
+        {
+            return Err(bad(
+                "relaxed_fraction",
+                format!("must be in (0, 1], got {}", self.relaxed_fraction),
             ));
         }
         Ok(())
@@ -243,6 +262,11 @@ pub struct Plan {
     pub timings_us: StageTimings,
     /// Set when `grasps` is empty.
     pub reason: Option<EmptyReason>,
+    /// Set when the strict pass found nothing and these grasps come from the relaxed pass
+    /// (see `PlannerSettings::relax`): why the strict pass found nothing. The stage counts
+    /// are the relaxed pass's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub relaxed: Option<EmptyReason>,
 }
 
 /// Output of step 1.
@@ -519,6 +543,28 @@ impl<'a> Planner<'a> {
             });
         }
         let t_all = Instant::now();
+        let strict = self.stages(surface, settings, false);
+        let relaxable = strict.grasps.is_empty()
+            && settings.relax
+            && settings.point_filter
+            && strict.reason.as_ref().is_some_and(|r| match r.stage {
+                Stage::PointFilter | Stage::SetEnumeration => true,
+                Stage::SetSelection => strict.stages.admitted_sets == 0,
+                Stage::HandConfiguration => false,
+            });
+        if !relaxable {
+            return Ok(strict);
+        }
+        let mut plan = self.stages(surface, settings, true);
+        plan.relaxed = strict.reason;
+        plan.timings_us.total = micros(t_all);
+        Ok(plan)
+    }
+
+    /// The four steps once: strict, or relaxed (step 1 keeps the most probable points, step 3
+    /// skips the tree).
+    fn stages(&self, surface: &Surface, settings: &PlannerSettings, relaxed: bool) -> Plan {
+        let t_all = Instant::now();
         let n = self.hand.fingers();
         let z = surface.len();
         let mut timings = StageTimings::default();
@@ -543,11 +589,19 @@ impl<'a> Planner<'a> {
                 stages,
                 timings_us: timings,
                 reason,
+                relaxed: None,
             }
         };
 
         let t = Instant::now();
-        let filtered = self.point_filter(surface, settings.point_filter, settings.point_threshold);
+        let filtered = if relaxed {
+            self.most_probable_points(
+                surface,
+                ((settings.relaxed_fraction * z as f64).ceil() as usize).max(n),
+            )
+        } else {
+            self.point_filter(surface, settings.point_filter, settings.point_threshold)
+        };
         timings.point_filter = micros(t);
         stages.valid_points = filtered.valid.len();
         stages.filtered_sets = binomial(filtered.valid.len(), n);
@@ -562,7 +616,7 @@ impl<'a> Planner<'a> {
                     filtered.valid.len()
                 ),
             };
-            return Ok(finish(stages, timings, Vec::new(), Some(reason)));
+            return finish(stages, timings, Vec::new(), Some(reason));
         }
 
         let t = Instant::now();
@@ -586,14 +640,15 @@ impl<'a> Planner<'a> {
                     }
                 ),
             };
-            return Ok(finish(stages, timings, Vec::new(), Some(reason)));
+            return finish(stages, timings, Vec::new(), Some(reason));
         }
 
         let t = Instant::now();
         // Rank only the sets that can be among the top k (with room for the diversity rule to
         // skip near-duplicates); rank them all if that room runs out.
         let keep = CANDIDATES_PER_GRASP * settings.top_k;
-        let mut selection = self.set_selection(surface, &sets.sets, settings, Some(keep));
+        let use_tree = !relaxed;
+        let mut selection = self.select(surface, &sets.sets, settings, Some(keep), use_tree);
         timings.set_selection = micros(t);
         stages.admitted_sets = selection.admitted;
         if selection.ranked.is_empty() {
@@ -614,14 +669,14 @@ impl<'a> Planner<'a> {
                 stage: Stage::SetSelection,
                 reason: format!("{} sets are reachable but {why}", stages.reachable_sets),
             };
-            return Ok(finish(stages, timings, Vec::new(), Some(reason)));
+            return finish(stages, timings, Vec::new(), Some(reason));
         }
 
         let t = Instant::now();
         let mut grasps =
             self.hand_configuration(surface, &filtered, &sets.sets, &selection, settings);
         if grasps.len() < settings.top_k && !selection.complete {
-            selection = self.set_selection(surface, &sets.sets, settings, None);
+            selection = self.select(surface, &sets.sets, settings, None, use_tree);
             grasps = self.hand_configuration(surface, &filtered, &sets.sets, &selection, settings);
         }
         timings.hand_configuration = micros(t);
@@ -629,7 +684,7 @@ impl<'a> Planner<'a> {
             stage: Stage::HandConfiguration,
             reason: "the hand found no configuration for any admitted set".into(),
         });
-        Ok(finish(stages, timings, grasps, reason))
+        finish(stages, timings, grasps, reason)
     }
 
     /// Step 1: local features of every point, and the points the tree calls valid with at
@@ -692,6 +747,35 @@ impl<'a> Planner<'a> {
         settings: &PlannerSettings,
         keep: Option<usize>,
     ) -> SetSelectionOutput {
+        self.select(surface, sets, settings, keep, true)
+    }
+
+    /// Step 1 of the relaxed pass: the `count` points of highest "valid" probability (ties by
+    /// index), ascending.
+    pub fn most_probable_points(&self, surface: &Surface, count: usize) -> PointFilterOutput {
+        let features = surface.local_features();
+        let width = self.model.features.local_names().len();
+        let tree = &self.model.point_tree;
+        let mut ranked: Vec<(f64, usize)> = features
+            .chunks_exact(width)
+            .enumerate()
+            .map(|(i, row)| (tree.class_probability(row, 1), i))
+            .collect();
+        ranked.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        let mut valid: Vec<usize> = ranked.iter().take(count).map(|&(_, i)| i).collect();
+        valid.sort_unstable();
+        PointFilterOutput { features, valid }
+    }
+
+    /// Step 3 with or without the set tree's admission (without: every set is admitted).
+    fn select(
+        &self,
+        surface: &Surface,
+        sets: &[usize],
+        settings: &PlannerSettings,
+        keep: Option<usize>,
+        use_tree: bool,
+    ) -> SetSelectionOutput {
         let n = self.hand.fingers();
         let tree = &self.model.set_tree;
         let mut scratch = FeatureScratch::default();
@@ -718,6 +802,7 @@ impl<'a> Planner<'a> {
             // Only the features the tree's path tests are computed for a rejected set.
             surface.global_begin(set, &mut scratch);
             let class = match &self.set_tree {
+                _ if !use_tree => 1,
                 Some(kernel) => kernel.classify(surface, set, &mut scratch),
                 None => {
                     surface.global_finish(set, &mut scratch, &mut values);

@@ -461,3 +461,63 @@ fn ranking_only_the_best_candidates_gives_the_head_of_the_full_ranking() {
         }
     }
 }
+
+#[test]
+fn when_the_strict_pass_finds_nothing_the_relaxed_pass_answers_and_says_why() {
+    let hand = jaw();
+    let model = model(hand.as_ref());
+    let planner = Planner::new(&model, hand.as_ref()).unwrap();
+    let mut rng = SplitMix64::new(5);
+    let strict_settings = PlannerSettings {
+        relax: false,
+        ..PlannerSettings::default()
+    };
+    let mut relaxations = 0;
+    for k in 0..16 {
+        // Crescents (never shown) and, to be sure to meet an empty strict pass, a threshold
+        // no leaf reaches on half of them.
+        let shape = Shape::random(ShapeKind::Crescent, &mut rng, 300);
+        let object = ObjectInput {
+            contour: shape.contour.clone(),
+            center_of_mass: None,
+        };
+        let threshold = if k % 2 == 0 { 0.3 } else { 1.0 };
+        let strict = planner
+            .plan(
+                &object,
+                &PlannerSettings {
+                    point_threshold: threshold,
+                    ..strict_settings.clone()
+                },
+            )
+            .unwrap();
+        let relaxed = planner
+            .plan(
+                &object,
+                &PlannerSettings {
+                    point_threshold: threshold,
+                    ..PlannerSettings::default()
+                },
+            )
+            .unwrap();
+        if !strict.grasps.is_empty() {
+            assert_eq!(relaxed.grasps, strict.grasps);
+            assert!(relaxed.relaxed.is_none());
+            continue;
+        }
+        let why = strict.reason.clone().expect("an empty plan says why");
+        if relaxed.grasps.is_empty() {
+            assert_eq!(relaxed.reason, strict.reason);
+            continue;
+        }
+        relaxations += 1;
+        assert_eq!(relaxed.relaxed, Some(why));
+        assert!(relaxed.reason.is_none());
+        // The relaxed pass kept a quarter of the points.
+        assert_eq!(
+            relaxed.stages.valid_points,
+            (0.25 * relaxed.stages.points as f64).ceil() as usize
+        );
+    }
+    assert!(relaxations > 0, "no strict pass came back empty");
+}

@@ -43,6 +43,15 @@ pub struct GraspRequest {
     /// Drop sets that are not force closure (default false).
     #[serde(default)]
     pub require_force_closure: bool,
+    /// When the strict pass finds nothing, plan again with a relaxed point filter and no
+    /// set-tree admission; the answer then says why in `relaxed` (default true).
+    #[serde(default = "default_relax")]
+    #[schema(default = true)]
+    pub relax: bool,
+}
+
+fn default_relax() -> bool {
+    true
 }
 
 /// The plan, with the model that made it.
@@ -76,6 +85,7 @@ async fn plan_grasps(
         top_k: body.top_k,
         mu: body.mu.unwrap_or(PlannerSettings::default().mu),
         require_force_closure: body.require_force_closure,
+        relax: body.relax,
         ..PlannerSettings::default()
     };
     // The whole body is checked before any lookup: a bad request is 422 whatever the state.

@@ -246,6 +246,8 @@ fn gini(counts: &[usize], n: usize) -> f64 {
 
 /// The (feature, midpoint) of least weighted Gini impurity that separates at least one row;
 /// None when every feature is constant on `idx`.
+// `f` is a column index into every row, not an index over one slice.
+#[allow(clippy::needless_range_loop)]
 fn best_split(
     rows: &[Vec<f64>],
     labels: &[usize],

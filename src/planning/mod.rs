@@ -556,6 +556,10 @@ impl<'a> Planner<'a> {
             return Ok(strict);
         }
         let mut plan = self.stages(surface, settings, true);
+        if plan.grasps.is_empty() {
+            // Nothing either way: the strict pass's reason is the one to give.
+            return Ok(strict);
+        }
         plan.relaxed = strict.reason;
         plan.timings_us.total = micros(t_all);
         Ok(plan)

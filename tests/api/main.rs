@@ -1,6 +1,7 @@
 //! Integration tests over real HTTP: a server on port 0 with its own temporary database file.
 
 mod concurrency;
+mod demo;
 mod examples;
 mod hands;
 mod helpers;

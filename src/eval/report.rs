@@ -246,12 +246,18 @@ pub fn markdown(report: &Report) -> String {
     };
     let (rlo, rhi) = range(&ratios);
     let (dlo, dhi) = range(&reductions);
+    let median_ratio = median(&mut ratios.clone());
     let _ = writeln!(
         out,
-        "\nOver the objects: z/z′ median {:.1} (range {rlo:.1}–{rhi:.1}); r median {:.1} (range {dlo:.1}–{dhi:.1}).",
-        median(&mut ratios.clone()),
+        "\nOver the objects: z/z′ median {median_ratio:.1} (range {rlo:.1}–{rhi:.1}); r median {:.1} (range {dlo:.1}–{dhi:.1}).",
         median(&mut reductions.clone())
     );
+    if median_ratio < 10.0 {
+        let _ = writeln!(
+            out,
+            "\nThis is **short of the paper's 10 to 100 times fewer points**: step 1 keeps a point when the tree gives it a probability of at least 0.3 (`PlannerSettings::point_threshold`), which keeps more points on objects the model never saw; a relaxed plan keeps a quarter of them."
+        );
+    }
 
     let _ = writeln!(out, "\n## 5. Figures 7 and 8\n");
     let _ = writeln!(
@@ -297,7 +303,7 @@ pub fn write_report(report: &Report, dir: &Path) -> std::io::Result<Vec<PathBuf>
         .iter()
         .flat_map(|(_, v)| v.iter().copied())
         .fold(1.0_f64, f64::min);
-    let y_min = ((lowest - 0.05) * 10.0).floor() / 10.0;
+    let y_min = ((lowest - 0.02) * 20.0).floor() / 20.0;
     put(
         "figure3.svg",
         &svg::line_plot(

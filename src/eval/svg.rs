@@ -156,8 +156,9 @@ pub fn line_plot(title: &str, x: &[usize], series: &[(String, Vec<f64>)], y_min:
     );
     let _ = writeln!(out, r#"<rect width="100%" height="100%" fill="white"/>"#);
     let _ = writeln!(out, r#"<text x="{left}" y="18">{}</text>"#, escape(title));
-    // Axes and grid.
-    let mut y = (y_min * 10.0).ceil() / 10.0;
+    // Axes and grid: lines every 5 % (every 10 % over a wide range).
+    let step = if 1.0 - y_min > 0.3 { 0.1 } else { 0.05 };
+    let mut y = (y_min / step).ceil() * step;
     while y <= 1.0 + 1e-9 {
         let yy = py(y);
         let _ = writeln!(
@@ -168,9 +169,11 @@ pub fn line_plot(title: &str, x: &[usize], series: &[(String, Vec<f64>)], y_min:
             yy + 4.0,
             y * 100.0
         );
-        y += 0.1;
+        y += step;
     }
-    for &v in x {
+    // At most ten x labels.
+    let every = x.len().div_ceil(10).max(1);
+    for &v in x.iter().step_by(every) {
         let xx = px(v as f64);
         let _ = writeln!(
             out,

@@ -49,16 +49,24 @@ const PER_OBJECT: usize = 2;
 /// # Errors
 /// [`DemoError`] when storage or training fails; then nothing is stored.
 pub async fn seed(pool: &SqlitePool, seed: u64) -> Result<Option<DemoSummary>, DemoError> {
+    {
+        let mut conn = pool.acquire().await.map_err(storage::StorageError::from)?;
+        if storage::hands::get(&mut conn, DEMO_HAND).await?.is_some() {
+            return Ok(None);
+        }
+    }
+    // The operator's work is CPU work: off the async threads, and before the write
+    // transaction, which would otherwise hold the database's write lock meanwhile.
+    let shown = tokio::task::spawn_blocking(move || demonstrations(seed))
+        .await
+        .map_err(|e| DemoError::Task(e.to_string()))?;
     let mut tx = storage::begin_write(pool).await?;
+    // Checked again under the lock: another process may have seeded it meanwhile.
     if storage::hands::get(&mut tx, DEMO_HAND).await?.is_some() {
         return Ok(None);
     }
     let hand = eval_hand();
     let row = storage::hands::insert(&mut tx, DEMO_HAND, hand.plugin(), &hand.params()).await?;
-    // The operator's work and training are CPU work: off the async threads.
-    let shown = tokio::task::spawn_blocking(move || demonstrations(seed))
-        .await
-        .map_err(|e| DemoError::Task(e.to_string()))?;
     let mut examples = Vec::with_capacity(shown.len());
     for (name, contour, contacts) in shown {
         let object = serde_json::json!({"contour": contour, "name": name});
@@ -84,6 +92,8 @@ pub async fn seed(pool: &SqlitePool, seed: u64) -> Result<Option<DemoSummary>, D
         });
     }
     let count = examples.len();
+    // Training needs the stored ids (a plan names its nearest example); it takes tens of
+    // milliseconds on these 48 examples.
     let bundle = tokio::task::spawn_blocking(move || {
         train(
             &eval_hand(),

@@ -193,7 +193,12 @@ fn a_model_trained_on_eleven_shapes_grasps_at_least_four_of_five_it_never_saw() 
             contour: shape.contour.clone(),
             center_of_mass: None,
         };
-        let plan = planner.plan(&object, &PlannerSettings::default()).unwrap();
+        // The paper's method alone: the relaxed pass (a product fallback) is off.
+        let strict = PlannerSettings {
+            relax: false,
+            ..PlannerSettings::default()
+        };
+        let plan = planner.plan(&object, &strict).unwrap();
         let Some(grasp) = plan.grasps.first() else {
             eprintln!("{}: no grasp ({:?})", shape.name, plan.reason);
             continue;
@@ -474,8 +479,8 @@ fn when_the_strict_pass_finds_nothing_the_relaxed_pass_answers_and_says_why() {
     };
     let mut relaxations = 0;
     for k in 0..16 {
-        // Crescents (never shown) and, to be sure to meet an empty strict pass, a threshold
-        // no leaf reaches on half of them.
+        // Crescents (never shown) and, to be sure to meet an empty strict pass, on half of
+        // them a threshold of 1.0, which only points in a pure "valid" leaf reach.
         let shape = Shape::random(ShapeKind::Crescent, &mut rng, 300);
         let object = ObjectInput {
             contour: shape.contour.clone(),

@@ -99,8 +99,16 @@ impl ApiError {
     }
 
     /// The same error about an item of a list: `prefix` (e.g. `[3]`) goes before each field
-    /// name, and before the detail.
+    /// name, and before the detail. An error that named no field now names the item.
     pub fn within(mut self, prefix: &str) -> Self {
+        if self.errors.is_empty() {
+            self.errors.push(FieldError {
+                field: prefix.to_string(),
+                reason: self.detail.clone(),
+            });
+            self.detail = format!("{prefix}: {}", self.detail);
+            return self;
+        }
         for e in &mut self.errors {
             e.field = if e.field.is_empty() || e.field == "body" {
                 prefix.to_string()

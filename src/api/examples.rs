@@ -282,11 +282,12 @@ async fn create_batch(
     Path(name): Path<String>,
     body: Bytes,
 ) -> Result<(StatusCode, axum::Json<BatchDto>), ApiError> {
-    let (row, hand) = load_hand(&state, &name).await?;
+    // The body is read first, as the JSON extractor of a single example does.
     let dtos = parse_batch(&body)?;
     if dtos.is_empty() {
         return Err(ApiError::validation("body", "the batch holds no example"));
     }
+    let (row, hand) = load_hand(&state, &name).await?;
     for (i, dto) in dtos.iter().enumerate() {
         validate(&state, hand.as_ref(), &format!("[{i}]."), dto)?;
     }

@@ -5,7 +5,9 @@
 //!    cross-validation repeated 40 times.
 //! 2. Figure 3 — accuracy against the number of training examples (20 to 380).
 //! 3. Leave one object out — train on 40 examples of the other objects, plan on the one
-//!    left out: geometric-only training, then mixed with the operational objects.
+//!    left out: geometric-only training, then mixed with the operational objects. An
+//!    operational object is *not* left out of the mixed training (its handle is what the
+//!    operator teaches, as in the paper): only a new draw of it is planned on.
 //! 4. Complexity — z, z′ and r = C(z, 2) / C(z′, 2) of those plans.
 //! 5. Figures 7 and 8 — valid points, admitted sets and the chosen grasp, per object.
 //!
@@ -18,7 +20,7 @@ use crate::geometry::{FeatureSettings, ObjectInput, Sampling, Surface};
 use crate::hands::{Hand, ParallelJaw, ParallelJawParams};
 use crate::learning::baselines::{Cart, GaussianNaiveBayes, NearestNeighbour, stratified_folds};
 use crate::learning::{Attribute, C45Params, Dataset, DecisionTree};
-use crate::planning::{Plan, Planner, PlannerSettings};
+use crate::planning::{Plan, Planner, PlannerSettings, StageCounts};
 use crate::rng::SplitMix64;
 use crate::sim::{Category, LibraryObject, LibraryShape, SimulatedOperator};
 use crate::training::{Label, TrainingExample, TrainingSettings, train};
@@ -128,6 +130,9 @@ pub struct ObjectResult {
     pub successes: usize,
     /// Plans whose grasp came from the relaxed pass (the strict one found nothing).
     pub relaxed: usize,
+    /// Successes whose grasp came from the relaxed pass: `successes - relaxed_successes`
+    /// is what the strict method of the paper achieves.
+    pub relaxed_successes: usize,
     /// Beyond the paper: plans with the analytic filter on (`require_force_closure`) whose
     /// first grasp is force closure.
     pub filtered_force_closure: usize,
@@ -311,6 +316,7 @@ pub fn run(settings: &EvalSettings, progress: Progress<'_>) -> Result<Report, Ev
                 on_handle: 0,
                 successes: 0,
                 relaxed: 0,
+                relaxed_successes: 0,
                 filtered_force_closure: 0,
                 empty_stages: Vec::new(),
                 complexity: Vec::new(),
@@ -329,7 +335,17 @@ pub fn run(settings: &EvalSettings, progress: Progress<'_>) -> Result<Report, Ev
                     center_of_mass: None,
                 };
                 let plan = planner.plan(&input, &PlannerSettings::default())?;
-                score(&mut result, &plan, &test);
+                // Complexity is the strict pass's: a relaxed plan's z′ is a fixed share of z.
+                let strict = if plan.relaxed.is_some() {
+                    let strict_only = PlannerSettings {
+                        relax: false,
+                        ..PlannerSettings::default()
+                    };
+                    planner.plan(&input, &strict_only)?.stages
+                } else {
+                    plan.stages.clone()
+                };
+                score(&mut result, &plan, &strict, &test);
                 let with_filter = PlannerSettings {
                     require_force_closure: true,
                     ..PlannerSettings::default()
@@ -604,12 +620,12 @@ fn draw_examples(
         .collect()
 }
 
-fn score(result: &mut ObjectResult, plan: &Plan, test: &LibraryShape) {
+fn score(result: &mut ObjectResult, plan: &Plan, strict: &StageCounts, test: &LibraryShape) {
     result.plans += 1;
     result.complexity.push(Complexity {
-        z: plan.stages.points,
-        z_valid: plan.stages.valid_points,
-        reduction: plan.stages.reduction,
+        z: strict.points,
+        z_valid: strict.valid_points,
+        reduction: strict.reduction,
     });
     let Some(grasp) = plan.grasps.first() else {
         if let Some(r) = &plan.reason {
@@ -628,6 +644,7 @@ fn score(result: &mut ObjectResult, plan: &Plan, test: &LibraryShape) {
         Category::Operational => handle,
     };
     result.successes += usize::from(ok);
+    result.relaxed_successes += usize::from(ok && plan.relaxed.is_some());
 }
 
 /// The three panels of Figures 7 and 8 for one plan.
@@ -642,8 +659,7 @@ fn figure(
     // The panels show the pass the grasp came from.
     let relaxed = plan.relaxed.is_some();
     let filtered = if relaxed {
-        let count = (settings.relaxed_fraction * surface.len() as f64).ceil() as usize;
-        planner.most_probable_points(&surface, count.max(2))
+        planner.most_probable_points(&surface, planner.relaxed_count(surface.len(), &settings))
     } else {
         planner.point_filter(&surface, true, settings.point_threshold)
     };

@@ -64,24 +64,36 @@ pub(super) fn checks(report: &Report) -> Vec<Check> {
     out
 }
 
-/// Plan-level rates of a mix: (successes, plans) per category.
-fn plan_rates(results: &[ObjectResult], category: Category) -> (usize, usize, usize) {
-    let of = results.iter().filter(|r| r.category == category);
-    let (mut ok, mut fc, mut n) = (0, 0, 0);
-    for r in of {
-        ok += r.successes;
-        fc += r.filtered_force_closure;
-        n += r.plans;
+/// Plan-level counts of a mix for one category.
+struct PlanRates {
+    successes: usize,
+    strict_successes: usize,
+    filtered_force_closure: usize,
+    plans: usize,
+}
+
+fn plan_rates(results: &[ObjectResult], category: Category) -> PlanRates {
+    let mut rates = PlanRates {
+        successes: 0,
+        strict_successes: 0,
+        filtered_force_closure: 0,
+        plans: 0,
+    };
+    for r in results.iter().filter(|r| r.category == category) {
+        rates.successes += r.successes;
+        rates.strict_successes += r.successes - r.relaxed_successes;
+        rates.filtered_force_closure += r.filtered_force_closure;
+        rates.plans += r.plans;
     }
-    (ok, fc, n)
+    rates
 }
 
 fn loo_table(out: &mut String, results: &[ObjectResult]) {
     let _ = writeln!(
         out,
-        "| object | category | plans | a grasp | of which relaxed | force closure | both on handle | success | no grasp: stage | force closure, filter on |"
+        "| object | category | plans | a grasp | of which relaxed | force closure | both on handle | success | of which relaxed | no grasp: stage | force closure, filter on |"
     );
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|---|");
     for r in results {
         let handle = match r.category {
             Category::Operational => r.on_handle.to_string(),
@@ -90,7 +102,7 @@ fn loo_table(out: &mut String, results: &[ObjectResult]) {
         let empty: Vec<String> = r.empty_stages.iter().map(|s| format!("{s:?}")).collect();
         let _ = writeln!(
             out,
-            "| {} | {:?} | {} | {} | {} | {} | {} | {} of {}{} | {} | {} |",
+            "| {} | {:?} | {} | {} | {} | {} | {} | {} of {}{} | {} | {} | {} |",
             r.object,
             r.category,
             r.plans,
@@ -101,18 +113,25 @@ fn loo_table(out: &mut String, results: &[ObjectResult]) {
             r.successes,
             r.plans,
             if r.succeeded() { "" } else { " ✗" },
+            r.relaxed_successes,
             empty.join(", "),
             r.filtered_force_closure
         );
     }
     for category in [Category::Geometric, Category::Operational] {
-        let (ok, fc, n) = plan_rates(results, category);
+        let r = plan_rates(results, category);
+        let n = r.plans;
         if n > 0 {
+            let pct = |k: usize| 100.0 * k as f64 / n as f64;
             let _ = writeln!(
                 out,
-                "\n{category:?} objects: {ok} of {n} plans succeeded ({:.0} %); with the force-closure filter on, {fc} of {n} first grasps are force closure ({:.0} %).",
-                100.0 * ok as f64 / n as f64,
-                100.0 * fc as f64 / n as f64
+                "\n{category:?} objects: {} of {n} plans succeeded ({:.0} %; {} of them, {:.0} %, without the relaxed pass); with the force-closure filter on, {} of {n} first grasps are force closure ({:.0} %).",
+                r.successes,
+                pct(r.successes),
+                r.strict_successes,
+                pct(r.strict_successes),
+                r.filtered_force_closure,
+                pct(r.filtered_force_closure)
             );
         }
     }

@@ -369,8 +369,10 @@ mod tests {
             vec![1.0, 900.0],
         ];
         let nn = NearestNeighbour::fit(&rows, &[0, 1, 0, 1]);
-        assert_eq!(nn.predict(&[0.1, 0.0]), 0);
-        assert_eq!(nn.predict(&[0.9, 0.0]), 1);
+        // In raw units [0.1, 950] is nearest to [1, 900] (class 1); standardised, feature 0
+        // decides.
+        assert_eq!(nn.predict(&[0.1, 950.0]), 0);
+        assert_eq!(nn.predict(&[0.9, -950.0]), 1);
     }
 
     #[test]

@@ -170,12 +170,15 @@ pub struct Contact {
 /// Why a grasp was chosen.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Explanation {
-    /// For each contact, the point-tree rule that admitted it.
+    /// For each contact, the point-tree rule that classified it (in a relaxed plan the
+    /// point may have been kept for its rank despite a "not valid" leaf).
     pub point_rules: Vec<DecisionPath>,
-    /// For each contact, the probability of "valid" the point tree gave it (step 1 keeps
-    /// points at or above `point_threshold`).
+    /// For each contact, the probability of "valid" the point tree gave it (the strict step
+    /// 1 keeps points at or above `point_threshold`; the relaxed one its most probable
+    /// `relaxed_fraction` of the points, whatever their probability).
     pub point_probabilities: Vec<f64>,
-    /// The set-tree rule that admitted the set.
+    /// The set-tree rule that classified the set (in a relaxed plan the tree is not
+    /// consulted, and this path may end in a "bad" leaf).
     pub set_rule: DecisionPath,
     /// Id of the nearest good example.
     pub nearest_example: i64,
@@ -544,11 +547,18 @@ impl<'a> Planner<'a> {
         }
         let t_all = Instant::now();
         let strict = self.stages(surface, settings, false);
+        // The relaxed step 1 keeps a subset of the strict one's points when the strict one
+        // kept more: if none of those sets was reachable (and step 2 was not cut short),
+        // none of the relaxed ones is.
+        let relaxed_points = self.relaxed_count(surface.len(), settings);
         let relaxable = strict.grasps.is_empty()
             && settings.relax
             && settings.point_filter
             && strict.reason.as_ref().is_some_and(|r| match r.stage {
-                Stage::PointFilter | Stage::SetEnumeration => true,
+                Stage::PointFilter => true,
+                Stage::SetEnumeration => {
+                    strict.stages.truncated || strict.stages.valid_points < relaxed_points
+                }
                 Stage::SetSelection => strict.stages.admitted_sets == 0,
                 Stage::HandConfiguration => false,
             });
@@ -557,7 +567,10 @@ impl<'a> Planner<'a> {
         }
         let mut plan = self.stages(surface, settings, true);
         if plan.grasps.is_empty() {
-            // Nothing either way: the strict pass's reason is the one to give.
+            // Nothing either way: the strict pass's reason is the one to give, with the
+            // time of both passes.
+            let mut strict = strict;
+            strict.timings_us.total = micros(t_all);
             return Ok(strict);
         }
         plan.relaxed = strict.reason;
@@ -599,10 +612,7 @@ impl<'a> Planner<'a> {
 
         let t = Instant::now();
         let filtered = if relaxed {
-            self.most_probable_points(
-                surface,
-                ((settings.relaxed_fraction * z as f64).ceil() as usize).max(n),
-            )
+            self.most_probable_points(surface, self.relaxed_count(z, settings))
         } else {
             self.point_filter(surface, settings.point_filter, settings.point_threshold)
         };
@@ -754,20 +764,44 @@ impl<'a> Planner<'a> {
         self.select(surface, sets, settings, keep, true)
     }
 
-    /// Step 1 of the relaxed pass: the `count` points of highest "valid" probability (ties by
-    /// index), ascending.
+    /// How many points the relaxed step 1 keeps of `z`: `relaxed_fraction` of them, at
+    /// least n.
+    pub fn relaxed_count(&self, z: usize, settings: &PlannerSettings) -> usize {
+        ((settings.relaxed_fraction * z as f64).ceil() as usize)
+            .max(self.hand.fingers())
+            .min(z)
+    }
+
+    /// Step 1 of the relaxed pass: the `count` points of highest "valid" probability,
+    /// ascending. Points tied at the cut-off probability (a tree has few leaves, so ties are
+    /// common) are thinned evenly along the surface rather than taken from its start.
     pub fn most_probable_points(&self, surface: &Surface, count: usize) -> PointFilterOutput {
         let features = surface.local_features();
         let width = self.model.features.local_names().len();
         let tree = &self.model.point_tree;
-        let mut ranked: Vec<(f64, usize)> = features
+        let probability: Vec<f64> = features
             .chunks_exact(width)
-            .enumerate()
-            .map(|(i, row)| (tree.class_probability(row, 1), i))
+            .map(|row| tree.class_probability(row, 1))
             .collect();
-        ranked.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-        let mut valid: Vec<usize> = ranked.iter().take(count).map(|&(_, i)| i).collect();
-        valid.sort_unstable();
+        let count = count.min(probability.len());
+        let mut sorted = probability.clone();
+        sorted.sort_by(|a, b| b.total_cmp(a));
+        let valid = match count.checked_sub(1).map(|k| sorted[k]) {
+            None => Vec::new(),
+            Some(cutoff) => {
+                let mut valid: Vec<usize> = (0..probability.len())
+                    .filter(|&i| probability[i] > cutoff)
+                    .collect();
+                let tied: Vec<usize> = (0..probability.len())
+                    .filter(|&i| probability[i] == cutoff)
+                    .collect();
+                let wanted = count - valid.len();
+                // Every (tied / wanted)-th of the tied points, `wanted` of them in all.
+                valid.extend((0..wanted).map(|k| tied[k * tied.len() / wanted]));
+                valid.sort_unstable();
+                valid
+            }
+        };
         PointFilterOutput { features, valid }
     }
 

@@ -72,7 +72,7 @@ fn resolve<'a>(doc: &'a Value, schema: &'a Value) -> &'a Value {
 }
 
 /// Checks `value` against `schema` as far as this API uses JSON Schema: types, required
-/// properties, no undocumented properties, array items, `allOf`. Returns the paths that
+/// properties, no undocumented properties, array items, `allOf`, `oneOf` / `anyOf`. Returns the paths that
 /// disagree. `strict`: properties the schema does not name are errors (off only for the parts
 /// of an `allOf`, which each name some of them).
 fn conforms(
@@ -102,6 +102,27 @@ fn conforms(
                 errors.push(format!("{at}.{key}: undocumented property"));
             }
         }
+        return;
+    }
+    let alternatives = schema["oneOf"]
+        .as_array()
+        .or_else(|| schema["anyOf"].as_array());
+    if let Some(alternatives) = alternatives {
+        // `Option<T>` and enums with data: the value must conform to one alternative.
+        let mut reasons = Vec::new();
+        for alternative in alternatives {
+            let mut errs = Vec::new();
+            conforms(doc, alternative, value, at, &mut errs, strict);
+            if errs.is_empty() {
+                return;
+            }
+            reasons.extend(errs);
+        }
+        errors.push(format!(
+            "{at}: conforms to none of the {} alternatives ({})",
+            alternatives.len(),
+            reasons.join("; ")
+        ));
         return;
     }
     let types: Vec<&str> = match &schema["type"] {

@@ -1,17 +1,22 @@
 //! Planning and training speed: a plan on a 1,000-point contour with and without the point
-//! filter (the reduction shows as their ratio), and training on 40 examples.
+//! filter (the reduction shows as their ratio), and training on 40 examples. The model keeps
+//! all 1,000 samples (z = 1,000, as issue 2 specified); the default sampling, which caps z at
+//! 512, is measured beside it.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use grasp_synth::planning::{Planner, PlannerSettings};
-use grasp_synth::sim::benchmark_scene;
+use grasp_synth::sim::{benchmark_scene, full_resolution_training};
 use grasp_synth::training::{TrainingSettings, train};
 use std::hint::black_box;
 
 fn benches(c: &mut Criterion) {
     let (hand, examples, object) = benchmark_scene();
-    let settings = TrainingSettings::default();
+    let settings = full_resolution_training();
     let model = train(&hand, "default", &examples, &settings).expect("training works");
     let planner = Planner::new(&model, &hand).expect("same hand");
+    let default_model =
+        train(&hand, "default", &examples, &TrainingSettings::default()).expect("training works");
+    let default_planner = Planner::new(&default_model, &hand).expect("same hand");
     let filtered = PlannerSettings::default();
     let brute = PlannerSettings {
         point_filter: false,
@@ -33,6 +38,9 @@ fn benches(c: &mut Criterion) {
     let mut g = c.benchmark_group("plan");
     g.bench_function("plan_z1000", |bch| {
         bch.iter(|| planner.plan(black_box(&object), &filtered))
+    });
+    g.bench_function("plan_1000_vertices_default_sampling", |bch| {
+        bch.iter(|| default_planner.plan(black_box(&object), &filtered))
     });
     g.sample_size(10);
     g.bench_function("plan_z1000_brute_force", |bch| {

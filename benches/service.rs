@@ -94,8 +94,10 @@ fn benches(c: &mut Criterion) {
     );
 
     let mut g = c.benchmark_group("service");
-    g.bench_function("plan_z1000_http", |b| b.iter(|| rt.block_on(http_plan())));
-    g.bench_function("plan_z1000_direct", |b| {
+    g.bench_function("plan_1000_vertices_http", |b| {
+        b.iter(|| rt.block_on(http_plan()))
+    });
+    g.bench_function("plan_1000_vertices_direct", |b| {
         b.iter(|| planner.plan(black_box(&object), &settings))
     });
     let example = serde_json::to_vec(&json!({"object": {"contour": examples[0].object.contour}, "contacts": examples[0].contacts})).unwrap();

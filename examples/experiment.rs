@@ -21,7 +21,7 @@ fn main() {
         .map(|a| a.parse().expect("numeric arguments"))
         .collect();
     let arg = |i: usize, default: f64| args.get(i).copied().unwrap_or(default);
-    let base = TrainingSettings::default();
+    let base = grasp_synth::sim::full_resolution_training();
     let plan_base = PlannerSettings::default();
     let settings = TrainingSettings {
         point_negative_ratio: arg(0, base.point_negative_ratio),

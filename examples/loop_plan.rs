@@ -2,8 +2,8 @@
 //!
 //! `cargo run --release --example loop_plan -- 500`
 use grasp_synth::planning::{Planner, PlannerSettings};
-use grasp_synth::sim::benchmark_scene;
-use grasp_synth::training::{TrainingSettings, train};
+use grasp_synth::sim::{benchmark_scene, full_resolution_training};
+use grasp_synth::training::train;
 
 fn main() {
     let runs: usize = std::env::args()
@@ -12,7 +12,7 @@ fn main() {
         .unwrap_or(200);
     let (hand, examples, object) = benchmark_scene();
     let model =
-        train(&hand, "default", &examples, &TrainingSettings::default()).expect("training works");
+        train(&hand, "default", &examples, &full_resolution_training()).expect("training works");
     let planner = Planner::new(&model, &hand).expect("same hand");
     let t = std::time::Instant::now();
     for _ in 0..runs {

@@ -5,15 +5,15 @@
 use grasp_synth::geometry::ObjectInput;
 use grasp_synth::hands::{ParallelJaw, ParallelJawParams};
 use grasp_synth::planning::{Planner, PlannerSettings};
-use grasp_synth::sim::{ScriptedOperator, Shape, ShapeKind};
-use grasp_synth::training::{TrainingSettings, train};
+use grasp_synth::sim::{ScriptedOperator, Shape, ShapeKind, full_resolution_training};
+use grasp_synth::training::train;
 
 fn main() {
     let verbose = std::env::args().any(|a| a == "-v");
     let hand = ParallelJaw::new(ParallelJawParams::EXAMPLE).expect("valid parameters");
     let examples = ScriptedOperator::default().examples(&hand, &ShapeKind::TRAINING, 40, 11, 240);
     let model =
-        train(&hand, "default", &examples, &TrainingSettings::default()).expect("training works");
+        train(&hand, "default", &examples, &full_resolution_training()).expect("training works");
     println!(
         "point tree {:?}\nset tree {:?}",
         model.stats.point_tree, model.stats.set_tree

@@ -238,7 +238,7 @@ fn the_point_filter_cuts_the_sets_the_hand_must_check() {
     let hand = jaw();
     let model = model(hand.as_ref());
     let planner = Planner::new(&model, hand.as_ref()).unwrap();
-    let shape = Shape::new(ShapeKind::Ellipse, 0.06, 0.6, 0.3, [0.0, 0.0], 1000);
+    let shape = Shape::new(ShapeKind::Ellipse, 0.06, 0.6, 0.3, [0.0, 0.0], 500);
     let object = ObjectInput {
         contour: shape.contour,
         center_of_mass: None,
@@ -253,9 +253,9 @@ fn the_point_filter_cuts_the_sets_the_hand_must_check() {
             },
         )
         .unwrap();
-    assert_eq!(filtered.stages.points, 1000);
-    assert_eq!(brute.stages.valid_points, 1000);
-    assert!(filtered.stages.valid_points < 1000);
+    assert_eq!(filtered.stages.points, 500);
+    assert_eq!(brute.stages.valid_points, 500);
+    assert!(filtered.stages.valid_points < 500);
     assert!(filtered.stages.candidate_sets < brute.stages.candidate_sets);
     assert!(filtered.stages.reachable_sets <= brute.stages.reachable_sets);
     let r = filtered.stages.reduction.unwrap();

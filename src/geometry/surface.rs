@@ -60,10 +60,7 @@ impl Sampling {
 
 impl Default for Sampling {
     fn default() -> Self {
-        Self::Auto {
-            min: 256,
-            max: 2048,
-        }
+        Self::Auto { min: 256, max: 512 }
     }
 }
 

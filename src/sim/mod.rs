@@ -14,6 +14,18 @@ use crate::geometry::ObjectInput;
 use crate::hands::{ParallelJaw, ParallelJawParams};
 use crate::training::TrainingExample;
 
+/// Training settings of the benchmarks and experiments at z = 1,000: the default ones, but
+/// resampling keeps up to 2,048 points (the default caps z at 512).
+pub fn full_resolution_training() -> crate::training::TrainingSettings {
+    crate::training::TrainingSettings {
+        sampling: crate::geometry::Sampling::Auto {
+            min: 256,
+            max: 2048,
+        },
+        ..crate::training::TrainingSettings::default()
+    }
+}
+
 /// The scene the README's planning figures are measured on (`benches/planning.rs`,
 /// `examples/loop_plan.rs`): the example gripper, 40 scripted examples on the ten training
 /// kinds, and a 1,000-point rounded rectangle none of them is.

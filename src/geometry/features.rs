@@ -211,6 +211,35 @@ impl FeatureScratch {
     pub fn order(&self) -> &[usize] {
         &self.order
     }
+
+    /// Stores a set's features computed all at once (3D): `d_ref`, α and cos α per (contact
+    /// in the caller's order, scale), and the canonical order.
+    pub(crate) fn set_eager(
+        &mut self,
+        d_ref: f64,
+        alphas: Vec<f64>,
+        cosines: Vec<f64>,
+        order: Vec<usize>,
+    ) {
+        self.d_ref = d_ref;
+        self.alphas = alphas;
+        self.cosines = cosines;
+        self.order = order;
+    }
+
+    /// Feature `f` (or its cosine) of a set stored with [`FeatureScratch::set_eager`]; NaN
+    /// out of range, and for the cosine of `d_ref`.
+    pub(crate) fn eager_value(&self, scales: usize, f: usize, cosine: bool) -> f64 {
+        if f == 0 {
+            return if cosine { f64::NAN } else { self.d_ref };
+        }
+        let (slot, sc) = ((f - 1) / scales, (f - 1) % scales);
+        let Some(&k) = self.order.get(slot) else {
+            return f64::NAN;
+        };
+        let values = if cosine { &self.cosines } else { &self.alphas };
+        values.get(k * scales + sc).copied().unwrap_or(f64::NAN)
+    }
 }
 
 /// α of contact `k` (position in `contacts`) at scale `sc`: the angle between the inward
@@ -548,7 +577,9 @@ mod tests {
             (star(400, 4, 0.05, 0.01), 400),
         ] {
             let s = surface(shape, z);
-            let Surface::Contour(c) = &s;
+            let Surface::Contour(c) = &s else {
+                unreachable!("a contour")
+            };
             let mut sets: Vec<Vec<usize>> = (0..400)
                 .map(|_| {
                     let n = 2 + rng.below(3);
@@ -576,7 +607,9 @@ mod tests {
     #[test]
     fn global_features_read_in_any_order_give_the_same_vector() {
         let s = surface(star(300, 5, 0.05, 0.012), 300);
-        let Surface::Contour(c) = &s;
+        let Surface::Contour(c) = &s else {
+            unreachable!("a contour")
+        };
         let mut scratch = FeatureScratch::default();
         let mut values = Vec::new();
         let mut rng = crate::rng::SplitMix64::new(3);
@@ -595,7 +628,9 @@ mod tests {
         }
         // Symmetric contacts tie at every scale but one.
         let sym = surface(star(400, 4, 0.05, 0.01), 400);
-        let Surface::Contour(c) = &sym;
+        let Surface::Contour(c) = &sym else {
+            unreachable!("a contour")
+        };
         for set in [[0usize, 100, 200, 300], [50, 150, 250, 350]] {
             global_begin_2d(c, &set, &mut scratch);
             global_finish_2d(c, &set, &mut scratch, &mut values);

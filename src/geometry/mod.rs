@@ -1,18 +1,26 @@
 //! Shapes in, features out: contours, sampled surfaces, local and global features, and the
 //! analytic quality of a contact set. No learning and no I/O here.
 
+pub mod cloud;
 pub mod contour;
 pub mod features;
 pub mod quality;
 pub mod surface;
+pub mod wrench;
 
+pub use cloud::{CloudInput, CloudSurface};
 pub use contour::{Contour, ContourError};
 pub use features::{FeatureScratch, FeatureSettings, GlobalFeatures};
-pub use quality::{Quality, ferrari_canny_l1, force_closure_antipodal, wrenches_2d};
-pub use surface::{ContourSurface, ObjectInput, Sampling, Surface};
+pub use quality::{
+    Quality, ferrari_canny_l1, force_closure_antipodal, quality_3d, wrenches_2d, wrenches_3d,
+};
+pub use surface::{ContourSurface, Object, ObjectInput, ObjectRef, Sampling, Surface};
 
 /// The 2D vector type used throughout (parry's, glam based, f64).
 pub type Vec2 = parry2d_f64::math::Vector;
+
+/// The 3D vector type (parry3d's, glam based, f64).
+pub type Vec3 = parry3d_f64::math::Vector;
 
 /// Why an object cannot be turned into a surface to plan on. `field` is a JSON-pointer-like
 /// path relative to the object (`contour[17][0]`, `center_of_mass[1]`).

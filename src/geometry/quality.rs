@@ -1,8 +1,15 @@
-//! Analytic grasp quality in 2D: force closure with Coulomb friction and the Ferrari–Canny ε.
+//! Analytic grasp quality: force closure with Coulomb friction and the Ferrari–Canny ε.
 //!
-//! Each hard-finger contact contributes the two edges of its friction cone, `n ± μ t` (unit
-//! normal component, so the sum of normal forces is bounded: the L1 metric), as wrenches
+//! 2D: each hard-finger contact contributes the two edges of its friction cone, `n ± μ t`
+//! (unit normal component, so the sum of normal forces is bounded: the L1 metric), as wrenches
 //! `(fx, fy, τ / R)` about the center of mass, τ scaled by R so that ε is scale invariant.
+//!
+//! 3D: each contact is a soft finger. Its friction cone is approximated by 8 edges
+//! `n + μ (cos θ_k t + sin θ_k b)`; each edge wrench `(f, ((p − c) × f + s_k γ n) / R)` also
+//! carries a torsional moment about the normal of alternating sign `s_k = ±1`, with
+//! `γ = (2/3) μ a` for a pad of radius `a =` [`PAD_RADIUS`] under uniform pressure. Two hard
+//! point contacts can never resist a torque about the line between them; two soft pads can,
+//! as a parallel jaw does. The 6-D hull is handled by [`super::wrench`].
 
 use super::Vec2;
 use parry3d_f64::math::Vector as Vec3;
@@ -16,6 +23,44 @@ pub struct Quality {
     /// Ferrari–Canny ε (L1): radius of the largest wrench-space ball around the origin inside
     /// the hull of the primitive wrenches; 0 when the origin is not strictly inside.
     pub epsilon: f64,
+}
+
+/// Radius of a finger pad for the torsional friction of 3D soft contacts, metres.
+pub const PAD_RADIUS: f64 = 0.005;
+
+/// Friction-cone edges per contact in 3D.
+pub const CONE_EDGES: usize = 8;
+
+/// Primitive 6-D wrenches of soft contacts given as (point, inward unit normal).
+pub fn wrenches_3d(contacts: &[(Vec3, Vec3)], com: Vec3, radius: f64, mu: f64) -> Vec<[f64; 6]> {
+    let r = if radius > 0.0 { radius } else { 1.0 };
+    let gamma = 2.0 / 3.0 * mu * PAD_RADIUS;
+    let mut out = Vec::with_capacity(CONE_EDGES * contacts.len());
+    for &(p, n) in contacts {
+        let n = n.normalize_or_zero();
+        let helper = if n.x.abs() < 0.9 { Vec3::X } else { Vec3::Y };
+        let t = n.cross(helper).normalize_or_zero();
+        let b = n.cross(t);
+        let arm = p - com;
+        for k in 0..CONE_EDGES {
+            let theta = std::f64::consts::TAU * k as f64 / CONE_EDGES as f64;
+            let f = n + (t * theta.cos() + b * theta.sin()) * mu;
+            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+            let tau = (arm.cross(f) + n * (sign * gamma)) / r;
+            out.push([f.x, f.y, f.z, tau.x, tau.y, tau.z]);
+        }
+    }
+    out
+}
+
+/// Force closure and ε of 3D soft contacts given as (point, inward unit normal).
+pub fn quality_3d(contacts: &[(Vec3, Vec3)], com: Vec3, radius: f64, mu: f64) -> Quality {
+    let w = wrenches_3d(contacts, com, radius, mu);
+    let epsilon = super::wrench::epsilon(&w);
+    Quality {
+        force_closure: epsilon > 0.0,
+        epsilon,
+    }
 }
 
 /// Primitive wrenches of contacts given as (point, inward unit normal).
@@ -125,6 +170,51 @@ mod tests {
         let q = quality_2d(&[a, b], Vec2::ZERO, 0.03, 0.5);
         assert!(!q.force_closure);
         assert_eq!(q.epsilon, 0.0);
+    }
+
+    fn on_sphere(lat: f64, lon: f64) -> (Vec3, Vec3) {
+        let d = Vec3::new(lat.cos() * lon.cos(), lat.sin(), lat.cos() * lon.sin());
+        (d * 0.04, -d)
+    }
+
+    #[test]
+    fn three_fingers_around_a_sphere_s_equator_are_force_closure_in_3d() {
+        let tau = std::f64::consts::TAU;
+        let grasp: Vec<_> = (0..3)
+            .map(|k| on_sphere(0.0, tau * k as f64 / 3.0))
+            .collect();
+        let q = quality_3d(&grasp, Vec3::ZERO, 0.04, 0.5);
+        assert!(q.force_closure && q.epsilon > 0.0, "{q:?}");
+        // Frictionless, three equatorial contacts cannot hold the sphere up.
+        assert!(!quality_3d(&grasp, Vec3::ZERO, 0.04, 0.0).force_closure);
+    }
+
+    #[test]
+    fn three_contacts_on_one_face_of_a_box_are_not() {
+        let n = Vec3::new(0.0, 0.0, -1.0);
+        let grasp = [
+            (Vec3::new(-0.01, -0.01, 0.02), n),
+            (Vec3::new(0.01, -0.01, 0.02), n),
+            (Vec3::new(0.0, 0.01, 0.02), n),
+        ];
+        let q = quality_3d(&grasp, Vec3::ZERO, 0.035, 0.5);
+        assert!(!q.force_closure);
+        assert_eq!(q.epsilon, 0.0);
+    }
+
+    #[test]
+    fn two_soft_pads_across_a_box_are_force_closure_and_two_far_off_axis_are_not() {
+        let across = [
+            (Vec3::new(-0.02, 0.0, 0.0), Vec3::X),
+            (Vec3::new(0.02, 0.0, 0.0), -Vec3::X),
+        ];
+        assert!(quality_3d(&across, Vec3::ZERO, 0.035, 0.5).force_closure);
+        // The line between the contacts leaves both friction cones (half-angle 26.6°).
+        let skewed = [
+            (Vec3::new(-0.02, -0.02, 0.0), Vec3::X),
+            (Vec3::new(0.02, 0.02, 0.0), -Vec3::X),
+        ];
+        assert!(!quality_3d(&skewed, Vec3::ZERO, 0.035, 0.5).force_closure);
     }
 
     #[test]

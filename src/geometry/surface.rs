@@ -1,6 +1,7 @@
 //! The object surface the planner works on: the contour resampled to equal arc length, with
 //! its center of mass, R, L, outward normals at every smoothing scale and a BVH for queries.
 
+use super::cloud::{CloudInput, CloudSurface};
 use super::contour::{Contour, ContourError, MAX_SAMPLES};
 use super::features::{self, FeatureScratch, FeatureSettings, GlobalFeatures};
 use super::quality::{self, Quality};
@@ -18,7 +19,80 @@ pub struct ObjectInput {
     pub center_of_mass: Option<[f64; 2]>,
 }
 
-/// How a contour is resampled to equal arc length before features are computed.
+/// An object in either form the planner takes: a 2D contour or a 3D point cloud. In JSON,
+/// the one with `contour` or the one with `points`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Object {
+    /// A 2D contour.
+    Contour(ObjectInput),
+    /// A 3D point cloud.
+    Cloud(CloudInput),
+}
+
+impl From<ObjectInput> for Object {
+    fn from(o: ObjectInput) -> Self {
+        Self::Contour(o)
+    }
+}
+
+impl From<CloudInput> for Object {
+    fn from(o: CloudInput) -> Self {
+        Self::Cloud(o)
+    }
+}
+
+impl Object {
+    /// 2 or 3.
+    pub fn dims(&self) -> usize {
+        match self {
+            Self::Contour(_) => 2,
+            Self::Cloud(_) => 3,
+        }
+    }
+
+    /// Points the caller gave.
+    pub fn point_count(&self) -> usize {
+        match self {
+            Self::Contour(c) => c.contour.len(),
+            Self::Cloud(c) => c.points.len(),
+        }
+    }
+}
+
+/// A borrowed object of either form (what [`Surface::from_input`] takes).
+#[derive(Debug, Clone, Copy)]
+pub enum ObjectRef<'a> {
+    /// A 2D contour.
+    Contour(&'a ObjectInput),
+    /// A 3D point cloud.
+    Cloud(&'a CloudInput),
+}
+
+impl<'a> From<&'a ObjectInput> for ObjectRef<'a> {
+    fn from(o: &'a ObjectInput) -> Self {
+        Self::Contour(o)
+    }
+}
+
+impl<'a> From<&'a CloudInput> for ObjectRef<'a> {
+    fn from(o: &'a CloudInput) -> Self {
+        Self::Cloud(o)
+    }
+}
+
+impl<'a> From<&'a Object> for ObjectRef<'a> {
+    fn from(o: &'a Object) -> Self {
+        match o {
+            Object::Contour(c) => Self::Contour(c),
+            Object::Cloud(c) => Self::Cloud(c),
+        }
+    }
+}
+
+/// How a contour is resampled to equal arc length before features are computed, and how a
+/// cloud is thinned on a voxel grid: `Spacing` is the voxel size, `Count(n)` the coarsest grid
+/// that leaves at most n points, `Auto { max, .. }` leaves at most 8 · max points.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Sampling {
@@ -70,6 +144,8 @@ impl Default for Sampling {
 pub enum Surface {
     /// A 2D contour.
     Contour(ContourSurface),
+    /// A 3D point cloud.
+    Cloud(CloudSurface),
 }
 
 impl Surface {
@@ -77,18 +153,22 @@ impl Surface {
     ///
     /// # Errors
     /// [`GeometryError`] naming the field.
-    pub fn from_input(
-        object: &ObjectInput,
+    pub fn from_input<'a>(
+        object: impl Into<ObjectRef<'a>>,
         sampling: &Sampling,
         features: &FeatureSettings,
     ) -> Result<Self, GeometryError> {
-        ContourSurface::new(object, sampling, features).map(Self::Contour)
+        match object.into() {
+            ObjectRef::Contour(o) => ContourSurface::new(o, sampling, features).map(Self::Contour),
+            ObjectRef::Cloud(o) => CloudSurface::new(o, sampling, features).map(Self::Cloud),
+        }
     }
 
     /// Number of points z.
     pub fn len(&self) -> usize {
         match self {
             Self::Contour(c) => c.len(),
+            Self::Cloud(c) => c.len(),
         }
     }
 
@@ -101,6 +181,7 @@ impl Surface {
     pub fn dims(&self) -> usize {
         match self {
             Self::Contour(_) => 2,
+            Self::Cloud(_) => 3,
         }
     }
 
@@ -110,6 +191,10 @@ impl Surface {
             Self::Contour(c) => {
                 let p = c.points[i];
                 vec![p.x, p.y]
+            }
+            Self::Cloud(c) => {
+                let p = c.points[i];
+                vec![p.x, p.y, p.z]
             }
         }
     }
@@ -121,6 +206,10 @@ impl Surface {
                 let n = c.normal(i);
                 vec![n.x, n.y]
             }
+            Self::Cloud(c) => {
+                let n = c.normal(i);
+                vec![n.x, n.y, n.z]
+            }
         }
     }
 
@@ -128,6 +217,7 @@ impl Surface {
     pub fn source_index(&self, i: usize) -> usize {
         match self {
             Self::Contour(c) => c.source_index(i),
+            Self::Cloud(c) => c.source_index(i),
         }
     }
 
@@ -135,6 +225,7 @@ impl Surface {
     pub fn index_of_source(&self, index: usize) -> Option<usize> {
         match self {
             Self::Contour(c) => c.index_of_source(index),
+            Self::Cloud(c) => c.index_of_source(index),
         }
     }
 
@@ -142,6 +233,7 @@ impl Surface {
     pub fn source_len(&self) -> usize {
         match self {
             Self::Contour(c) => c.contour.source_len(),
+            Self::Cloud(c) => c.source_len(),
         }
     }
 
@@ -149,6 +241,7 @@ impl Surface {
     pub fn feature_settings(&self) -> &FeatureSettings {
         match self {
             Self::Contour(c) => &c.settings,
+            Self::Cloud(c) => &c.settings,
         }
     }
 
@@ -156,6 +249,7 @@ impl Surface {
     pub fn radius(&self) -> f64 {
         match self {
             Self::Contour(c) => c.radius,
+            Self::Cloud(c) => c.radius,
         }
     }
 
@@ -163,6 +257,7 @@ impl Surface {
     pub fn local_features(&self) -> Vec<f64> {
         match self {
             Self::Contour(c) => features::local_features_2d(c),
+            Self::Cloud(c) => c.local_features(),
         }
     }
 
@@ -170,6 +265,7 @@ impl Surface {
     pub fn global_features(&self, contacts: &[usize]) -> GlobalFeatures {
         match self {
             Self::Contour(c) => features::global_features_2d(c, contacts),
+            Self::Cloud(c) => c.global_features(contacts),
         }
     }
 
@@ -178,6 +274,7 @@ impl Surface {
     pub fn global_begin(&self, contacts: &[usize], scratch: &mut FeatureScratch) {
         match self {
             Self::Contour(c) => features::global_begin_2d(c, contacts, scratch),
+            Self::Cloud(c) => c.global_begin(contacts, scratch),
         }
     }
 
@@ -185,6 +282,7 @@ impl Surface {
     pub fn global_value(&self, contacts: &[usize], scratch: &mut FeatureScratch, f: usize) -> f64 {
         match self {
             Self::Contour(c) => features::global_value_2d(c, contacts, scratch, f),
+            Self::Cloud(c) => c.global_value(scratch, f),
         }
     }
 
@@ -193,6 +291,7 @@ impl Surface {
     pub fn global_cos(&self, contacts: &[usize], scratch: &mut FeatureScratch, f: usize) -> f64 {
         match self {
             Self::Contour(c) => features::global_cos_2d(c, contacts, scratch, f),
+            Self::Cloud(c) => c.global_cos(scratch, f),
         }
     }
 
@@ -206,6 +305,7 @@ impl Surface {
     ) {
         match self {
             Self::Contour(c) => features::global_finish_2d(c, contacts, scratch, values),
+            Self::Cloud(c) => c.global_finish(contacts, scratch, values),
         }
     }
 
@@ -213,20 +313,23 @@ impl Surface {
     pub fn quality(&self, contacts: &[usize], mu: f64) -> Quality {
         match self {
             Self::Contour(c) => c.quality(contacts, mu),
+            Self::Cloud(c) => c.quality(contacts, mu),
         }
     }
 
-    /// Points within `radius` metres (along the surface) of point `i`, `i` included.
+    /// Points within `radius` metres (2D: along the contour; 3D: Euclidean) of point `i`, `i` included.
     pub fn neighbourhood(&self, i: usize, radius: f64) -> Vec<usize> {
         match self {
             Self::Contour(c) => c.arc_neighbourhood(i, radius),
+            Self::Cloud(c) => c.within(c.points[i], radius),
         }
     }
 
-    /// Distance along the surface between two points (2D: the shorter arc).
+    /// Distance along the surface between two points (2D: the shorter arc; 3D: Euclidean).
     pub fn surface_distance(&self, a: usize, b: usize) -> f64 {
         match self {
             Self::Contour(c) => c.arc_distance(a, b),
+            Self::Cloud(c) => (c.points[a] - c.points[b]).length(),
         }
     }
 
@@ -234,6 +337,7 @@ impl Surface {
     pub fn distance_squared(&self, a: usize, b: usize) -> f64 {
         match self {
             Self::Contour(c) => (c.points[a] - c.points[b]).length_squared(),
+            Self::Cloud(c) => (c.points[a] - c.points[b]).length_squared(),
         }
     }
 
@@ -241,13 +345,18 @@ impl Surface {
     pub fn center_of_mass(&self) -> Vec<f64> {
         match self {
             Self::Contour(c) => vec![c.center_of_mass.x, c.center_of_mass.y],
+            Self::Cloud(c) => {
+                let m = c.center_of_mass;
+                vec![m.x, m.y, m.z]
+            }
         }
     }
 
-    /// L: the perimeter (2D), the length the convexity windows are fractions of.
+    /// L: the perimeter (2D) or 2R (3D), the length the convexity windows are fractions of.
     pub fn length_scale(&self) -> f64 {
         match self {
             Self::Contour(c) => c.perimeter(),
+            Self::Cloud(c) => c.length_scale(),
         }
     }
 
@@ -255,6 +364,7 @@ impl Surface {
     pub fn distance(&self, a: usize, b: usize) -> f64 {
         match self {
             Self::Contour(c) => (c.points[a] - c.points[b]).length(),
+            Self::Cloud(c) => (c.points[a] - c.points[b]).length(),
         }
     }
 }

@@ -221,6 +221,17 @@ impl<'a> ParamReader<'a> {
         Ok(Self { map })
     }
 
+    /// `"2d"` or `"3d"`, `default` when absent.
+    pub(crate) fn dims(&self, name: &str, default: Dims) -> Result<Dims, HandError> {
+        match self.map.get(name) {
+            None => Ok(default),
+            Some(v) => serde_json::from_value(v.clone()).map_err(|_| HandError::InvalidParam {
+                field: name.into(),
+                reason: format!("must be \"2d\" or \"3d\", got {v}"),
+            }),
+        }
+    }
+
     /// A finite number, `default` when absent (or an error when there is no default).
     pub(crate) fn number(&self, name: &str, default: Option<f64>) -> Result<f64, HandError> {
         match self.map.get(name) {

@@ -1,9 +1,21 @@
-//! A two-jaw parallel gripper in 2D: the hand of the paper's experiments.
+//! A two-jaw parallel gripper: in 2D the hand of the paper's experiments, in 3D a gripper
+//! with a 6-DoF pose.
+//!
+//! In 3D, a contact pair (a, b) is reachable when the opening |b − a| is within the aperture,
+//! the closing line enters the cloud at both contacts, and for at least one of 8 approach
+//! directions u ⟂ (b − a) the two jaws and the palm are free of cloud points. Each jaw is a
+//! box behind its contact: `finger_depth` thick along the closing line, `finger_width` wide,
+//! reaching `finger_length` back from the fingertip along −u; the palm joins the jaws there.
+//! A point within [`CLEARANCE`] · `finger_width` of a jaw's inner face is taken for the surface
+//! under the pad (sensor noise), not a collision. Every free approach is one configuration;
+//! its joints are the opening and `approach`, the angle between u and the direction from the
+//! grasp's midpoint towards the center of mass (or straight down when they coincide), so
+//! that step 4 learns from the operator's examples how to come in.
 
 use super::{
     Configuration, Dims, Hand, HandError, HandPlugin, JointInfo, JointKind, ParamReader, Pose,
 };
-use crate::geometry::{ContourSurface, Surface, Vec2};
+use crate::geometry::{CloudSurface, ContourSurface, Surface, Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -20,6 +32,11 @@ pub struct ParallelJawParams {
     /// How far a jaw reaches past the contact, away from the object: that much free space is
     /// needed behind each contact for the jaw to come in.
     pub finger_depth: f64,
+    /// 3D: how far the jaws reach from the fingertips back to the palm, along the approach;
+    /// deeper than that, the object would hit the palm.
+    pub finger_length: f64,
+    /// 2D (contours) or 3D (clouds).
+    pub dims: Dims,
 }
 
 impl ParallelJawParams {
@@ -29,18 +46,29 @@ impl ParallelJawParams {
         max_aperture: 0.08,
         finger_width: 0.01,
         finger_depth: 0.02,
+        finger_length: 0.04,
+        dims: Dims::Two,
+    };
+
+    /// [`ParallelJawParams::EXAMPLE`] in 3D.
+    pub const EXAMPLE_3D: Self = Self {
+        dims: Dims::Three,
+        ..Self::EXAMPLE
     };
 
     /// Names of the parameters.
-    pub const FIELDS: [&'static str; 4] = [
+    pub const FIELDS: [&'static str; 6] = [
         "min_aperture",
         "max_aperture",
         "finger_width",
         "finger_depth",
+        "finger_length",
+        "dims",
     ];
 
     /// Reads and validates parameters from JSON (`min_aperture` defaults to 0, `finger_width`
-    /// to 0.01 m, `finger_depth` to 0.02 m; `max_aperture` is required).
+    /// to 0.01 m, `finger_depth` to 0.02 m, `finger_length` to 0.04 m, `dims` to `2d`;
+    /// `max_aperture` is required).
     ///
     /// # Errors
     /// [`HandError::InvalidParam`] naming the parameter.
@@ -51,6 +79,8 @@ impl ParallelJawParams {
             max_aperture: r.number("max_aperture", None)?,
             finger_width: r.number("finger_width", Some(0.01))?,
             finger_depth: r.number("finger_depth", Some(0.02))?,
+            finger_length: r.number("finger_length", Some(0.04))?,
+            dims: r.dims("dims", Dims::Two)?,
         };
         p.check()?;
         Ok(p)
@@ -70,6 +100,7 @@ impl ParallelJawParams {
             self.max_aperture,
             self.finger_width,
             self.finger_depth,
+            self.finger_length,
         ]) {
             if !v.is_finite() {
                 return Err(bad(name, "must be a finite number".into()));
@@ -108,6 +139,12 @@ impl ParallelJawParams {
                 format!("must be in (0, 1] m, got {}", self.finger_depth),
             ));
         }
+        if !(self.finger_length > 0.0 && self.finger_length <= 1.0) {
+            return Err(bad(
+                "finger_length",
+                format!("must be in (0, 1] m, got {}", self.finger_length),
+            ));
+        }
         Ok(())
     }
 }
@@ -115,6 +152,13 @@ impl ParallelJawParams {
 /// Below this |cos| between a contact normal and the closing line, the line runs along the
 /// surface rather than into it.
 const TANGENT: f64 = 1e-6;
+
+/// 3D: approach directions tried around the closing line.
+pub const APPROACHES: usize = 8;
+
+/// 3D: cloud points within this fraction of `finger_width` of a jaw's inner face count as the
+/// surface under the pad.
+pub const CLEARANCE: f64 = 0.1;
 
 /// The `parallel_jaw` plugin.
 #[derive(Debug, Clone, Copy, Default)]
@@ -130,7 +174,7 @@ impl HandPlugin for ParallelJawPlugin {
     }
 
     fn dims(&self) -> Vec<Dims> {
-        vec![Dims::Two]
+        vec![Dims::Two, Dims::Three]
     }
 
     fn fingers(&self) -> usize {
@@ -155,6 +199,8 @@ impl HandPlugin for ParallelJawPlugin {
                 "max_aperture": metres("largest opening between the jaws, m (≤ 10)", None),
                 "finger_width": metres("width of a jaw's pad, m", Some(0.01)),
                 "finger_depth": metres("free space a jaw needs behind its contact, m", Some(0.02)),
+                "finger_length": metres("3D: reach of the jaws from fingertip to palm, m", Some(0.04)),
+                "dims": {"type": "string", "enum": ["2d", "3d"], "default": "2d", "description": "contours (2d) or point clouds (3d)"},
             }
         })
     }
@@ -223,6 +269,121 @@ impl ParallelJaw {
     }
 }
 
+/// A 3D grasp of the jaw: where the jaws close and from where the gripper comes.
+#[derive(Debug, Clone, Copy)]
+struct Grip3 {
+    a: Vec3,
+    d: Vec3,
+    width: f64,
+    /// The reference the `approach` angle is measured from (unit, ⟂ d).
+    reference: Vec3,
+}
+
+impl ParallelJaw {
+    /// Aperture and the closing line entering the cloud at both contacts.
+    fn grip_3d(&self, s: &CloudSurface, i: usize, j: usize) -> Option<Grip3> {
+        let (a, b) = (s.points()[i], s.points()[j]);
+        let width = (b - a).length();
+        if !(width >= self.params.min_aperture && width <= self.params.max_aperture) || width == 0.0
+        {
+            return None;
+        }
+        let d = (b - a) / width;
+        if !(s.normal(i).dot(d) < -TANGENT && s.normal(j).dot(d) > TANGENT) {
+            return None;
+        }
+        let perp = |v: Vec3| v - d * v.dot(d);
+        let mid = (a + b) * 0.5;
+        let towards = perp(s.center_of_mass() - mid);
+        let reference = if towards.length() > 0.1 * s.radius() {
+            towards.normalize()
+        } else {
+            let down = perp(-Vec3::Z);
+            if down.length() > 0.1 {
+                down.normalize()
+            } else {
+                perp(Vec3::X).normalize()
+            }
+        };
+        Some(Grip3 {
+            a,
+            d,
+            width,
+            reference,
+        })
+    }
+
+    /// Approach direction k of a grip.
+    fn approach(g: &Grip3, k: usize) -> Vec3 {
+        let e = g.d.cross(g.reference);
+        let phi = std::f64::consts::TAU * k as f64 / APPROACHES as f64;
+        g.reference * phi.cos() + e * phi.sin()
+    }
+
+    /// Whether the jaws and the palm, coming in along `u`, are free of cloud points.
+    fn free_3d(&self, s: &CloudSurface, g: &Grip3, u: Vec3) -> bool {
+        let p = &self.params;
+        let e = g.d.cross(u);
+        let hw = p.finger_width / 2.0;
+        let clear = CLEARANCE * p.finger_width;
+        // Boxes in the frame (d, u, e) at a: [d range], [u range], half width along e.
+        let boxes = [
+            // Jaw at a, behind it along −d.
+            ([-p.finger_depth, -clear], [-p.finger_length, hw]),
+            // Jaw at b.
+            (
+                [g.width + clear, g.width + p.finger_depth],
+                [-p.finger_length, hw],
+            ),
+            // The palm, across the jaws' roots.
+            (
+                [-p.finger_depth, g.width + p.finger_depth],
+                [-p.finger_length - p.finger_depth, -p.finger_length],
+            ),
+        ];
+        boxes.iter().all(|&(dr, ur)| {
+            let centre = g.a + g.d * ((dr[0] + dr[1]) / 2.0) + u * ((ur[0] + ur[1]) / 2.0);
+            let half = Vec3::new((dr[1] - dr[0]) / 2.0, (ur[1] - ur[0]) / 2.0, hw);
+            s.within(centre, half.length()).into_iter().all(|k| {
+                let q = s.points()[k] - centre;
+                q.dot(g.d).abs() > half.x || q.dot(u).abs() > half.y || q.dot(e).abs() > half.z
+            })
+        })
+    }
+
+    /// The free approach directions of a contact pair (at most one with `first_only`).
+    fn approaches_3d(
+        &self,
+        s: &CloudSurface,
+        i: usize,
+        j: usize,
+        first_only: bool,
+    ) -> Vec<(Grip3, Vec3)> {
+        let Some(g) = self.grip_3d(s, i, j) else {
+            return Vec::new();
+        };
+        let mut out = Vec::new();
+        for k in 0..APPROACHES {
+            let u = Self::approach(&g, k);
+            if self.free_3d(s, &g, u) {
+                out.push((g, u));
+                if first_only {
+                    break;
+                }
+            }
+        }
+        out
+    }
+}
+
+/// `[w, x, y, z]` of the rotation whose columns are the given orthonormal axes.
+fn quaternion(x: Vec3, y: Vec3, z: Vec3) -> Vec<f64> {
+    let m = nalgebra::Matrix3::new(x.x, y.x, z.x, x.y, y.y, z.y, x.z, y.z, z.z);
+    let r = nalgebra::Rotation3::from_matrix_unchecked(m);
+    let q = nalgebra::UnitQuaternion::from_rotation_matrix(&r);
+    vec![q.w, q.i, q.j, q.k]
+}
+
 impl Hand for ParallelJaw {
     fn plugin(&self) -> &'static str {
         "parallel_jaw"
@@ -233,7 +394,7 @@ impl Hand for ParallelJaw {
     }
 
     fn dims(&self) -> Dims {
-        Dims::Two
+        self.params.dims
     }
 
     fn params(&self) -> serde_json::Value {
@@ -249,8 +410,12 @@ impl Hand for ParallelJaw {
     }
 
     fn reachable(&self, surface: &Surface, contacts: &[usize]) -> bool {
-        let (Surface::Contour(s), [i, j]) = (surface, contacts) else {
+        let (s, [i, j]) = (surface, contacts) else {
             return false;
+        };
+        let s = match s {
+            Surface::Contour(s) => s,
+            Surface::Cloud(c) => return !self.approaches_3d(c, *i, *j, true).is_empty(),
         };
         // On a convex contour the chord between two boundary points is inside unless it runs
         // along a side, and a line leaving the hull never comes back: no ray needs casting.
@@ -263,10 +428,33 @@ impl Hand for ParallelJaw {
     }
 
     fn configurations(&self, surface: &Surface, contacts: &[usize]) -> Vec<Configuration> {
+        if let (Surface::Cloud(c), [i, j]) = (surface, contacts) {
+            return self
+                .approaches_3d(c, *i, *j, false)
+                .into_iter()
+                .map(|(g, u)| {
+                    let e = g.d.cross(u);
+                    let m = g.a + g.d * (g.width / 2.0);
+                    let approach = crate::geometry::cloud::angle3(u, g.reference);
+                    Configuration {
+                        pose: Pose {
+                            position: vec![m.x, m.y, m.z],
+                            rotation: quaternion(g.d, e, u),
+                        },
+                        joints: BTreeMap::from([
+                            ("approach".to_string(), approach),
+                            ("opening".to_string(), g.width),
+                        ]),
+                    }
+                })
+                .collect();
+        }
         if !self.reachable(surface, contacts) {
             return Vec::new();
         }
-        let Surface::Contour(s) = surface;
+        let Surface::Contour(s) = surface else {
+            return Vec::new();
+        };
         let (a, b) = (s.points()[contacts[0]], s.points()[contacts[1]]);
         let c: Vec2 = (a + b) * 0.5;
         let d = b - a;
@@ -282,11 +470,22 @@ impl Hand for ParallelJaw {
     }
 
     fn joints(&self) -> Vec<JointInfo> {
-        vec![JointInfo {
+        let opening = JointInfo {
             name: "opening".into(),
             kind: JointKind::Prismatic,
             distance_to_fingertip: 0.0,
-        }]
+        };
+        match self.params.dims {
+            Dims::Two => vec![opening],
+            Dims::Three => vec![
+                JointInfo {
+                    name: "approach".into(),
+                    kind: JointKind::Revolute,
+                    distance_to_fingertip: self.params.finger_length,
+                },
+                opening,
+            ],
+        }
     }
 }
 
@@ -364,8 +563,7 @@ mod tests {
         let jaw = ParallelJaw::new(ParallelJawParams {
             min_aperture: 0.0,
             max_aperture: 0.08,
-            finger_width: 0.01,
-            finger_depth: 0.02,
+            ..ParallelJawParams::EXAMPLE
         })
         .unwrap();
         let mut rng = crate::rng::SplitMix64::new(5);
@@ -391,7 +589,9 @@ mod tests {
         let cad = vec![[0.0, 0.0], [0.05, 0.0], [0.05, 0.05], [0.0, 0.05]];
         surfaces.push(("cad square".into(), surface(cad, 40), true));
         for (name, surface, convex) in &surfaces {
-            let Surface::Contour(s) = surface;
+            let Surface::Contour(s) = surface else {
+                unreachable!("a contour")
+            };
             assert_eq!(s.is_convex(), *convex, "{name}");
             let (mut reachable, mut along) = (0, 0);
             for i in 0..s.len() {
@@ -438,7 +638,9 @@ mod tests {
         ];
         let s = surface(u, 400);
         let h = jaw();
-        let Surface::Contour(c) = &s;
+        let Surface::Contour(c) = &s else {
+            unreachable!("a contour")
+        };
         let near = |x: f64, y: f64| {
             (0..c.len())
                 .min_by(|&a, &b| {

@@ -1,0 +1,658 @@
+//! 3D objects as point clouds: validation, voxel downsampling, normals by PCA of the k
+//! nearest neighbours (kiddo), and the local and global features of DESIGN §1.1–1.2 in 3D.
+//!
+//! Conventions of the 3D features, beside the 2D ones:
+//! - L, the length the convexity radii are fractions of, is 2R (the diameter of the ball
+//!   around the center of mass that holds the cloud).
+//! - The neighbourhood of scale s is the ball of radius `h_s = f_s · L`; its mean μ_s gives
+//!   `conv_s = n_s · (p − μ_s) / h_s`, where `n_s` is the mean of the unit normals in the same
+//!   ball (renormalised): the normal smoothed at that scale, also used by `α_{i,s}`.
+//! - The reference point of a contact set is the mean of its contacts (the centroid of their
+//!   hull for 2, 3 and 4 contacts in general position).
+
+use super::features::{FeatureScratch, FeatureSettings, GlobalFeatures};
+use super::quality::Quality;
+use super::surface::Sampling;
+use super::{GeometryError, Vec3};
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use serde::{Deserialize, Serialize};
+use std::num::NonZeroUsize;
+use std::sync::Arc;
+
+/// A 3D object as a caller gives it: points in metres, optional outward normals and center of
+/// mass.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CloudInput {
+    /// Points `[[x, y, z], …]` on the object's surface.
+    pub points: Vec<[f64; 3]>,
+    /// Outward normals, one per point; estimated (PCA, oriented away from the center of mass)
+    /// when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normals: Option<Vec<[f64; 3]>>,
+    /// Center of mass; the centroid of the points when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center_of_mass: Option<[f64; 3]>,
+}
+
+/// Fewest distinct points a cloud must have.
+pub const MIN_CLOUD_POINTS: usize = 10;
+/// Neighbours of the PCA normal estimate (the point itself included).
+const NORMAL_NEIGHBOURS: usize = 16;
+/// Under [`Sampling::Auto`], a cloud keeps at most this many times `max` points.
+const AUTO_CLOUD_FACTOR: usize = 8;
+
+/// A point cloud ready for features and queries.
+#[derive(Debug, Clone)]
+pub struct CloudSurface {
+    pub(crate) points: Vec<Vec3>,
+    pub(crate) center_of_mass: Vec3,
+    pub(crate) radius: f64,
+    pub(crate) settings: FeatureSettings,
+    /// `normals[0]`: per point (given or PCA); `normals[1 + s]`: smoothed at scale s.
+    pub(crate) normals: Vec<Vec<Vec3>>,
+    /// Mean of the ball of scale s around each point.
+    means: Vec<Vec<Vec3>>,
+    /// For each surface point, the caller's point nearest to it.
+    source: Vec<usize>,
+    /// For each caller's point, the surface point it went into.
+    of_source: Vec<usize>,
+    tree: Arc<ImmutableKdTree<f64, 3>>,
+}
+
+fn invalid(field: impl Into<String>, reason: impl Into<String>) -> GeometryError {
+    GeometryError::Invalid {
+        field: field.into(),
+        reason: reason.into(),
+    }
+}
+
+fn vec3(p: &[f64; 3]) -> Vec3 {
+    Vec3::new(p[0], p[1], p[2])
+}
+
+fn finite(field: &str, i: Option<usize>, p: &[f64; 3]) -> Result<(), GeometryError> {
+    for (axis, v) in p.iter().enumerate() {
+        if !v.is_finite() {
+            let at = match i {
+                Some(i) => format!("{field}[{i}][{axis}]"),
+                None => format!("{field}[{axis}]"),
+            };
+            return Err(invalid(at, "not a finite number"));
+        }
+    }
+    Ok(())
+}
+
+impl CloudSurface {
+    /// Validates `object` and builds its surface.
+    ///
+    /// # Errors
+    /// [`GeometryError`] naming the field (`points[3][1]`, `normals[7]`, `center_of_mass[0]`).
+    pub fn new(
+        object: &CloudInput,
+        sampling: &Sampling,
+        settings: &FeatureSettings,
+    ) -> Result<Self, GeometryError> {
+        settings
+            .check()
+            .map_err(|reason| invalid("features", reason))?;
+        sampling
+            .check()
+            .map_err(|reason| invalid("sampling", reason))?;
+        for (i, p) in object.points.iter().enumerate() {
+            finite("points", Some(i), p)?;
+        }
+        let distinct = {
+            let mut keys: Vec<[u64; 3]> = object
+                .points
+                .iter()
+                .map(|p| p.map(|v| (v + 0.0).to_bits()))
+                .collect();
+            keys.sort_unstable();
+            keys.dedup();
+            keys.len()
+        };
+        if distinct < MIN_CLOUD_POINTS {
+            return Err(invalid(
+                "points",
+                format!(
+                    "a cloud needs at least {MIN_CLOUD_POINTS} distinct points, got {distinct}"
+                ),
+            ));
+        }
+        let given_normals = match &object.normals {
+            None => None,
+            Some(ns) => {
+                if ns.len() != object.points.len() {
+                    return Err(invalid(
+                        "normals",
+                        format!(
+                            "{} normals for {} points: give one per point",
+                            ns.len(),
+                            object.points.len()
+                        ),
+                    ));
+                }
+                let mut out = Vec::with_capacity(ns.len());
+                for (i, n) in ns.iter().enumerate() {
+                    finite("normals", Some(i), n)?;
+                    let v = vec3(n);
+                    if v.length() < 1e-9 {
+                        return Err(invalid(
+                            format!("normals[{i}]"),
+                            "a zero vector has no direction",
+                        ));
+                    }
+                    out.push(v.normalize());
+                }
+                Some(out)
+            }
+        };
+        if let Some(c) = &object.center_of_mass {
+            finite("center_of_mass", None, c)?;
+        }
+        let input: Vec<Vec3> = object.points.iter().map(vec3).collect();
+        let voxel = match *sampling {
+            Sampling::Spacing(s) => Some(s),
+            Sampling::Count(n) => (input.len() > n).then(|| voxel_for(&input, n)),
+            Sampling::Auto { max, .. } => {
+                let cap = max.saturating_mul(AUTO_CLOUD_FACTOR);
+                (input.len() > cap).then(|| voxel_for(&input, cap))
+            }
+        };
+        let (points, normals0, source, of_source) = match voxel {
+            Some(v) => downsample(&input, given_normals.as_deref(), v),
+            None => (
+                input.clone(),
+                given_normals,
+                (0..input.len()).collect(),
+                (0..input.len()).collect(),
+            ),
+        };
+        if points.len() < MIN_CLOUD_POINTS {
+            return Err(invalid(
+                "sampling",
+                format!(
+                    "downsampling left {} points; a cloud needs at least {MIN_CLOUD_POINTS}",
+                    points.len()
+                ),
+            ));
+        }
+        let center_of_mass = match &object.center_of_mass {
+            Some(c) => vec3(c),
+            None => points.iter().copied().sum::<Vec3>() / points.len() as f64,
+        };
+        let radius = points
+            .iter()
+            .map(|p| (*p - center_of_mass).length())
+            .fold(0.0, f64::max);
+        let coords: Vec<[f64; 3]> = points.iter().map(|p| [p.x, p.y, p.z]).collect();
+        let tree = Arc::new(
+            ImmutableKdTree::new_from_slice(&coords)
+                .map_err(|e| invalid("points", format!("cannot index the cloud: {e:?}")))?,
+        );
+        let mut surface = Self {
+            points,
+            center_of_mass,
+            radius,
+            settings: settings.clone(),
+            normals: Vec::new(),
+            means: Vec::new(),
+            source,
+            of_source,
+            tree,
+        };
+        let base = match normals0 {
+            Some(n) => n,
+            None => surface.pca_normals(),
+        };
+        surface.normals.push(base);
+        let l = surface.length_scale();
+        for f in settings.scales.clone() {
+            let (means, smoothed) = surface.ball_means(f * l);
+            surface.means.push(means);
+            surface.normals.push(smoothed);
+        }
+        Ok(surface)
+    }
+
+    /// Number of points z.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Whether there are no points (never true for a valid surface).
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// The points.
+    pub fn points(&self) -> &[Vec3] {
+        &self.points
+    }
+
+    /// Outward unit normal of point `i`.
+    pub fn normal(&self, i: usize) -> Vec3 {
+        self.normals[0][i]
+    }
+
+    /// The center of mass.
+    pub fn center_of_mass(&self) -> Vec3 {
+        self.center_of_mass
+    }
+
+    /// R.
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+
+    /// L = 2R.
+    pub fn length_scale(&self) -> f64 {
+        2.0 * self.radius
+    }
+
+    /// The caller's point nearest to surface point `i`.
+    pub fn source_index(&self, i: usize) -> usize {
+        self.source[i]
+    }
+
+    /// The surface point the caller's point `index` went into.
+    pub fn index_of_source(&self, index: usize) -> Option<usize> {
+        self.of_source.get(index).copied()
+    }
+
+    /// Number of points the caller gave.
+    pub fn source_len(&self) -> usize {
+        self.of_source.len()
+    }
+
+    /// Indices of the points within `radius` of `p` (unsorted).
+    pub fn within(&self, p: Vec3, radius: f64) -> Vec<usize> {
+        self.tree
+            .query(&[p.x, p.y, p.z])
+            .within::<SquaredEuclidean<f64>>(radius * radius)
+            .unsorted()
+            .execute()
+            .into_iter()
+            .map(|r| r.item as usize)
+            .collect()
+    }
+
+    /// Indices of the `k` points nearest to `p`.
+    fn nearest(&self, p: Vec3, k: usize) -> Vec<usize> {
+        let k = NonZeroUsize::new(k.min(self.points.len()).max(1)).unwrap_or(NonZeroUsize::MIN);
+        self.tree
+            .query(&[p.x, p.y, p.z])
+            .nearest_n::<SquaredEuclidean<f64>>(k)
+            .execute()
+            .into_iter()
+            .map(|r| r.item as usize)
+            .collect()
+    }
+
+    /// Normals by PCA of the nearest neighbours (the eigenvector of the smallest eigenvalue of
+    /// their covariance), oriented away from the center of mass.
+    fn pca_normals(&self) -> Vec<Vec3> {
+        self.points
+            .iter()
+            .map(|&p| {
+                let near = self.nearest(p, NORMAL_NEIGHBOURS);
+                let n = smallest_eigenvector(near.iter().map(|&j| self.points[j]));
+                let away = p - self.center_of_mass;
+                if n.dot(away) < 0.0 { -n } else { n }
+            })
+            .collect()
+    }
+
+    /// Per point, the mean of the ball of radius `h` and its mean normal (renormalised; the
+    /// point's own normal when they cancel).
+    fn ball_means(&self, h: f64) -> (Vec<Vec3>, Vec<Vec3>) {
+        let mut means = Vec::with_capacity(self.points.len());
+        let mut normals = Vec::with_capacity(self.points.len());
+        for (i, &p) in self.points.iter().enumerate() {
+            let ball = self.within(p, h);
+            let (mut sp, mut sn) = (Vec3::ZERO, Vec3::ZERO);
+            for &j in &ball {
+                sp += self.points[j];
+                sn += self.normals[0][j];
+            }
+            let count = ball.len().max(1) as f64;
+            means.push(if ball.is_empty() { p } else { sp / count });
+            let n = sn.normalize_or_zero();
+            normals.push(if n == Vec3::ZERO {
+                self.normals[0][i]
+            } else {
+                n
+            });
+        }
+        (means, normals)
+    }
+
+    /// Local features, row-major: `d_com`, `conv_1..S` (and with `extended`, `d_rel`,
+    /// `align_1..S`), as in 2D.
+    pub fn local_features(&self) -> Vec<f64> {
+        let z = self.points.len();
+        let scales = self.settings.scales.len();
+        let width = self.settings.local_names().len();
+        let mut out = vec![0.0; z * width];
+        let c = self.center_of_mass;
+        let r = if self.radius > 0.0 { self.radius } else { 1.0 };
+        let l = self.length_scale();
+        for i in 0..z {
+            out[i * width] = (self.points[i] - c).length() / r;
+            for (s, f) in self.settings.scales.iter().enumerate() {
+                let h = f * l;
+                let n = self.normals[1 + s][i];
+                out[i * width + 1 + s] = n.dot(self.points[i] - self.means[s][i]) / h;
+            }
+        }
+        if self.settings.extended {
+            let d_min = (0..z).map(|i| out[i * width]).fold(f64::INFINITY, f64::min);
+            let span = (1.0 - d_min).max(1e-12);
+            for i in 0..z {
+                out[i * width + 1 + scales] = (out[i * width] - d_min) / span;
+                for s in 0..scales {
+                    let a = angle3(-self.normals[1 + s][i], c - self.points[i]);
+                    out[i * width + 2 + scales + s] = a / std::f64::consts::PI;
+                }
+            }
+        }
+        out
+    }
+
+    /// Global features of a contact set, contacts in canonical order.
+    pub fn global_features(&self, contacts: &[usize]) -> GlobalFeatures {
+        let mut scratch = FeatureScratch::default();
+        let mut values = Vec::new();
+        self.global_begin(contacts, &mut scratch);
+        self.global_finish(contacts, &mut scratch, &mut values);
+        GlobalFeatures {
+            values,
+            order: scratch.order().to_vec(),
+        }
+    }
+
+    /// Computes every global feature of the set into `scratch` (3D computes them eagerly).
+    pub fn global_begin(&self, contacts: &[usize], scratch: &mut FeatureScratch) {
+        let scales = self.settings.scales.len();
+        let n = contacts.len();
+        let radius = if self.radius > 0.0 { self.radius } else { 1.0 };
+        let reference = contacts.iter().map(|&i| self.points[i]).sum::<Vec3>() / n.max(1) as f64;
+        let d_ref = (self.center_of_mass - reference).length() / radius;
+        let mut alphas = vec![0.0; n * scales];
+        let mut cosines = vec![0.0; n * scales];
+        for (k, &i) in contacts.iter().enumerate() {
+            let v = reference - self.points[i];
+            let dir = if v.length() <= 1e-9 * radius {
+                Vec3::ZERO
+            } else {
+                v.normalize()
+            };
+            for s in 0..scales {
+                let inward = -self.normals[1 + s][i];
+                let slot = k * scales + s;
+                if dir == Vec3::ZERO {
+                    alphas[slot] = std::f64::consts::FRAC_PI_2;
+                    cosines[slot] = 0.0;
+                } else {
+                    alphas[slot] = angle3(inward, dir);
+                    cosines[slot] = inward.dot(dir);
+                }
+            }
+        }
+        let mid = self.settings.middle_scale();
+        let key = |k: usize, s: usize| (alphas[k * scales + s] * 1e9).round() as i64;
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&a, &b| {
+            key(a, mid).cmp(&key(b, mid)).then_with(|| {
+                (0..scales)
+                    .map(|s| key(a, s).cmp(&key(b, s)))
+                    .fold(std::cmp::Ordering::Equal, |o, c| o.then(c))
+                    .then(a.cmp(&b))
+            })
+        });
+        scratch.set_eager(d_ref, alphas, cosines, order);
+    }
+
+    /// Global feature `f` of the set passed to [`CloudSurface::global_begin`].
+    pub fn global_value(&self, scratch: &FeatureScratch, f: usize) -> f64 {
+        scratch.eager_value(self.settings.scales.len(), f, false)
+    }
+
+    /// cos of global feature `f` when it is an angle (NaN for `d_ref`).
+    pub fn global_cos(&self, scratch: &FeatureScratch, f: usize) -> f64 {
+        scratch.eager_value(self.settings.scales.len(), f, true)
+    }
+
+    /// All global features of the set passed to [`CloudSurface::global_begin`].
+    pub fn global_finish(
+        &self,
+        contacts: &[usize],
+        scratch: &mut FeatureScratch,
+        values: &mut Vec<f64>,
+    ) {
+        let width = 1 + contacts.len() * self.settings.scales.len();
+        values.clear();
+        values.extend((0..width).map(|f| self.global_value(scratch, f)));
+    }
+
+    /// Force closure and ε of a contact set (soft fingers, see [`super::quality`]).
+    pub fn quality(&self, contacts: &[usize], mu: f64) -> Quality {
+        let pairs: Vec<(Vec3, Vec3)> = contacts
+            .iter()
+            .map(|&i| (self.points[i], -self.normals[0][i]))
+            .collect();
+        super::quality::quality_3d(&pairs, self.center_of_mass, self.radius, mu)
+    }
+}
+
+/// Angle in [0, π] between two non-zero vectors (atan2: accurate near 0 and π).
+pub(crate) fn angle3(a: Vec3, b: Vec3) -> f64 {
+    if a == Vec3::ZERO || b == Vec3::ZERO {
+        return 0.0;
+    }
+    a.cross(b).length().atan2(a.dot(b))
+}
+
+/// The unit eigenvector of the smallest eigenvalue of the points' covariance.
+fn smallest_eigenvector(points: impl Iterator<Item = Vec3>) -> Vec3 {
+    let pts: Vec<Vec3> = points.collect();
+    let mean = pts.iter().copied().sum::<Vec3>() / pts.len().max(1) as f64;
+    let mut cov = nalgebra::Matrix3::<f64>::zeros();
+    for p in &pts {
+        let d = *p - mean;
+        let v = nalgebra::Vector3::new(d.x, d.y, d.z);
+        cov += v * v.transpose();
+    }
+    let eig = nalgebra::SymmetricEigen::new(cov);
+    let k = eig.eigenvalues.imin();
+    let v = eig.eigenvectors.column(k);
+    Vec3::new(v[0], v[1], v[2]).normalize_or_zero()
+}
+
+/// The voxel size whose grid leaves at most `cap` occupied voxels: grown from an estimate by
+/// 25 % steps.
+fn voxel_for(points: &[Vec3], cap: usize) -> f64 {
+    let (lo, hi) = points.iter().fold(
+        (Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    let extent = (hi - lo).max_element().max(1e-9);
+    // A surface of extent e at voxel v occupies about 6 (e / v)² voxels.
+    let mut v = extent * (6.0 / cap.max(1) as f64).sqrt();
+    while occupied(points, v) > cap {
+        v *= 1.25;
+    }
+    v
+}
+
+fn voxel_key(p: Vec3, v: f64) -> [i64; 3] {
+    [
+        (p.x / v).floor() as i64,
+        (p.y / v).floor() as i64,
+        (p.z / v).floor() as i64,
+    ]
+}
+
+fn occupied(points: &[Vec3], v: f64) -> usize {
+    let mut keys: Vec<[i64; 3]> = points.iter().map(|p| voxel_key(*p, v)).collect();
+    keys.sort_unstable();
+    keys.dedup();
+    keys.len()
+}
+
+type Downsampled = (Vec<Vec3>, Option<Vec<Vec3>>, Vec<usize>, Vec<usize>);
+
+/// One point per occupied voxel of size `v`: the mean of its points (and of their normals),
+/// with maps to and from the caller's points.
+fn downsample(points: &[Vec3], normals: Option<&[Vec3]>, v: f64) -> Downsampled {
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    order.sort_by_key(|&i| voxel_key(points[i], v));
+    let mut out = Vec::new();
+    let mut out_normals = normals.map(|_| Vec::new());
+    let mut source = Vec::new();
+    let mut of_source = vec![0; points.len()];
+    let mut start = 0;
+    while start < order.len() {
+        let key = voxel_key(points[order[start]], v);
+        let mut end = start;
+        while end < order.len() && voxel_key(points[order[end]], v) == key {
+            end += 1;
+        }
+        let group = &order[start..end];
+        let mean = group.iter().map(|&i| points[i]).sum::<Vec3>() / group.len() as f64;
+        let nearest = group
+            .iter()
+            .copied()
+            .min_by(|&a, &b| {
+                (points[a] - mean)
+                    .length_squared()
+                    .total_cmp(&(points[b] - mean).length_squared())
+            })
+            .unwrap_or(group[0]);
+        for &i in group {
+            of_source[i] = out.len();
+        }
+        if let (Some(on), Some(ns)) = (out_normals.as_mut(), normals) {
+            let n = group
+                .iter()
+                .map(|&i| ns[i])
+                .sum::<Vec3>()
+                .normalize_or_zero();
+            on.push(if n == Vec3::ZERO { ns[nearest] } else { n });
+        }
+        out.push(mean);
+        source.push(nearest);
+        start = end;
+    }
+    (out, out_normals, source, of_source)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::SplitMix64;
+
+    /// Points spread evenly over a sphere (a Fibonacci lattice), with optional noise.
+    fn sphere(n: usize, r: f64, c: [f64; 3], noise: f64, rng: &mut SplitMix64) -> Vec<[f64; 3]> {
+        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        (0..n)
+            .map(|i| {
+                let y = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+                let rho = (1.0 - y * y).sqrt();
+                let t = golden * i as f64;
+                let rr = r + noise * rng.normal();
+                [
+                    c[0] + rr * rho * t.cos(),
+                    c[1] + rr * y,
+                    c[2] + rr * rho * t.sin(),
+                ]
+            })
+            .collect()
+    }
+
+    fn cloud(points: Vec<[f64; 3]>) -> CloudSurface {
+        CloudSurface::new(
+            &CloudInput {
+                points,
+                normals: None,
+                center_of_mass: None,
+            },
+            &Sampling::default(),
+            &FeatureSettings::default(),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn normals_of_a_sampled_sphere_point_outward_within_five_degrees() {
+        let mut rng = SplitMix64::new(3);
+        let c = [0.1, -0.2, 0.3];
+        let s = cloud(sphere(3000, 0.05, c, 0.0002, &mut rng));
+        let centre = vec3(&c);
+        let mut worst: f64 = 0.0;
+        for i in 0..s.len() {
+            let radial = (s.points[i] - centre).normalize();
+            worst = worst.max(angle3(s.normal(i), radial).to_degrees());
+        }
+        assert!(
+            worst < 5.0,
+            "worst normal is {worst:.2}° off the radial direction"
+        );
+    }
+
+    #[test]
+    fn invalid_clouds_name_the_field() {
+        let mut rng = SplitMix64::new(1);
+        let good = sphere(50, 0.05, [0.0; 3], 0.0, &mut rng);
+        let build = |input: CloudInput| {
+            CloudSurface::new(&input, &Sampling::default(), &FeatureSettings::default())
+                .map(|_| ())
+                .map_err(|e| e.field().to_string())
+        };
+        let mut nan = good.clone();
+        nan[7][2] = f64::NAN;
+        let input = |points: Vec<[f64; 3]>| CloudInput {
+            points,
+            normals: None,
+            center_of_mass: None,
+        };
+        assert_eq!(build(input(nan)), Err("points[7][2]".into()));
+        assert_eq!(build(input(vec![[0.0; 3]; 40])), Err("points".into()));
+        let mut short = input(good.clone());
+        short.normals = Some(vec![[0.0, 0.0, 1.0]; 3]);
+        assert_eq!(build(short), Err("normals".into()));
+        let mut zero = input(good.clone());
+        let mut ns = vec![[0.0, 0.0, 1.0]; good.len()];
+        ns[4] = [0.0; 3];
+        zero.normals = Some(ns);
+        assert_eq!(build(zero), Err("normals[4]".into()));
+        let mut com = input(good.clone());
+        com.center_of_mass = Some([0.0, f64::INFINITY, 0.0]);
+        assert_eq!(build(com), Err("center_of_mass[1]".into()));
+        assert_eq!(build(input(good)), Ok(()));
+    }
+
+    #[test]
+    fn a_dense_cloud_is_downsampled_with_maps_both_ways() {
+        let mut rng = SplitMix64::new(2);
+        let pts = sphere(20_000, 0.05, [0.0; 3], 0.0, &mut rng);
+        let s = CloudSurface::new(
+            &CloudInput {
+                points: pts.clone(),
+                normals: None,
+                center_of_mass: None,
+            },
+            &Sampling::Count(2000),
+            &FeatureSettings::default(),
+        )
+        .unwrap();
+        assert!(s.len() <= 2000 && s.len() > 1000, "{} points", s.len());
+        assert_eq!(s.source_len(), 20_000);
+        for i in (0..s.len()).step_by(97) {
+            let src = s.source_index(i);
+            assert_eq!(s.index_of_source(src), Some(i));
+            assert!((vec3(&pts[src]) - s.points[i]).length() < 0.01);
+        }
+    }
+}

@@ -34,7 +34,7 @@ fn benches(c: &mut Criterion) {
         assert_eq!(r.status().as_u16(), 201);
         let batch: Vec<_> = examples
             .iter()
-            .map(|e| json!({"object": {"contour": e.object.contour}, "contacts": e.contacts}))
+            .map(|e| json!({"object": e.object, "contacts": e.contacts}))
             .collect();
         let r = client
             .post(format!("{base}/v1/hands/jaw/examples:batch"))
@@ -100,7 +100,10 @@ fn benches(c: &mut Criterion) {
     g.bench_function("plan_1000_vertices_direct", |b| {
         b.iter(|| planner.plan(black_box(&object), &settings))
     });
-    let example = serde_json::to_vec(&json!({"object": {"contour": examples[0].object.contour}, "contacts": examples[0].contacts})).unwrap();
+    let example = serde_json::to_vec(
+        &json!({"object": examples[0].object, "contacts": examples[0].contacts}),
+    )
+    .unwrap();
     let example_url = format!("{base}/v1/hands/jaw/examples");
     g.bench_function("post_example_240_points", |b| {
         b.iter(|| {

@@ -84,7 +84,8 @@ pub async fn seed(pool: &SqlitePool, seed: u64) -> Result<Option<DemoSummary>, D
             object: crate::geometry::ObjectInput {
                 contour,
                 center_of_mass: None,
-            },
+            }
+            .into(),
             contacts,
             joints: None,
             label: Label::Good,

@@ -1,6 +1,6 @@
 //! Examples → point rows and set rows (DESIGN §1.3) → a serialisable model bundle.
 
-use crate::geometry::{FeatureSettings, GeometryError, ObjectInput, Sampling, Surface};
+use crate::geometry::{FeatureSettings, GeometryError, Object, Sampling, Surface};
 use crate::hands::Hand;
 use crate::learning::{Attribute, C45Params, Dataset, DecisionTree, KnnStore, LearningError};
 use crate::rng::SplitMix64;
@@ -32,9 +32,9 @@ pub enum Label {
 pub struct TrainingExample {
     /// The caller's id (the database row), reported by explanations.
     pub id: i64,
-    /// The object.
-    pub object: ObjectInput,
-    /// Indices into `object.contour`, one per finger.
+    /// The object: a contour or a cloud.
+    pub object: Object,
+    /// Indices into the object's points (`contour` or `points`), one per finger.
     pub contacts: Vec<usize>,
     /// Joint values the operator used, by name.
     #[serde(default)]
@@ -205,6 +205,20 @@ pub fn prepare_example(
         field,
         reason,
     };
+    let hand_dims = match hand.dims() {
+        crate::hands::Dims::Two => 2,
+        crate::hands::Dims::Three => 3,
+    };
+    if ex.object.dims() != hand_dims {
+        let (field, want) = match ex.object {
+            Object::Contour(_) => ("object.contour", "3D point clouds (object.points)"),
+            Object::Cloud(_) => ("object.points", "2D contours (object.contour)"),
+        };
+        return Err(fail(
+            field.into(),
+            format!("the {} hand plans on {want}", hand.plugin()),
+        ));
+    }
     let surface = Surface::from_input(&ex.object, sampling, features)
         .map_err(|e: GeometryError| fail(format!("object.{}", e.field()), e.to_string()))?;
     if ex.contacts.len() != hand.fingers() {

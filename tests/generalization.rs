@@ -391,7 +391,10 @@ fn training_names_the_example_and_field_it_cannot_use() {
         msg.contains("contacts") && msg.contains("2 fingers"),
         "{msg}"
     );
-    exs[1].object.contour[4][0] = f64::NAN;
+    let grasp_synth::geometry::Object::Contour(object) = &mut exs[1].object else {
+        unreachable!("2D examples")
+    };
+    object.contour[4][0] = f64::NAN;
     let msg = train(hand.as_ref(), "default", &exs, &TrainingSettings::default())
         .unwrap_err()
         .to_string();

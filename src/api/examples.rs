@@ -3,7 +3,7 @@
 use super::AppState;
 use super::error::{ApiError, Problem};
 use super::extract::Json;
-use crate::geometry::{FeatureSettings, ObjectInput, Sampling};
+use crate::geometry::{CloudInput, FeatureSettings, Object, ObjectInput, Sampling};
 use crate::hands::Hand;
 use crate::storage::{self, HandRow, examples::ExampleRow, examples::NewExample};
 use crate::training::{Label, TrainingError, TrainingExample, prepare_example};
@@ -24,29 +24,91 @@ pub fn routes() -> OpenApiRouter<AppState> {
         .routes(routes!(get_example, delete_example))
 }
 
-/// An object as posted: a 2D contour, an optional center of mass and name.
+/// An object as posted: a 2D contour, or a 3D point cloud (`points`, optional `normals`),
+/// with an optional center of mass and name.
 #[derive(Debug, Clone, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectDto {
-    /// Closed polygon `[[x, y], …]`, metres: at least 3 points, not self-intersecting.
-    #[schema(min_items = 3)]
-    pub contour: Vec<[f64; 2]>,
-    /// Center of mass; the area centroid when absent.
+    /// 2D: closed polygon `[[x, y], …]`, metres: at least 3 points, not self-intersecting.
+    /// Give this or `points`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub center_of_mass: Option<[f64; 2]>,
+    #[schema(min_items = 3)]
+    pub contour: Option<Vec<[f64; 2]>>,
+    /// 3D: points `[[x, y, z], …]` on the object's surface, metres (at least 10 distinct).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub points: Option<Vec<[f64; 3]>>,
+    /// 3D: outward normals, one per point; estimated by PCA of the nearest neighbours,
+    /// oriented away from the center of mass, when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normals: Option<Vec<[f64; 3]>>,
+    /// Center of mass (2 or 3 numbers, as the object); the area centroid of a contour or the
+    /// centroid of a cloud when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center_of_mass: Option<Vec<f64>>,
     /// A name for people.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
 }
 
 impl ObjectDto {
-    /// The domain object.
-    pub fn input(&self) -> ObjectInput {
-        ObjectInput {
-            contour: self.contour.clone(),
-            center_of_mass: self.center_of_mass,
+    /// The domain object, or the field (relative to the object) that makes it none.
+    ///
+    /// # Errors
+    /// `(field, reason)` when both or neither of `contour` and `points` are given, `normals`
+    /// come with a contour, or `center_of_mass` has the wrong length.
+    pub fn object(&self) -> Result<Object, (String, String)> {
+        let com = |dims: usize| -> Result<Option<Vec<f64>>, (String, String)> {
+            match &self.center_of_mass {
+                Some(c) if c.len() != dims => Err((
+                    "center_of_mass".into(),
+                    format!("{} numbers for a {dims}D object", c.len()),
+                )),
+                other => Ok(other.clone()),
+            }
+        };
+        match (&self.contour, &self.points) {
+            (Some(contour), None) => {
+                if self.normals.is_some() {
+                    return Err((
+                        "normals".into(),
+                        "normals go with points (a 3D cloud); a contour's are computed".into(),
+                    ));
+                }
+                Ok(Object::Contour(ObjectInput {
+                    contour: contour.clone(),
+                    center_of_mass: com(2)?.map(|c| [c[0], c[1]]),
+                }))
+            }
+            (None, Some(points)) => Ok(Object::Cloud(CloudInput {
+                points: points.clone(),
+                normals: self.normals.clone(),
+                center_of_mass: com(3)?.map(|c| [c[0], c[1], c[2]]),
+            })),
+            (Some(_), Some(_)) => Err((
+                "points".into(),
+                "give contour (2D) or points (3D), not both".into(),
+            )),
+            (None, None) => Err((
+                "contour".into(),
+                "an object needs contour (2D) or points (3D)".into(),
+            )),
         }
     }
+
+    /// Points given, of either kind.
+    fn point_count(&self) -> (usize, &'static str) {
+        match (&self.contour, &self.points) {
+            (Some(c), _) => (c.len(), "contour"),
+            (None, Some(p)) => (p.len(), "points"),
+            (None, None) => (0, "contour"),
+        }
+    }
+}
+
+/// The object of a request, or a 422 naming its field under `prefix` (e.g. `object`).
+pub(crate) fn object_of(dto: &ObjectDto, prefix: &str) -> Result<Object, ApiError> {
+    dto.object()
+        .map_err(|(field, reason)| ApiError::validation(format!("{prefix}.{field}"), reason))
 }
 
 fn default_task() -> String {
@@ -59,7 +121,7 @@ fn default_task() -> String {
 pub struct NewExampleDto {
     /// The object.
     pub object: ObjectDto,
-    /// Indices into `object.contour`, one per finger.
+    /// Indices into `object.contour` or `object.points`, one per finger.
     pub contacts: Vec<usize>,
     /// Joint values the operator used.
     #[serde(default)]
@@ -127,13 +189,11 @@ pub(crate) fn check_points(
     object: &ObjectDto,
 ) -> Result<(), ApiError> {
     let limit = state.settings.max_points;
-    if object.contour.len() > limit {
+    let (count, kind) = object.point_count();
+    if count > limit {
         return Err(ApiError::validation(
-            format!("{field}.contour"),
-            format!(
-                "{} points is more than the limit of {limit}",
-                object.contour.len()
-            ),
+            format!("{field}.{kind}"),
+            format!("{count} points is more than the limit of {limit}"),
         ));
     }
     Ok(())
@@ -166,7 +226,7 @@ fn validate(
     check_task(&format!("{prefix}task"), &dto.task)?;
     let example = TrainingExample {
         id: 0,
-        object: dto.object.input(),
+        object: object_of(&dto.object, &format!("{prefix}object"))?,
         contacts: dto.contacts.clone(),
         joints: dto.joints.clone(),
         label: dto.label,

@@ -2,7 +2,7 @@
 
 use super::AppState;
 use super::error::{ApiError, Problem};
-use super::examples::{ObjectDto, check_points, check_task, load_hand};
+use super::examples::{ObjectDto, check_points, check_task, load_hand, object_of};
 use super::extract::Json;
 use crate::planning::{Plan, PlanError, Planner, PlannerSettings};
 use axum::extract::{Path, State};
@@ -97,7 +97,7 @@ async fn plan_grasps(
             body.task
         ))
     })?;
-    let object = body.object.input();
+    let object = object_of(&body.object, "object")?;
     let span = tracing::Span::current();
     let version = model.version;
     let plan = tokio::task::spawn_blocking(move || {

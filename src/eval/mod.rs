@@ -610,7 +610,8 @@ fn draw_examples(
                 object: ObjectInput {
                     contour: shown.shape.contour.clone(),
                     center_of_mass: None,
-                },
+                }
+                .into(),
                 contacts: shown.contacts.clone(),
                 joints: None,
                 label: Label::Good,

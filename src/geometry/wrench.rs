@@ -254,11 +254,7 @@ const STARTS: usize = 16;
 /// Minimises the support function from `u` (with value `h`): first along the tangent of the
 /// active wrench (a subgradient step on the sphere), then by a pattern search over the axes,
 /// halving the step when neither helps.
-fn descend<const D: usize>(
-    wrenches: &[[f64; D]],
-    mut u: [f64; D],
-    mut h: f64,
-) -> ([f64; D], f64) {
+fn descend<const D: usize>(wrenches: &[[f64; D]], mut u: [f64; D], mut h: f64) -> ([f64; D], f64) {
     let dot = |a: &[f64; D], b: &[f64; D]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
     let mut step = 0.1;
     while step > 1e-9 {
@@ -445,7 +441,10 @@ mod tests {
             if fc {
                 inside += 1;
                 let excess = eps / exact - 1.0;
-                assert!(excess >= -1e-9, "trial {trial}: ε {eps} below exact {exact}");
+                assert!(
+                    excess >= -1e-9,
+                    "trial {trial}: ε {eps} below exact {exact}"
+                );
                 excesses.push(excess);
             } else {
                 outside += 1;
@@ -456,6 +455,21 @@ mod tests {
             inside > 30 && outside > 30,
             "{inside} inside, {outside} outside"
         );
+        // ε is an upper bound: exact (to 1e-6) on most sets, a few per cent above on some.
+        excesses.sort_by(f64::total_cmp);
+        let exact_share =
+            excesses.iter().filter(|&&e| e < 1e-6).count() as f64 / excesses.len() as f64;
+        let worst = excesses.last().copied().unwrap_or(0.0);
+        eprintln!(
+            "ε exact on {:.0} % of {} sets, worst excess {worst:.3}",
+            100.0 * exact_share,
+            excesses.len()
+        );
+        assert!(
+            exact_share >= 0.9,
+            "ε exact on only {exact_share:.2} of the sets"
+        );
+        assert!(worst < 0.15, "worst excess {worst}");
     }
 
     #[test]

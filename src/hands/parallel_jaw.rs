@@ -320,34 +320,46 @@ impl ParallelJaw {
         g.reference * phi.cos() + e * phi.sin()
     }
 
-    /// Whether the jaws and the palm, coming in along `u`, are free of cloud points.
-    fn free_3d(&self, s: &CloudSurface, g: &Grip3, u: Vec3) -> bool {
+    /// The cloud points that a jaw or the palm could meet for some approach: those whose
+    /// coordinate along the closing line is within the jaws' outer faces, as (x along d,
+    /// the offset perpendicular to d, whether it lies in a jaw's slab). One radius query.
+    fn obstacles(&self, s: &CloudSurface, g: &Grip3) -> Vec<(Vec3, bool)> {
         let p = &self.params;
-        let e = g.d.cross(u);
         let hw = p.finger_width / 2.0;
         let clear = CLEARANCE * p.finger_width;
-        // Boxes in the frame (d, u, e) at a: [d range], [u range], half width along e.
-        let boxes = [
-            // Jaw at a, behind it along −d.
-            ([-p.finger_depth, -clear], [-p.finger_length, hw]),
-            // Jaw at b.
-            (
-                [g.width + clear, g.width + p.finger_depth],
-                [-p.finger_length, hw],
-            ),
-            // The palm, across the jaws' roots.
-            (
-                [-p.finger_depth, g.width + p.finger_depth],
-                [-p.finger_length - p.finger_depth, -p.finger_length],
-            ),
-        ];
-        boxes.iter().all(|&(dr, ur)| {
-            let centre = g.a + g.d * ((dr[0] + dr[1]) / 2.0) + u * ((ur[0] + ur[1]) / 2.0);
-            let half = Vec3::new((dr[1] - dr[0]) / 2.0, (ur[1] - ur[0]) / 2.0, hw);
-            s.within(centre, half.length()).into_iter().all(|k| {
-                let q = s.points()[k] - centre;
-                q.dot(g.d).abs() > half.x || q.dot(u).abs() > half.y || q.dot(e).abs() > half.z
+        let half_d = g.width / 2.0 + p.finger_depth;
+        let reach = (p.finger_length + p.finger_depth).max(hw);
+        let mid = g.a + g.d * (g.width / 2.0);
+        let radius = (half_d * half_d + reach * reach + hw * hw).sqrt();
+        s.within(mid, radius)
+            .into_iter()
+            .filter_map(|k| {
+                let q = s.points()[k] - g.a;
+                let x = q.dot(g.d);
+                if x < -p.finger_depth || x > g.width + p.finger_depth {
+                    return None;
+                }
+                let in_jaw = x <= -clear || x >= g.width + clear;
+                Some((q - g.d * x, in_jaw))
             })
+            .collect()
+    }
+
+    /// Whether the jaws and the palm, coming in along `u`, miss every obstacle: a jaw is the
+    /// box from `finger_length` behind its fingertip to half a pad beyond the contact, the
+    /// palm the `finger_depth` thick plate across the jaws' roots.
+    fn free_3d(&self, obstacles: &[(Vec3, bool)], d: Vec3, u: Vec3) -> bool {
+        let p = &self.params;
+        let hw = p.finger_width / 2.0;
+        let e = d.cross(u);
+        obstacles.iter().all(|&(r, in_jaw)| {
+            if r.dot(e).abs() > hw {
+                return true;
+            }
+            let along = r.dot(u);
+            let palm = along >= -p.finger_length - p.finger_depth && along <= -p.finger_length;
+            let jaw = in_jaw && along >= -p.finger_length && along <= hw;
+            !(palm || jaw)
         })
     }
 
@@ -362,10 +374,11 @@ impl ParallelJaw {
         let Some(g) = self.grip_3d(s, i, j) else {
             return Vec::new();
         };
+        let obstacles = self.obstacles(s, &g);
         let mut out = Vec::new();
         for k in 0..APPROACHES {
             let u = Self::approach(&g, k);
-            if self.free_3d(s, &g, u) {
+            if self.free_3d(&obstacles, g.d, u) {
                 out.push((g, u));
                 if first_only {
                     break;

@@ -6,8 +6,8 @@
 //! 4. [`Planner::hand_configuration`]: the plugin's IK solutions, chosen by weighted nearest
 //!    neighbour to the nearest example's joint values.
 
-use crate::geometry::{FeatureScratch, GeometryError, ObjectInput, Quality, Surface};
-use crate::hands::{Configuration, Hand, JointKind};
+use crate::geometry::{FeatureScratch, GeometryError, ObjectRef, Quality, Surface};
+use crate::hands::{Configuration, Dims, Hand, JointKind};
 use crate::learning::DecisionPath;
 use crate::learning::c45::Split;
 use crate::training::ModelBundle;
@@ -500,7 +500,25 @@ impl<'a> Planner<'a> {
     ///
     /// # Errors
     /// [`PlanError::Object`] naming the field.
-    pub fn surface(&self, object: &ObjectInput) -> Result<Surface, PlanError> {
+    ///
+    /// # Errors
+    /// [`PlanError::Object`] for an invalid object, or one of the other dimension than the
+    /// hand's (named `contour` or `points`, whichever was sent).
+    pub fn surface<'o>(&self, object: impl Into<ObjectRef<'o>>) -> Result<Surface, PlanError> {
+        let object = object.into();
+        let (dims, field) = match object {
+            ObjectRef::Contour(_) => (Dims::Two, "contour"),
+            ObjectRef::Cloud(_) => (Dims::Three, "points"),
+        };
+        if dims != self.hand.dims() {
+            return Err(PlanError::Object(GeometryError::Invalid {
+                field: field.into(),
+                reason: match self.hand.dims() {
+                    Dims::Two => "this hand plans on 2D contours: send object.contour".into(),
+                    Dims::Three => "this hand plans on 3D point clouds: send object.points".into(),
+                },
+            }));
+        }
         Ok(Surface::from_input(
             object,
             &self.model.sampling,
@@ -513,9 +531,9 @@ impl<'a> Planner<'a> {
     /// # Errors
     /// [`PlanError`] for an invalid object or settings; a plan that finds nothing is `Ok` with
     /// a reason.
-    pub fn plan(
+    pub fn plan<'o>(
         &self,
-        object: &ObjectInput,
+        object: impl Into<ObjectRef<'o>>,
         settings: &PlannerSettings,
     ) -> Result<Plan, PlanError> {
         // Checked here too so that invalid settings cost no surface.

@@ -5,10 +5,14 @@
 pub mod library;
 pub mod operator;
 pub mod shapes;
+pub mod solids;
 
 pub use library::{Category, LibraryObject, LibraryShape};
 pub use operator::{ScriptedOperator, SimulatedOperator};
 pub use shapes::{Shape, ShapeKind};
+pub use solids::{
+    SOLIDS, SampledCloud, Solid, sample_cloud, scripted_examples_3d, scripted_grasp_3d,
+};
 
 use crate::geometry::ObjectInput;
 use crate::hands::{ParallelJaw, ParallelJawParams};

@@ -111,7 +111,8 @@ impl ScriptedOperator {
             object: ObjectInput {
                 contour: shape.contour.clone(),
                 center_of_mass: None,
-            },
+            }
+            .into(),
             contacts: d.contacts,
             joints: None,
             label: Label::Good,

@@ -45,7 +45,7 @@ async fn plugins_list_parallel_jaw_with_its_parameter_schema() {
         .find(|p| p["name"] == "parallel_jaw")
         .expect("listed");
     assert_eq!(jaw["fingers"], 2);
-    assert_eq!(jaw["dims"], json!(["2d"]));
+    assert_eq!(jaw["dims"], json!(["2d", "3d"]));
     assert_eq!(jaw["params"]["required"], json!(["max_aperture"]));
 }
 

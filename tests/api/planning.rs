@@ -17,7 +17,7 @@ pub(crate) fn scripted_batch(count: usize) -> serde_json::Value {
     json!(
         examples
             .iter()
-            .map(|e| json!({"object": {"contour": e.object.contour}, "contacts": e.contacts}))
+            .map(|e| json!({"object": e.object, "contacts": e.contacts}))
             .collect::<Vec<_>>()
     )
 }

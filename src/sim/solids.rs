@@ -1,0 +1,280 @@
+//! Simulated 3D objects sampled as point clouds with sensor-like noise, full or as one view
+//! (the points a depth camera on one side would see), and a scripted 3D operator.
+
+use crate::geometry::{CloudInput, FeatureSettings, Object, Sampling, Surface, Vec3};
+use crate::hands::Hand;
+use crate::rng::SplitMix64;
+use crate::training::{Label, TrainingExample};
+
+/// A parametric solid, metres, centred on the origin before it is placed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Solid {
+    /// A sphere of radius r.
+    Sphere {
+        /// Radius.
+        r: f64,
+    },
+    /// A box with these full side lengths.
+    Cuboid {
+        /// Sides along x, y, z.
+        size: [f64; 3],
+    },
+    /// An upright cylinder (axis z) with caps.
+    Cylinder {
+        /// Radius.
+        r: f64,
+        /// Height.
+        h: f64,
+    },
+    /// An ellipsoid with these semi-axes.
+    Ellipsoid {
+        /// Semi-axes along x, y, z.
+        axes: [f64; 3],
+    },
+}
+
+impl Solid {
+    /// A name for reports.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Sphere { .. } => "sphere",
+            Self::Cuboid { .. } => "box",
+            Self::Cylinder { .. } => "cylinder",
+            Self::Ellipsoid { .. } => "ellipsoid",
+        }
+    }
+
+    /// A random surface point with its outward normal, area-uniform.
+    fn sample(&self, rng: &mut SplitMix64) -> (Vec3, Vec3) {
+        match *self {
+            Self::Sphere { r } => {
+                let n = random_unit(rng);
+                (n * r, n)
+            }
+            Self::Ellipsoid { axes } => {
+                // A sphere point u maps to a ∘ u; its area element grows with g(u) below, so
+                // accepting with probability g / max g is area-uniform.
+                let a = Vec3::from_array(axes);
+                let g_max = (a.y * a.z).max(a.x * a.z).max(a.x * a.y);
+                loop {
+                    let u = random_unit(rng);
+                    let g = ((u.x * a.y * a.z).powi(2)
+                        + (u.y * a.x * a.z).powi(2)
+                        + (u.z * a.x * a.y).powi(2))
+                    .sqrt();
+                    if rng.next_f64() * g_max <= g {
+                        return (u * a, (u / a).normalize());
+                    }
+                }
+            }
+            Self::Cuboid { size } => {
+                let [x, y, z] = size;
+                let areas = [y * z, y * z, x * z, x * z, x * y, x * y];
+                let total: f64 = areas.iter().sum();
+                let mut pick = rng.next_f64() * total;
+                let mut face = 5;
+                for (k, a) in areas.iter().enumerate() {
+                    if pick < *a {
+                        face = k;
+                        break;
+                    }
+                    pick -= a;
+                }
+                let axis = face / 2;
+                let sign = if face % 2 == 0 { 1.0 } else { -1.0 };
+                let mut p = [
+                    rng.range(-x / 2.0, x / 2.0),
+                    rng.range(-y / 2.0, y / 2.0),
+                    rng.range(-z / 2.0, z / 2.0),
+                ];
+                p[axis] = sign * size[axis] / 2.0;
+                let mut n = [0.0; 3];
+                n[axis] = sign;
+                (Vec3::from_array(p), Vec3::from_array(n))
+            }
+            Self::Cylinder { r, h } => {
+                let side = std::f64::consts::TAU * r * h;
+                let cap = std::f64::consts::PI * r * r;
+                let pick = rng.next_f64() * (side + 2.0 * cap);
+                if pick < side {
+                    let t = rng.range(0.0, std::f64::consts::TAU);
+                    let n = Vec3::new(t.cos(), t.sin(), 0.0);
+                    (n * r + Vec3::Z * rng.range(-h / 2.0, h / 2.0), n)
+                } else {
+                    let sign = if pick < side + cap { 1.0 } else { -1.0 };
+                    let rr = r * rng.next_f64().sqrt();
+                    let t = rng.range(0.0, std::f64::consts::TAU);
+                    (
+                        Vec3::new(rr * t.cos(), rr * t.sin(), sign * h / 2.0),
+                        Vec3::Z * sign,
+                    )
+                }
+            }
+        }
+    }
+
+    /// A random solid of this kind: sizes ±20 % around a 3–6 cm object.
+    pub fn random_like(&self, rng: &mut SplitMix64) -> Self {
+        let mut f = || rng.range(0.8, 1.2);
+        match *self {
+            Self::Sphere { r } => Self::Sphere { r: r * f() },
+            Self::Cuboid { size } => Self::Cuboid {
+                size: [size[0] * f(), size[1] * f(), size[2] * f()],
+            },
+            Self::Cylinder { r, h } => Self::Cylinder {
+                r: r * f(),
+                h: h * f(),
+            },
+            Self::Ellipsoid { axes } => Self::Ellipsoid {
+                axes: [axes[0] * f(), axes[1] * f(), axes[2] * f()],
+            },
+        }
+    }
+}
+
+/// The solids of the 3D tests and benchmarks, at their nominal sizes.
+pub const SOLIDS: [Solid; 4] = [
+    Solid::Sphere { r: 0.03 },
+    Solid::Cuboid {
+        size: [0.05, 0.04, 0.06],
+    },
+    Solid::Cylinder { r: 0.025, h: 0.08 },
+    Solid::Ellipsoid {
+        axes: [0.035, 0.025, 0.03],
+    },
+];
+
+fn random_unit(rng: &mut SplitMix64) -> Vec3 {
+    loop {
+        let v = Vec3::new(rng.normal(), rng.normal(), rng.normal());
+        if v.length() > 1e-9 {
+            return v.normalize();
+        }
+    }
+}
+
+/// A sampled cloud: what a sensor gives (points only) and the truth (exact normals).
+#[derive(Debug, Clone)]
+pub struct SampledCloud {
+    /// The solid.
+    pub solid: Solid,
+    /// Points as the service receives them (no normals).
+    pub input: CloudInput,
+    /// The exact outward normal at each point, before noise.
+    pub normals: Vec<[f64; 3]>,
+}
+
+/// `n` points of `solid`, turned by a random rotation and moved by a random offset, with
+/// Gaussian noise of `noise` metres along each axis. With `view`, only the points whose
+/// normal faces the camera direction (a single view) are kept.
+pub fn sample_cloud(
+    solid: Solid,
+    n: usize,
+    noise: f64,
+    view: Option<[f64; 3]>,
+    rng: &mut SplitMix64,
+) -> SampledCloud {
+    let axis = random_unit(rng);
+    let angle = rng.range(0.0, std::f64::consts::TAU);
+    let rot = nalgebra::UnitQuaternion::from_axis_angle(
+        &nalgebra::Unit::new_normalize(nalgebra::Vector3::new(axis.x, axis.y, axis.z)),
+        angle,
+    );
+    let turn = |v: Vec3| {
+        let r = rot * nalgebra::Vector3::new(v.x, v.y, v.z);
+        Vec3::new(r.x, r.y, r.z)
+    };
+    let offset = Vec3::new(
+        rng.range(-0.2, 0.2),
+        rng.range(-0.2, 0.2),
+        rng.range(0.0, 0.3),
+    );
+    let camera = view.map(|v| Vec3::from_array(v).normalize_or_zero());
+    let mut points = Vec::with_capacity(n);
+    let mut normals = Vec::with_capacity(n);
+    while points.len() < n {
+        let (p, nrm) = solid.sample(rng);
+        let (p, nrm) = (turn(p), turn(nrm));
+        if let Some(c) = camera
+            && nrm.dot(-c) <= 0.0
+        {
+            continue;
+        }
+        let jitter = Vec3::new(rng.normal(), rng.normal(), rng.normal()) * noise;
+        let q = p + offset + jitter;
+        points.push([q.x, q.y, q.z]);
+        normals.push([nrm.x, nrm.y, nrm.z]);
+    }
+    SampledCloud {
+        solid,
+        input: CloudInput {
+            points,
+            normals: None,
+            center_of_mass: Some({
+                let c = offset;
+                [c.x, c.y, c.z]
+            }),
+        },
+        normals,
+    }
+}
+
+/// The best of `tries` random reachable force-closure pairs on a cloud for a two-finger 3D
+/// hand, by ε at friction `mu`: contacts as indices into the cloud's points.
+pub fn scripted_grasp_3d(
+    hand: &dyn Hand,
+    cloud: &CloudInput,
+    mu: f64,
+    tries: usize,
+    rng: &mut SplitMix64,
+) -> Option<Vec<usize>> {
+    let surface =
+        Surface::from_input(cloud, &Sampling::default(), &FeatureSettings::default()).ok()?;
+    let z = surface.len();
+    let mut best: Option<(f64, [usize; 2])> = None;
+    for _ in 0..tries {
+        let (i, j) = (rng.below(z), rng.below(z));
+        if i == j {
+            continue;
+        }
+        let set = if i < j { [i, j] } else { [j, i] };
+        if !hand.reachable(&surface, &set) {
+            continue;
+        }
+        let q = surface.quality(&set, mu);
+        if q.force_closure && best.is_none_or(|(e, _)| q.epsilon > e) {
+            best = Some((q.epsilon, set));
+        }
+    }
+    best.map(|(_, s)| s.iter().map(|&k| surface.source_index(k)).collect())
+}
+
+/// Scripted examples on random variants of `solids` (`per_solid` each, `points` per cloud,
+/// 0.5 mm noise), ids from 1.
+pub fn scripted_examples_3d(
+    hand: &dyn Hand,
+    solids: &[Solid],
+    per_solid: usize,
+    points: usize,
+    seed: u64,
+) -> Vec<TrainingExample> {
+    let mut rng = SplitMix64::new(seed);
+    let mut out = Vec::new();
+    for solid in solids {
+        for _ in 0..per_solid {
+            let variant = solid.random_like(&mut rng);
+            let cloud = sample_cloud(variant, points, 0.0005, None, &mut rng);
+            if let Some(contacts) = scripted_grasp_3d(hand, &cloud.input, 0.5, 1000, &mut rng) {
+                out.push(TrainingExample {
+                    id: out.len() as i64 + 1,
+                    object: Object::Cloud(cloud.input),
+                    contacts,
+                    joints: None,
+                    label: Label::Good,
+                    task: "default".into(),
+                });
+            }
+        }
+    }
+    out
+}

@@ -1,0 +1,129 @@
+//! 3D point clouds end to end: feature invariance, and the 3D parallel jaw trained on scripted
+//! examples planning force-closure grasps on solids it never saw.
+
+use grasp_synth::geometry::{CloudInput, FeatureSettings, Sampling, Surface, Vec3, quality_3d};
+use grasp_synth::hands::{Hand, ParallelJaw, ParallelJawParams};
+use grasp_synth::planning::{Planner, PlannerSettings};
+use grasp_synth::rng::SplitMix64;
+use grasp_synth::sim::{SOLIDS, Solid, sample_cloud, scripted_examples_3d};
+use grasp_synth::training::{TrainingSettings, train};
+
+fn surface(input: &CloudInput) -> Surface {
+    Surface::from_input(input, &Sampling::default(), &FeatureSettings::default()).unwrap()
+}
+
+/// The largest |a − b| over two equally long feature vectors.
+fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn features_do_not_change_under_rigid_motion_and_scale() {
+    let mut rng = SplitMix64::new(11);
+    let cloud = sample_cloud(SOLIDS[3], 1500, 0.0003, None, &mut rng);
+    let base = surface(&cloud.input);
+    // Turn by 40° about a tilted axis, scale by 2.5, move.
+    let rot = nalgebra::UnitQuaternion::from_axis_angle(
+        &nalgebra::Unit::new_normalize(nalgebra::Vector3::new(0.3, -0.5, 0.8)),
+        40f64.to_radians(),
+    );
+    let scale = 2.5;
+    let shift = nalgebra::Vector3::new(0.7, -0.1, 0.4);
+    let moved = |p: &[f64; 3]| {
+        let q = rot * nalgebra::Vector3::new(p[0], p[1], p[2]) * scale + shift;
+        [q.x, q.y, q.z]
+    };
+    let input = CloudInput {
+        points: cloud.input.points.iter().map(moved).collect(),
+        normals: None,
+        center_of_mass: cloud.input.center_of_mass.as_ref().map(moved),
+    };
+    let other = surface(&input);
+    assert_eq!(base.len(), other.len());
+    let d = max_diff(&base.local_features(), &other.local_features());
+    assert!(d < 1e-6, "local features differ by {d}");
+    for _ in 0..200 {
+        let (i, j) = (rng.below(base.len()), rng.below(base.len()));
+        if i == j {
+            continue;
+        }
+        let a = base.global_features(&[i, j]);
+        let b = other.global_features(&[i, j]);
+        assert!(max_diff(&a.values, &b.values) < 1e-6, "{i} {j}");
+        assert_eq!(a.order, b.order);
+    }
+}
+
+#[test]
+fn the_3d_jaw_trained_on_three_solids_grasps_ones_it_never_saw() {
+    let hand = ParallelJaw::new(ParallelJawParams::EXAMPLE_3D).unwrap();
+    let trained_on = [SOLIDS[1], SOLIDS[2], SOLIDS[3]];
+    let t = std::time::Instant::now();
+    let examples = scripted_examples_3d(&hand, &trained_on, 10, 1500, 5);
+    eprintln!("examples: {:?}", t.elapsed());
+    assert!(examples.len() >= 25, "{} examples", examples.len());
+    let model = train(&hand, "default", &examples, &TrainingSettings::default()).unwrap();
+    eprintln!("trained: {:?}", t.elapsed());
+    let planner = Planner::new(&model, &hand).unwrap();
+    let mut rng = SplitMix64::new(21);
+    let (mut planned, mut closed, mut total) = (0, 0, 0);
+    let unseen = [
+        Solid::Sphere { r: 0.03 },
+        Solid::Cuboid {
+            size: [0.03, 0.07, 0.05],
+        },
+    ];
+    for solid in unseen {
+        for view in [None, Some([0.0, 0.0, -1.0])] {
+            total += 1;
+            let cloud = sample_cloud(solid.random_like(&mut rng), 1500, 0.0005, view, &mut rng);
+            let plan = planner
+                .plan(&cloud.input, &PlannerSettings::default())
+                .unwrap();
+            let Some(grasp) = plan.grasps.first() else {
+                eprintln!("{}: no grasp ({:?})", solid.name(), plan.reason);
+                continue;
+            };
+            planned += 1;
+            // Judge with the solid's exact normals at the contacts, not the estimated ones.
+            let contacts: Vec<(Vec3, Vec3)> = grasp
+                .contacts
+                .iter()
+                .map(|c| {
+                    let n = cloud.normals[c.input_index];
+                    let p = cloud.input.points[c.input_index];
+                    (Vec3::from_array(p), -Vec3::from_array(n))
+                })
+                .collect();
+            let com = Vec3::from_array(cloud.input.center_of_mass.unwrap());
+            let q = quality_3d(&contacts, com, 0.04, 0.5);
+            eprintln!(
+                "{} view {view:?}: relaxed {:?} timings {:?} z {} z' {} reachable {} grasp {:?} force closure {} (planner: {})",
+                solid.name(),
+                plan.relaxed,
+                plan.timings_us,
+                plan.stages.points,
+                plan.stages.valid_points,
+                plan.stages.reachable_sets,
+                grasp
+                    .contacts
+                    .iter()
+                    .map(|c| c.input_index)
+                    .collect::<Vec<_>>(),
+                q.force_closure,
+                grasp.quality.force_closure
+            );
+            assert!(hand.reachable(
+                &planner.surface(&cloud.input).unwrap(),
+                &grasp.contacts.iter().map(|c| c.index).collect::<Vec<_>>()
+            ));
+            closed += usize::from(q.force_closure);
+        }
+    }
+    assert!(planned == total, "{planned} of {total} plans gave a grasp");
+    assert!(closed >= 3, "{closed} of {total} grasps are force closure");
+}

@@ -141,6 +141,7 @@ impl Default for Sampling {
 /// The surface S of an object in any dimension the planner supports.
 #[derive(Debug, Clone)]
 #[non_exhaustive]
+#[allow(clippy::large_enum_variant)] // one per plan, never in a collection
 pub enum Surface {
     /// A 2D contour.
     Contour(ContourSurface),

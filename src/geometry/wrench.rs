@@ -211,7 +211,7 @@ fn directions<const D: usize>() -> &'static [[f64; D]] {
     static D3: OnceLock<Vec<[f64; 3]>> = OnceLock::new();
     static D6: OnceLock<Vec<[f64; 6]>> = OnceLock::new();
     fn make<const K: usize>() -> Vec<[f64; K]> {
-        let mut rng = SplitMix64::new(0x5eed_0f_d1ec);
+        let mut rng = SplitMix64::new(0x005e_ed0f_d1ec);
         (0..DIRECTIONS)
             .map(|_| {
                 let mut u = [0.0; K];
@@ -365,10 +365,11 @@ fn solve_ones<const D: usize>(rows: &[[f64; D]]) -> Option<[f64; D]> {
         }
         m.swap(col, p);
         rhs.swap(col, p);
+        let pivot = m[col];
         for r in col + 1..D {
-            let f = m[r][col] / m[col][col];
-            for k in col..D {
-                m[r][k] -= f * m[col][k];
+            let f = m[r][col] / pivot[col];
+            for (v, pv) in m[r][col..].iter_mut().zip(&pivot[col..]) {
+                *v -= f * pv;
             }
             rhs[r] -= f * rhs[col];
         }

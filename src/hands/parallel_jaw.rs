@@ -446,7 +446,8 @@ impl Hand for ParallelJaw {
                 .approaches_3d(c, *i, *j, false)
                 .into_iter()
                 .map(|(g, u)| {
-                    let e = g.d.cross(u);
+                    // Right-handed: x closes the jaws, z comes in, y = z × x.
+                    let e = u.cross(g.d);
                     let m = g.a + g.d * (g.width / 2.0);
                     let approach = crate::geometry::cloud::angle3(u, g.reference);
                     Configuration {
@@ -677,5 +678,91 @@ mod tests {
         // A 5 cm deep jaw on the inner wall of the left arm hits the right arm.
         assert!(!deep.reachable(&s, &[near(0.0, 0.03), near(0.015, 0.03)]));
         assert!(h.reachable(&s, &[near(0.0, 0.03), near(0.015, 0.03)]));
+    }
+
+    #[test]
+    fn a_3d_jaw_closes_across_a_box_with_a_proper_pose() {
+        let hand = ParallelJaw::new(ParallelJawParams::EXAMPLE_3D).unwrap();
+        assert_eq!(hand.dims(), Dims::Three);
+        // A 4 cm cube sampled on a 2 mm grid over its faces.
+        let mut points = Vec::new();
+        for a in 0..=20 {
+            for b in 0..=20 {
+                let (u, v) = (a as f64 * 0.002, b as f64 * 0.002);
+                for w in [0.0, 0.04] {
+                    points.push([u, v, w]);
+                    points.push([u, w, v]);
+                    points.push([w, u, v]);
+                }
+            }
+        }
+        let cloud = crate::geometry::CloudInput {
+            points,
+            normals: None,
+            center_of_mass: Some([0.02, 0.02, 0.02]),
+        };
+        let s = Surface::from_input(
+            &cloud,
+            &Sampling::Count(100_000),
+            &FeatureSettings::default(),
+        )
+        .unwrap();
+        let near = |p: [f64; 3]| {
+            let p = Vec3::from_array(p);
+            (0..s.len())
+                .min_by(|&a, &b| {
+                    let da = (Vec3::from_array([s.point(a)[0], s.point(a)[1], s.point(a)[2]]) - p)
+                        .length();
+                    let db = (Vec3::from_array([s.point(b)[0], s.point(b)[1], s.point(b)[2]]) - p)
+                        .length();
+                    da.total_cmp(&db)
+                })
+                .unwrap()
+        };
+        let (i, j) = (near([0.0, 0.02, 0.02]), near([0.04, 0.02, 0.02]));
+        let set = if i < j { [i, j] } else { [j, i] };
+        assert!(hand.reachable(&s, &set));
+        let configurations = hand.configurations(&s, &set);
+        assert!(!configurations.is_empty());
+        for c in &configurations {
+            assert!((c.joints["opening"] - 0.04).abs() < 1e-9);
+            let q = &c.pose.rotation;
+            let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                q[0], q[1], q[2], q[3],
+            ));
+            let x = q * nalgebra::Vector3::x();
+            let z = q * nalgebra::Vector3::z();
+            // x is the closing line, z the approach, perpendicular to it.
+            assert!((x.x.abs() - 1.0).abs() < 1e-9, "{x:?}");
+            assert!(z.x.abs() < 1e-9, "{z:?}");
+        }
+        // Two points of one face: the closing line does not enter.
+        let (k, l) = (near([0.0, 0.01, 0.01]), near([0.0, 0.03, 0.03]));
+        assert!(!hand.reachable(&s, &[k.min(l), k.max(l)]));
+        // Wider than the aperture.
+        let narrow = ParallelJaw::new(ParallelJawParams {
+            max_aperture: 0.03,
+            ..ParallelJawParams::EXAMPLE_3D
+        })
+        .unwrap();
+        assert!(!narrow.reachable(&s, &set), "wider than the aperture");
+        // A plate 1 cm behind the face x = 0, larger than the jaw can reach around: the jaw
+        // at that contact, 2 cm deep, has no room on any approach.
+        let mut walled = cloud.clone();
+        for a in -30..=50 {
+            for b in -30..=50 {
+                walled
+                    .points
+                    .push([-0.01, a as f64 * 0.002, b as f64 * 0.002]);
+            }
+        }
+        let w = Surface::from_input(
+            &walled,
+            &Sampling::Count(100_000),
+            &FeatureSettings::default(),
+        )
+        .unwrap();
+        // The cube's points keep their indices: the plate was appended.
+        assert!(!hand.reachable(&w, &set), "a jaw inside the plate");
     }
 }

@@ -1,5 +1,6 @@
 //! Integration tests over real HTTP: a server on port 0 with its own temporary database file.
 
+mod clouds;
 mod concurrency;
 mod demo;
 mod examples;

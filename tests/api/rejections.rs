@@ -72,6 +72,13 @@ fn cases() -> Vec<Case> {
         .collect();
     let nan_example = r#"{"object": {"contour": [[NaN, 0], [1, 0], [1, 1]]}, "contacts": [0, 1]}"#;
     let inf_example = r#"{"object": {"contour": [[0, 0], [1, 1e999], [1, 1]]}, "contacts": [0, 1]}"#;
+    // A 12-point cloud (a cube's corners and two face centres) for the 3D rejections.
+    let cloud: Vec<[f64; 3]> = (0..8)
+        .map(|k| [0.02 * f64::from(k & 1), 0.02 * f64::from((k >> 1) & 1), 0.02 * f64::from(k >> 2)])
+        .chain([[0.01, 0.01, 0.0], [0.01, 0.01, 0.02], [0.0, 0.01, 0.01], [0.02, 0.01, 0.01]])
+        .collect();
+    let mut nan_cloud = cloud.clone();
+    nan_cloud[3][1] = f64::NAN;
     let ex = "/v1/hands/jaw/examples";
     let batch = "/v1/hands/jaw/examples:batch";
     let train = "/v1/hands/jaw/train";
@@ -100,6 +107,17 @@ fn cases() -> Vec<Case> {
         case("POST", ex, Json(json!({"object": {"contour": many}, "contacts": [0, 300]})), 422, invalid, Some("object.contour")),
         case("POST", ex, Json(huge.clone()), 413, "body_too_large", None),
         case("POST", "/v1/hands/ghost/examples", Json(example.clone()), 404, "not_found", None),
+        // Clouds: the jaw is a 2D hand; and what is wrong with a cloud whatever the hand.
+        case("POST", ex, Json(json!({"object": {"points": cloud}, "contacts": [8, 9]})), 422, invalid, Some("object.points")),
+        case("POST", ex, Json(json!({"object": {"contour": square, "points": cloud}, "contacts": [0, 2]})), 422, invalid, Some("object.points")),
+        case("POST", ex, Json(json!({"object": {"name": "nothing"}, "contacts": [0, 2]})), 422, invalid, Some("object.contour")),
+        case("POST", ex, Json(json!({"object": {"contour": square, "normals": [[0.0, 0.0, 1.0]]}, "contacts": [0, 2]})), 422, invalid, Some("object.normals")),
+        case("POST", ex, Json(json!({"object": {"contour": square, "center_of_mass": [0.0, 0.0, 0.0]}, "contacts": [0, 2]})), 422, invalid, Some("object.center_of_mass")),
+        case("POST", plan, Json(json!({"object": {"points": cloud}})), 422, invalid, Some("object.points")),
+        case("POST", "/v1/hands/jaw3d/examples", Json(json!({"object": {"points": nan_cloud}, "contacts": [8, 9]})), 422, invalid, Some("object.points[3][1]")),
+        case("POST", "/v1/hands/jaw3d/examples", Json(json!({"object": {"points": cloud, "normals": [[0.0, 0.0, 1.0]]}, "contacts": [8, 9]})), 422, invalid, Some("object.normals")),
+        case("POST", "/v1/hands/jaw3d/examples", Json(json!({"object": {"points": &cloud[..6]}, "contacts": [0, 1]})), 422, invalid, Some("object.points")),
+        case("POST", "/v1/hands/jaw3d/examples", Json(example.clone()), 422, invalid, Some("object.contour")),
         case("DELETE", "/v1/hands/jaw/examples/999999", Body::None, 404, "not_found", None),
         // Batches: all or none.
         case("POST", batch, raw(r#"[{"object": "#), 400, malformed, None),
@@ -149,6 +167,13 @@ async fn every_rejection_names_its_field_and_writes_nothing() {
     let writer = spawn_with(Settings::for_tests(database.clone())).await;
     writer.register_jaw().await;
     let r = writer
+        .post_json(
+            "/v1/hands",
+            &json!({"name": "jaw3d", "plugin": "parallel_jaw", "params": {"max_aperture": 0.08, "dims": "3d"}}),
+        )
+        .await;
+    assert_eq!(r.status().as_u16(), 201);
+    let r = writer
         .post_json("/v1/hands/jaw/examples:batch", &scripted_batch(6))
         .await;
     assert_eq!(r.status().as_u16(), 201);
@@ -159,7 +184,7 @@ async fn every_rejection_names_its_field_and_writes_nothing() {
     settings.max_points = MAX_POINTS;
     let strict = spawn_with(settings).await;
     let before = strict.rows().await;
-    assert_eq!(before, [1, 6, 1]);
+    assert_eq!(before, [2, 6, 1]);
     let planned: Value = writer
         .post_json("/v1/hands/jaw/grasps", &unseen())
         .await

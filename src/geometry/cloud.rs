@@ -436,13 +436,33 @@ impl CloudSurface {
         values.extend((0..width).map(|f| self.global_value(scratch, f)));
     }
 
-    /// Force closure and ε of a contact set (soft fingers, see [`super::quality`]).
-    pub fn quality(&self, contacts: &[usize], mu: f64) -> Quality {
-        let pairs: Vec<(Vec3, Vec3)> = contacts
+    /// The contacts as (point, inward normal).
+    fn contacts(&self, contacts: &[usize]) -> Vec<(Vec3, Vec3)> {
+        contacts
             .iter()
             .map(|&i| (self.points[i], -self.normals[0][i]))
-            .collect();
-        super::quality::quality_3d(&pairs, self.center_of_mass, self.radius, mu)
+            .collect()
+    }
+
+    /// Force closure and ε of a contact set (soft fingers, see [`super::quality`]).
+    pub fn quality(&self, contacts: &[usize], mu: f64) -> Quality {
+        super::quality::quality_3d(
+            &self.contacts(contacts),
+            self.center_of_mass,
+            self.radius,
+            mu,
+        )
+    }
+
+    /// Force closure of a contact set, without ε.
+    pub fn force_closure(&self, contacts: &[usize], mu: f64) -> bool {
+        let w = super::quality::wrenches_3d(
+            &self.contacts(contacts),
+            self.center_of_mass,
+            self.radius,
+            mu,
+        );
+        super::wrench::force_closure(&w)
     }
 }
 

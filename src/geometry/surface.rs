@@ -318,6 +318,15 @@ impl Surface {
         }
     }
 
+    /// Whether a contact set is force closure with friction `mu`: [`Surface::quality`]
+    /// without ε (in 3D, one small LP instead of the ε search).
+    pub fn force_closure(&self, contacts: &[usize], mu: f64) -> bool {
+        match self {
+            Self::Contour(c) => c.quality(contacts, mu).force_closure,
+            Self::Cloud(c) => c.force_closure(contacts, mu),
+        }
+    }
+
     /// Points within `radius` metres (2D: along the contour; 3D: Euclidean) of point `i`, `i` included.
     pub fn neighbourhood(&self, i: usize, radius: f64) -> Vec<usize> {
         match self {

@@ -869,7 +869,7 @@ impl<'a> Planner<'a> {
                 continue;
             }
             admitted += 1;
-            if settings.require_force_closure && !surface.quality(set, settings.mu).force_closure {
+            if settings.require_force_closure && !surface.force_closure(set, settings.mu) {
                 continue;
             }
             let bound = match keep {

@@ -241,8 +241,11 @@ pub fn scripted_grasp_3d(
         if !hand.reachable(&surface, &set) {
             continue;
         }
+        if !surface.force_closure(&set, mu) {
+            continue;
+        }
         let q = surface.quality(&set, mu);
-        if q.force_closure && best.is_none_or(|(e, _)| q.epsilon > e) {
+        if best.is_none_or(|(e, _)| q.epsilon > e) {
             best = Some((q.epsilon, set));
         }
     }

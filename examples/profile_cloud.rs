@@ -1,0 +1,62 @@
+//! One plan on a 20,000-point cloud with the 3D parallel jaw, stage by stage, beside the
+//! brute-force variant (no point filter) in the same run:
+//! `cargo run --release --example profile_cloud [points] [solid 0-3]`.
+
+use grasp_synth::hands::{ParallelJaw, ParallelJawParams};
+use grasp_synth::planning::{Planner, PlannerSettings};
+use grasp_synth::rng::SplitMix64;
+use grasp_synth::sim::{SOLIDS, sample_cloud, scripted_examples_3d};
+use grasp_synth::training::{TrainingSettings, train};
+use std::time::Instant;
+
+fn main() {
+    let args: Vec<usize> = std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
+    let points = args.first().copied().unwrap_or(20_000);
+    let solid = SOLIDS[args.get(1).copied().unwrap_or(0) % SOLIDS.len()];
+    let hand = ParallelJaw::new(ParallelJawParams::EXAMPLE_3D).expect("valid");
+    let t = Instant::now();
+    let examples = scripted_examples_3d(&hand, &SOLIDS[1..], 10, 1500, 5);
+    let model = train(&hand, "default", &examples, &TrainingSettings::default()).expect("trains");
+    eprintln!(
+        "{} examples, trained in {:.1?}",
+        examples.len(),
+        t.elapsed()
+    );
+    if std::env::var("TREE").is_ok() {
+        eprintln!("{}", model.point_tree.to_text());
+    }
+    let planner = Planner::new(&model, &hand).expect("same hand");
+    let mut rng = SplitMix64::new(4);
+    let cloud = sample_cloud(solid, points, 0.0005, None, &mut rng);
+    for (name, settings) in [
+        ("filtered", PlannerSettings::default()),
+        (
+            "brute force",
+            PlannerSettings {
+                point_filter: false,
+                ..PlannerSettings::default()
+            },
+        ),
+    ] {
+        let t = Instant::now();
+        let plan = planner.plan(&cloud.input, &settings).expect("valid cloud");
+        println!(
+            "{} {name}: {:.1?}; z {} z' {} candidates {} reachable {} relaxed {} grasp {}; µs {:?}",
+            solid.name(),
+            t.elapsed(),
+            plan.stages.points,
+            plan.stages.valid_points,
+            plan.stages.candidate_sets,
+            plan.stages.reachable_sets,
+            plan.relaxed.is_some(),
+            plan.grasps.first().map_or("none".to_string(), |g| format!(
+                "force closure {}",
+                g.quality.force_closure
+            )),
+            plan.timings_us
+        );
+    }
+}

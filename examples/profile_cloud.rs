@@ -1,6 +1,7 @@
 //! One plan on a 20,000-point cloud with the 3D parallel jaw, stage by stage, beside the
 //! brute-force variant (no point filter) in the same run:
-//! `cargo run --release --example profile_cloud [points] [solid 0-3]`.
+//! `cargo run --release --example profile_cloud [points] [solid 0-3]`; `TREE=1` prints the
+//! point tree, `RATIO=r` trains with r negative points per positive (default 5).
 
 use grasp_synth::hands::{ParallelJaw, ParallelJawParams};
 use grasp_synth::planning::{Planner, PlannerSettings};
@@ -19,7 +20,15 @@ fn main() {
     let hand = ParallelJaw::new(ParallelJawParams::EXAMPLE_3D).expect("valid");
     let t = Instant::now();
     let examples = scripted_examples_3d(&hand, &SOLIDS[1..], 10, 1500, 5);
-    let model = train(&hand, "default", &examples, &TrainingSettings::default()).expect("trains");
+    let ratio: f64 = std::env::var("RATIO")
+        .ok()
+        .and_then(|r| r.parse().ok())
+        .unwrap_or(5.0);
+    let settings = TrainingSettings {
+        point_negative_ratio: ratio,
+        ..TrainingSettings::default()
+    };
+    let model = train(&hand, "default", &examples, &settings).expect("trains");
     eprintln!(
         "{} examples, trained in {:.1?}",
         examples.len(),

@@ -363,6 +363,31 @@ impl ParallelJaw {
         })
     }
 
+    /// A cheap exact rejection before [`ParallelJaw::obstacles`]: a cloud point just behind a
+    /// contact (within two clearances of the jaw's face) and within half a pad of the closing
+    /// line is inside that jaw whatever the approach. It finds the common case of a closing
+    /// line that meets the surface at a slant, with one small radius query per contact.
+    fn blocked_near(&self, s: &CloudSurface, g: &Grip3) -> bool {
+        let p = &self.params;
+        let hw = p.finger_width / 2.0;
+        let clear = CLEARANCE * p.finger_width;
+        let band = (2.0 * clear).min(p.finger_depth);
+        let rho = (hw * hw + band * band).sqrt();
+        let b = g.a + g.d * g.width;
+        [(g.a, true), (b, false)].into_iter().any(|(c, first)| {
+            s.within(c, rho).into_iter().any(|k| {
+                let q = s.points()[k] - g.a;
+                let x = q.dot(g.d);
+                let behind = if first {
+                    x <= -clear && x >= -band
+                } else {
+                    x >= g.width + clear && x <= g.width + band
+                };
+                behind && (q - g.d * x).length() <= hw
+            })
+        })
+    }
+
     /// The free approach directions of a contact pair (at most one with `first_only`).
     fn approaches_3d(
         &self,
@@ -374,6 +399,9 @@ impl ParallelJaw {
         let Some(g) = self.grip_3d(s, i, j) else {
             return Vec::new();
         };
+        if self.blocked_near(s, &g) {
+            return Vec::new();
+        }
         let obstacles = self.obstacles(s, &g);
         let mut out = Vec::new();
         for k in 0..APPROACHES {

@@ -127,3 +127,41 @@ fn the_3d_jaw_trained_on_three_solids_grasps_ones_it_never_saw() {
     assert!(planned == total, "{planned} of {total} plans gave a grasp");
     assert!(closed >= 3, "{closed} of {total} grasps are force closure");
 }
+
+#[test]
+fn a_deadline_cuts_step_2_short_and_the_plan_says_how_far_it_got() {
+    let hand = ParallelJaw::new(ParallelJawParams::EXAMPLE_3D).unwrap();
+    let examples = scripted_examples_3d(&hand, &SOLIDS[1..3], 4, 800, 9);
+    let model = train(&hand, "default", &examples, &TrainingSettings::default()).unwrap();
+    let planner = Planner::new(&model, &hand).unwrap();
+    let mut rng = SplitMix64::new(2);
+    let cloud = sample_cloud(SOLIDS[0], 1500, 0.0005, None, &mut rng);
+    let brute = PlannerSettings {
+        point_filter: false,
+        ..PlannerSettings::default()
+    };
+    // C(1500, 2) ≈ 1.1 million sets cannot all be tested within a millisecond.
+    let cut = planner
+        .plan(
+            &cloud.input,
+            &PlannerSettings {
+                deadline_ms: Some(1),
+                ..brute.clone()
+            },
+        )
+        .unwrap();
+    assert!(cut.stages.timed_out, "{:?}", cut.stages);
+    assert!(!cut.stages.truncated);
+    assert!(
+        cut.stages.coverage < 1.0 && cut.stages.coverage >= 0.0,
+        "{:?}",
+        cut.stages
+    );
+    let full = planner.plan(&cloud.input, &brute).unwrap();
+    assert!(!full.stages.timed_out);
+    assert_eq!(full.stages.coverage, 1.0);
+    assert!(cut.stages.candidate_sets < full.stages.candidate_sets);
+    assert!(
+        full.stages.reachable_sets > 0 && cut.stages.reachable_sets <= full.stages.reachable_sets
+    );
+}

@@ -529,3 +529,41 @@ fn when_the_strict_pass_finds_nothing_the_relaxed_pass_answers_and_says_why() {
     }
     assert!(relaxations > 0, "no strict pass came back empty");
 }
+
+#[test]
+fn a_parallel_step_2_finds_the_sets_of_a_plain_double_loop_in_the_same_order() {
+    let hand = jaw();
+    let model = model(hand.as_ref());
+    let planner = Planner::new(&model, hand.as_ref()).unwrap();
+    // 400 points, all valid: C(400, 2) = 79,800 sets, enough for the parallel path.
+    let shape = Shape::new(ShapeKind::Star, 0.05, 1.0, 0.1, [0.0, 0.0], 400);
+    let object = ObjectInput {
+        contour: shape.contour,
+        center_of_mass: None,
+    };
+    let surface = planner.surface(&object).unwrap();
+    let valid: Vec<usize> = (0..surface.len()).collect();
+    let out = planner.set_enumeration(&surface, &valid, u64::MAX);
+    let span = hand.span();
+    let mut expected = Vec::new();
+    let mut candidates = 0u64;
+    for i in 0..valid.len() {
+        for j in i + 1..valid.len() {
+            if surface.distance(i, j) > span {
+                continue;
+            }
+            candidates += 1;
+            if hand.reachable(&surface, &[i, j]) {
+                expected.extend([i, j]);
+            }
+        }
+    }
+    assert!(expected.len() > 1000, "{} reachable", expected.len() / 2);
+    assert_eq!(out.candidates, candidates);
+    assert_eq!(out.sets, expected);
+    assert_eq!(out.coverage, 1.0);
+    assert!(!out.truncated && !out.timed_out);
+    // max_sets still stops it, and says so.
+    let cut = planner.set_enumeration(&surface, &valid, 1000);
+    assert!(cut.truncated && cut.candidates == 1000 && cut.coverage < 1.0);
+}

@@ -48,6 +48,10 @@ pub struct GraspRequest {
     #[serde(default = "default_relax")]
     #[schema(default = true)]
     pub relax: bool,
+    /// Milliseconds (1–600000) after which step 2 stops enumerating contact sets and the
+    /// plan goes on with those found; `stages.timed_out` and `stages.coverage` then say so.
+    #[serde(default)]
+    pub deadline_ms: Option<u64>,
 }
 
 fn default_relax() -> bool {
@@ -86,6 +90,7 @@ async fn plan_grasps(
         mu: body.mu.unwrap_or(PlannerSettings::default().mu),
         require_force_closure: body.require_force_closure,
         relax: body.relax,
+        deadline_ms: body.deadline_ms,
         ..PlannerSettings::default()
     };
     // The whole body is checked before any lookup: a bad request is 422 whatever the state.

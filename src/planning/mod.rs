@@ -57,6 +57,9 @@ pub struct PlannerSettings {
     pub relax: bool,
     /// Share of the points the relaxed step 1 keeps (at least n).
     pub relaxed_fraction: f64,
+    /// Milliseconds from the start of the plan after which step 2 stops enumerating and the
+    /// plan goes on with the sets found so far (it says so, with the share it covered).
+    pub deadline_ms: Option<u64>,
 }
 
 impl Default for PlannerSettings {
@@ -71,6 +74,7 @@ impl Default for PlannerSettings {
             diversity: 2.0,
             relax: true,
             relaxed_fraction: 0.25,
+            deadline_ms: None,
         }
     }
 }
@@ -107,6 +111,15 @@ impl PlannerSettings {
             return Err(bad(
                 "diversity",
                 format!("must be a finite number ≥ 0, got {}", self.diversity),
+            ));
+        }
+        if self.deadline_ms.is_some_and(|d| d == 0 || d > 600_000) {
+            return Err(bad(
+                "deadline_ms",
+                format!(
+                    "must be in 1..=600000, got {}",
+                    self.deadline_ms.unwrap_or_default()
+                ),
             ));
         }
         if !(self.relaxed_fraction.is_finite()
@@ -226,6 +239,17 @@ pub struct StageCounts {
     pub reduction: Option<f64>,
     /// Whether step 2 stopped at `max_sets`.
     pub truncated: bool,
+    /// Whether step 2 stopped at the request's deadline.
+    #[serde(default)]
+    pub timed_out: bool,
+    /// Share of the C(z′, n) sets (in enumeration order, before the span prune) that step 2
+    /// went through: 1 unless it was cut short (then a lower bound).
+    #[serde(default = "one")]
+    pub coverage: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// Microseconds per stage.
@@ -282,7 +306,7 @@ pub struct PointFilterOutput {
 }
 
 /// Output of step 2.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct SetEnumerationOutput {
     /// Reachable sets, `n` indices each, flattened.
     pub sets: Vec<usize>,
@@ -290,6 +314,10 @@ pub struct SetEnumerationOutput {
     pub candidates: u64,
     /// Whether `max_sets` stopped it.
     pub truncated: bool,
+    /// Whether the deadline stopped it.
+    pub timed_out: bool,
+    /// Share of the C(z′, n) sets it went through (a lower bound when cut short).
+    pub coverage: f64,
 }
 
 /// A set step 3 ranked.
@@ -564,7 +592,10 @@ impl<'a> Planner<'a> {
             });
         }
         let t_all = Instant::now();
-        let strict = self.stages(surface, settings, false);
+        let deadline = settings
+            .deadline_ms
+            .map(|ms| t_all + std::time::Duration::from_millis(ms));
+        let strict = self.stages(surface, settings, false, deadline);
         // The relaxed step 1 keeps a subset of the strict one's points when the strict one
         // kept more: if none of those sets was reachable (and step 2 was not cut short),
         // none of the relaxed ones is.
@@ -583,7 +614,7 @@ impl<'a> Planner<'a> {
         if !relaxable {
             return Ok(strict);
         }
-        let mut plan = self.stages(surface, settings, true);
+        let mut plan = self.stages(surface, settings, true, deadline);
         if plan.grasps.is_empty() {
             // Nothing either way: the strict pass's reason is the one to give, with the
             // time of both passes.
@@ -598,7 +629,13 @@ impl<'a> Planner<'a> {
 
     /// The four steps once: strict, or relaxed (step 1 keeps the most probable points, step 3
     /// skips the tree).
-    fn stages(&self, surface: &Surface, settings: &PlannerSettings, relaxed: bool) -> Plan {
+    fn stages(
+        &self,
+        surface: &Surface,
+        settings: &PlannerSettings,
+        relaxed: bool,
+        deadline: Option<Instant>,
+    ) -> Plan {
         let t_all = Instant::now();
         let n = self.hand.fingers();
         let z = surface.len();
@@ -613,6 +650,8 @@ impl<'a> Planner<'a> {
             filtered_sets: 0.0,
             reduction: None,
             truncated: false,
+            timed_out: false,
+            coverage: 1.0,
         };
         let finish = |stages: StageCounts,
                       mut timings: StageTimings,
@@ -652,11 +691,14 @@ impl<'a> Planner<'a> {
         }
 
         let t = Instant::now();
-        let sets = self.set_enumeration(surface, &filtered.valid, settings.max_sets);
+        let sets =
+            self.set_enumeration_until(surface, &filtered.valid, settings.max_sets, deadline);
         timings.set_enumeration = micros(t);
         stages.candidate_sets = sets.candidates;
         stages.reachable_sets = sets.sets.len() / n;
         stages.truncated = sets.truncated;
+        stages.timed_out = sets.timed_out;
+        stages.coverage = sets.coverage;
         if sets.sets.is_empty() {
             let reason = EmptyReason {
                 stage: Stage::SetEnumeration,
@@ -667,6 +709,11 @@ impl<'a> Planner<'a> {
                     self.hand.plugin(),
                     if sets.truncated {
                         format!(" (enumeration stopped at max_sets = {})", settings.max_sets)
+                    } else if sets.timed_out {
+                        format!(
+                            " (enumeration stopped at the deadline, {:.1} % covered)",
+                            100.0 * sets.coverage
+                        )
                     } else {
                         String::new()
                     }
@@ -751,21 +798,88 @@ impl<'a> Planner<'a> {
         valid: &[usize],
         max_sets: u64,
     ) -> SetEnumerationOutput {
+        self.set_enumeration_until(surface, valid, max_sets, None)
+    }
+
+    /// Step 2 with a deadline. Sets are grouped by their first point; large enumerations run
+    /// the groups in parallel (rayon) and join them in order, so a complete enumeration gives
+    /// the same sets in the same order as a sequential one. When `max_sets` or the deadline
+    /// cuts it short, which sets were tested depends on the threads' timing.
+    pub fn set_enumeration_until(
+        &self,
+        surface: &Surface,
+        valid: &[usize],
+        max_sets: u64,
+        deadline: Option<Instant>,
+    ) -> SetEnumerationOutput {
+        use rayon::prelude::*;
+        use std::sync::atomic::{AtomicBool, AtomicU64, Ordering::Relaxed};
         let n = self.hand.fingers();
         let span = self.hand.span();
-        let mut out = SetEnumerationOutput::default();
-        let mut chosen: Vec<usize> = Vec::with_capacity(n);
-        enumerate(surface, valid, 0, n, span, &mut chosen, &mut |set| {
-            if out.candidates >= max_sets {
-                out.truncated = true;
-                return false;
+        let len = valid.len();
+        let total = binomial(len, n);
+        let tested = AtomicU64::new(0);
+        let (truncated, timed_out) = (AtomicBool::new(false), AtomicBool::new(false));
+        let stop = || truncated.load(Relaxed) || timed_out.load(Relaxed);
+        // The sets whose first point is valid[k]: (reachable sets, candidates, complete).
+        let group = |k: usize| -> (Vec<usize>, u64, bool) {
+            let (mut sets, mut candidates, mut complete) = (Vec::new(), 0u64, true);
+            if len - k < n || n == 0 {
+                return (sets, candidates, complete);
             }
-            out.candidates += 1;
-            if self.hand.reachable(surface, set) {
-                out.sets.extend_from_slice(set);
+            let mut chosen = Vec::with_capacity(n);
+            chosen.push(valid[k]);
+            enumerate(surface, valid, k + 1, n, span, &mut chosen, &mut |set| {
+                if stop() {
+                    complete = false;
+                    return false;
+                }
+                let c = tested.fetch_add(1, Relaxed);
+                if c >= max_sets {
+                    truncated.store(true, Relaxed);
+                    complete = false;
+                    return false;
+                }
+                if c.is_multiple_of(256) && deadline.is_some_and(|d| Instant::now() >= d) {
+                    timed_out.store(true, Relaxed);
+                    complete = false;
+                    return false;
+                }
+                candidates += 1;
+                if self.hand.reachable(surface, set) {
+                    sets.extend_from_slice(set);
+                }
+                true
+            });
+            (sets, candidates, complete)
+        };
+        let groups: Vec<(Vec<usize>, u64, bool)> = if total > PARALLEL_SETS {
+            (0..len).into_par_iter().map(group).collect()
+        } else {
+            (0..len).map(group).collect()
+        };
+        let mut out = SetEnumerationOutput {
+            sets: Vec::new(),
+            candidates: 0,
+            truncated: truncated.load(Relaxed),
+            timed_out: timed_out.load(Relaxed),
+            coverage: 0.0,
+        };
+        let mut covered = 0.0;
+        let mut all = true;
+        for (k, (sets, candidates, complete)) in groups.into_iter().enumerate() {
+            out.sets.extend(sets);
+            out.candidates += candidates;
+            if complete {
+                covered += binomial(len - k - 1, n.saturating_sub(1));
             }
-            true
-        });
+            all &= complete;
+        }
+        out.coverage = if all || total == 0.0 {
+            1.0
+        } else {
+            (covered / total).min(1.0)
+        };
         out
     }
 
@@ -1018,6 +1132,9 @@ impl<'a> Planner<'a> {
 
 /// Depth-first n-subsets of `valid` in ascending order whose points are pairwise within `span`;
 /// `visit` returns false to stop.
+/// Above this many sets C(z′, n), step 2 runs in parallel.
+const PARALLEL_SETS: f64 = 20_000.0;
+
 fn enumerate(
     surface: &Surface,
     valid: &[usize],

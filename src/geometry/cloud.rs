@@ -347,15 +347,9 @@ impl CloudSurface {
             }
         }
         if self.settings.extended {
-            let d_min = (0..z).map(|i| out[i * width]).fold(f64::INFINITY, f64::min);
-            let span = (1.0 - d_min).max(1e-12);
-            for i in 0..z {
-                out[i * width + 1 + scales] = (out[i * width] - d_min) / span;
-                for s in 0..scales {
-                    let a = angle3(-self.normals[1 + s][i], c - self.points[i]);
-                    out[i * width + 2 + scales + s] = a / std::f64::consts::PI;
-                }
-            }
+            super::features::fill_extended(&mut out, width, scales, |i, s| {
+                angle3(-self.normals[1 + s][i], c - self.points[i])
+            });
         }
         out
     }

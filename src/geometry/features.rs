@@ -94,15 +94,9 @@ pub(crate) fn local_features_2d(s: &ContourSurface) -> Vec<f64> {
         out[i * width] = (s.points[i] - c).length() / r;
     }
     if s.settings.extended {
-        let d_min = (0..z).map(|i| out[i * width]).fold(f64::INFINITY, f64::min);
-        let span = (1.0 - d_min).max(1e-12);
-        for i in 0..z {
-            out[i * width + 1 + scales] = (out[i * width] - d_min) / span;
-            for sc in 0..scales {
-                let a = angle_between(-s.normals[1 + sc][i], c - s.points[i]);
-                out[i * width + 2 + scales + sc] = a / std::f64::consts::PI;
-            }
-        }
+        fill_extended(&mut out, width, scales, |i, sc| {
+            angle_between(-s.normals[1 + sc][i], c - s.points[i])
+        });
     }
     let l = s.contour.perimeter();
     for (si, (&k, f)) in s.windows.iter().zip(&s.settings.scales).enumerate() {
@@ -122,6 +116,25 @@ pub(crate) fn local_features_2d(s: &ContourSurface) -> Vec<f64> {
         }
     }
     out
+}
+
+/// The extended local features of every row of `out` (whose column 0 holds `d_com`):
+/// `d_rel` after the `scales` convexities, then `align_s = angle(i, s) / π`.
+pub(crate) fn fill_extended(
+    out: &mut [f64],
+    width: usize,
+    scales: usize,
+    angle: impl Fn(usize, usize) -> f64,
+) {
+    let z = out.len() / width;
+    let d_min = (0..z).map(|i| out[i * width]).fold(f64::INFINITY, f64::min);
+    let span = (1.0 - d_min).max(1e-12);
+    for i in 0..z {
+        out[i * width + 1 + scales] = (out[i * width] - d_min) / span;
+        for sc in 0..scales {
+            out[i * width + 2 + scales + sc] = angle(i, sc) / std::f64::consts::PI;
+        }
+    }
 }
 
 /// Centroid of the convex hull of `pts` (midpoint for two, area centroid otherwise; the

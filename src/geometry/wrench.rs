@@ -279,24 +279,14 @@ fn descend<const D: usize>(wrenches: &[[f64; D]], mut u: [f64; D], mut h: f64) -
             for k in 0..D {
                 v[k] -= step * g[k] / gl;
             }
-            let v = normalize(v);
-            let hv = support(wrenches, &v);
-            if hv < h {
-                (u, h) = (v, hv);
-                improved = true;
-            }
+            improved = take(wrenches, &mut u, &mut h, v);
         }
         if !improved {
             for axis in 0..D {
                 for sign in [1.0, -1.0] {
                     let mut v = u;
                     v[axis] += sign * step;
-                    let v = normalize(v);
-                    let hv = support(wrenches, &v);
-                    if hv < h {
-                        (u, h) = (v, hv);
-                        improved = true;
-                    }
+                    improved |= take(wrenches, &mut u, &mut h, v);
                 }
             }
         }
@@ -305,6 +295,18 @@ fn descend<const D: usize>(wrenches: &[[f64; D]], mut u: [f64; D], mut h: f64) -
         }
     }
     (u, h)
+}
+
+/// Moves `(u, h)` to the normalised `v` when that lowers the support function.
+fn take<const D: usize>(wrenches: &[[f64; D]], u: &mut [f64; D], h: &mut f64, v: [f64; D]) -> bool {
+    let v = normalize(v);
+    let hv = support(wrenches, &v);
+    if hv < *h {
+        (*u, *h) = (v, hv);
+        true
+    } else {
+        false
+    }
 }
 
 /// Wrenches beyond D whose hyperplanes are tried around a direction.

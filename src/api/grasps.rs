@@ -48,8 +48,9 @@ pub struct GraspRequest {
     #[serde(default = "default_relax")]
     #[schema(default = true)]
     pub relax: bool,
-    /// Milliseconds (1–600000) after which step 2 stops enumerating contact sets and the
-    /// plan goes on with those found; `stages.timed_out` and `stages.coverage` then say so.
+    /// Milliseconds (1–600000) from the start of the plan after which step 2 stops
+    /// enumerating contact sets and the plan goes on with those found; `stages.timed_out`
+    /// and `stages.coverage` then say so. The other steps are not cut short.
     #[serde(default)]
     pub deadline_ms: Option<u64>,
 }
@@ -85,6 +86,7 @@ async fn plan_grasps(
 ) -> Result<axum::Json<GraspResponse>, ApiError> {
     check_task("task", &body.task)?;
     check_points(&state, "object", &body.object)?;
+    let object = object_of(&body.object, "object")?;
     let settings = PlannerSettings {
         top_k: body.top_k,
         mu: body.mu.unwrap_or(PlannerSettings::default().mu),
@@ -102,7 +104,6 @@ async fn plan_grasps(
             body.task
         ))
     })?;
-    let object = object_of(&body.object, "object")?;
     let span = tracing::Span::current();
     let version = model.version;
     let plan = tokio::task::spawn_blocking(move || {

@@ -39,7 +39,7 @@ pub const MIN_CLOUD_POINTS: usize = 10;
 /// Neighbours of the PCA normal estimate (the point itself included).
 const NORMAL_NEIGHBOURS: usize = 16;
 /// Under [`Sampling::Auto`], a cloud keeps at most this many times `max` points.
-const AUTO_CLOUD_FACTOR: usize = 8;
+const AUTO_CLOUD_FACTOR: usize = 4;
 
 /// A point cloud ready for features and queries.
 #[derive(Debug, Clone)]
@@ -70,14 +70,21 @@ fn vec3(p: &[f64; 3]) -> Vec3 {
     Vec3::new(p[0], p[1], p[2])
 }
 
-fn finite(field: &str, i: Option<usize>, p: &[f64; 3]) -> Result<(), GeometryError> {
+/// Largest |coordinate| accepted, metres: far beyond any robot's reach, and small enough that
+/// squared distances cannot overflow.
+pub const MAX_COORDINATE: f64 = 1e6;
+
+fn finite(field: &str, i: Option<usize>, p: &[f64; 3], bound: bool) -> Result<(), GeometryError> {
     for (axis, v) in p.iter().enumerate() {
+        let at = || match i {
+            Some(i) => format!("{field}[{i}][{axis}]"),
+            None => format!("{field}[{axis}]"),
+        };
         if !v.is_finite() {
-            let at = match i {
-                Some(i) => format!("{field}[{i}][{axis}]"),
-                None => format!("{field}[{axis}]"),
-            };
-            return Err(invalid(at, "not a finite number"));
+            return Err(invalid(at(), "not a finite number"));
+        }
+        if bound && v.abs() > MAX_COORDINATE {
+            return Err(invalid(at(), format!("{v} is beyond ±{MAX_COORDINATE} m")));
         }
     }
     Ok(())
@@ -100,7 +107,7 @@ impl CloudSurface {
             .check()
             .map_err(|reason| invalid("sampling", reason))?;
         for (i, p) in object.points.iter().enumerate() {
-            finite("points", Some(i), p)?;
+            finite("points", Some(i), p, true)?;
         }
         let distinct = {
             let mut keys: Vec<[u64; 3]> = object
@@ -135,21 +142,23 @@ impl CloudSurface {
                 }
                 let mut out = Vec::with_capacity(ns.len());
                 for (i, n) in ns.iter().enumerate() {
-                    finite("normals", Some(i), n)?;
+                    finite("normals", Some(i), n, false)?;
+                    // Scaled first, so that neither 1e200 nor 1e-200 over- or underflows.
                     let v = vec3(n);
-                    if v.length() < 1e-9 {
+                    let m = v.abs().max_element();
+                    if m == 0.0 {
                         return Err(invalid(
                             format!("normals[{i}]"),
                             "a zero vector has no direction",
                         ));
                     }
-                    out.push(v.normalize());
+                    out.push((v / m).normalize());
                 }
                 Some(out)
             }
         };
         if let Some(c) = &object.center_of_mass {
-            finite("center_of_mass", None, c)?;
+            finite("center_of_mass", None, c, true)?;
         }
         let input: Vec<Vec3> = object.points.iter().map(vec3).collect();
         let voxel = match *sampling {
@@ -161,7 +170,11 @@ impl CloudSurface {
             }
         };
         let (points, normals0, source, of_source) = match voxel {
-            Some(v) => downsample(&input, given_normals.as_deref(), v),
+            Some(v) => group(&input, given_normals.as_deref(), |p| voxel_key(p, v)),
+            // Exact duplicates become one point (PCA cannot tell a direction from copies).
+            None if distinct < input.len() => group(&input, given_normals.as_deref(), |p| {
+                p.to_array().map(|v| (v + 0.0).to_bits())
+            }),
             None => (
                 input.clone(),
                 given_normals,
@@ -171,9 +184,10 @@ impl CloudSurface {
         };
         if points.len() < MIN_CLOUD_POINTS {
             return Err(invalid(
-                "sampling",
+                "points",
                 format!(
-                    "downsampling left {} points; a cloud needs at least {MIN_CLOUD_POINTS}",
+                    "thinning on a voxel grid left {} points (a cloud needs at least \
+                     {MIN_CLOUD_POINTS}): are a few stray points far from the object?",
                     points.len()
                 ),
             ));
@@ -484,20 +498,35 @@ fn smallest_eigenvector(points: impl Iterator<Item = Vec3>) -> Vec3 {
     Vec3::new(v[0], v[1], v[2]).normalize_or_zero()
 }
 
-/// The voxel size whose grid leaves at most `cap` occupied voxels: grown from an estimate by
-/// 25 % steps.
+/// The finest voxel size (to within 1 %) whose grid leaves at most `cap` occupied voxels:
+/// bracketed by 1.5× steps from an estimate, then bisected on a log scale.
 fn voxel_for(points: &[Vec3], cap: usize) -> f64 {
     let (lo, hi) = points.iter().fold(
         (Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY)),
         |(lo, hi), p| (lo.min(*p), hi.max(*p)),
     );
     let extent = (hi - lo).max_element().max(1e-9);
-    // A surface of extent e at voxel v occupies about 6 (e / v)² voxels.
-    let mut v = extent * (6.0 / cap.max(1) as f64).sqrt();
-    while occupied(points, v) > cap {
-        v *= 1.25;
+    // A closed surface of extent e at voxel v occupies about 6 (e / v)² voxels.
+    let v = extent * (6.0 / cap.max(1) as f64).sqrt();
+    let fits = |v: f64| occupied(points, v) <= cap;
+    let (mut fine, mut coarse) = if fits(v) { (v / 1.5, v) } else { (v, v * 1.5) };
+    while fits(fine) && fine > extent * 1e-6 {
+        coarse = fine;
+        fine /= 1.5;
     }
-    v
+    while !fits(coarse) {
+        fine = coarse;
+        coarse *= 1.5;
+    }
+    for _ in 0..6 {
+        let mid = (fine * coarse).sqrt();
+        if fits(mid) {
+            coarse = mid;
+        } else {
+            fine = mid;
+        }
+    }
+    coarse
 }
 
 fn voxel_key(p: Vec3, v: f64) -> [i64; 3] {
@@ -517,23 +546,21 @@ fn occupied(points: &[Vec3], v: f64) -> usize {
 
 type Downsampled = (Vec<Vec3>, Option<Vec<Vec3>>, Vec<usize>, Vec<usize>);
 
-/// One point per occupied voxel of size `v`: the mean of its points (and of their normals),
-/// with maps to and from the caller's points.
-fn downsample(points: &[Vec3], normals: Option<&[Vec3]>, v: f64) -> Downsampled {
+/// One point per group of points with the same key (a voxel, or the exact coordinates): the
+/// mean of its points (and of their normals), with maps to and from the caller's points.
+fn group<K: Ord + Copy>(
+    points: &[Vec3],
+    normals: Option<&[Vec3]>,
+    key: impl Fn(Vec3) -> K,
+) -> Downsampled {
+    let keys: Vec<K> = points.iter().map(|&p| key(p)).collect();
     let mut order: Vec<usize> = (0..points.len()).collect();
-    order.sort_by_key(|&i| voxel_key(points[i], v));
+    order.sort_by_key(|&i| keys[i]);
     let mut out = Vec::new();
     let mut out_normals = normals.map(|_| Vec::new());
     let mut source = Vec::new();
     let mut of_source = vec![0; points.len()];
-    let mut start = 0;
-    while start < order.len() {
-        let key = voxel_key(points[order[start]], v);
-        let mut end = start;
-        while end < order.len() && voxel_key(points[order[end]], v) == key {
-            end += 1;
-        }
-        let group = &order[start..end];
+    for group in order.chunk_by(|&a, &b| keys[a] == keys[b]) {
         let mean = group.iter().map(|&i| points[i]).sum::<Vec3>() / group.len() as f64;
         let nearest = group
             .iter()
@@ -557,7 +584,6 @@ fn downsample(points: &[Vec3], normals: Option<&[Vec3]>, v: f64) -> Downsampled 
         }
         out.push(mean);
         source.push(nearest);
-        start = end;
     }
     (out, out_normals, source, of_source)
 }
@@ -668,5 +694,38 @@ mod tests {
             assert_eq!(s.index_of_source(src), Some(i));
             assert!((vec3(&pts[src]) - s.points[i]).length() < 0.01);
         }
+    }
+
+    #[test]
+    fn exact_duplicates_become_one_point_with_a_sound_normal() {
+        let mut rng = SplitMix64::new(4);
+        let mut pts = sphere(300, 0.05, [0.0; 3], 0.0, &mut rng);
+        let first = pts[0];
+        pts.extend(std::iter::repeat_n(first, 20));
+        let s = cloud(pts.clone());
+        assert_eq!(s.len(), 300);
+        assert_eq!(s.source_len(), 320);
+        let at = s.index_of_source(0).unwrap();
+        for copy in 300..320 {
+            assert_eq!(s.index_of_source(copy), Some(at));
+        }
+        let radial = vec3(&first).normalize();
+        assert!(angle3(s.normal(at), radial).to_degrees() < 10.0);
+        // Huge and tiny given normals keep their direction.
+        let mut normals = vec![[0.0, 0.0, 1.0]; 300];
+        normals[5] = [1e200, 0.0, 0.0];
+        normals[6] = [0.0, 1e-200, 0.0];
+        let given = CloudSurface::new(
+            &CloudInput {
+                points: pts[..300].to_vec(),
+                normals: Some(normals),
+                center_of_mass: None,
+            },
+            &Sampling::default(),
+            &FeatureSettings::default(),
+        )
+        .unwrap();
+        assert_eq!(given.normal(5), Vec3::X);
+        assert_eq!(given.normal(6), Vec3::Y);
     }
 }

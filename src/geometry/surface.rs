@@ -50,14 +50,6 @@ impl Object {
             Self::Cloud(_) => 3,
         }
     }
-
-    /// Points the caller gave.
-    pub fn point_count(&self) -> usize {
-        match self {
-            Self::Contour(c) => c.contour.len(),
-            Self::Cloud(c) => c.points.len(),
-        }
-    }
 }
 
 /// A borrowed object of either form (what [`Surface::from_input`] takes).
@@ -91,8 +83,8 @@ impl<'a> From<&'a Object> for ObjectRef<'a> {
 }
 
 /// How a contour is resampled to equal arc length before features are computed, and how a
-/// cloud is thinned on a voxel grid: `Spacing` is the voxel size, `Count(n)` the coarsest grid
-/// that leaves at most n points, `Auto { max, .. }` leaves at most 8 · max points.
+/// cloud is thinned on a voxel grid: `Spacing` is the voxel size, `Count(n)` the finest grid
+/// that leaves at most n points, `Auto { max, .. }` the finest that leaves at most 4 · max.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Sampling {

@@ -5,7 +5,8 @@
 //! the closing line enters the cloud at both contacts, and for at least one of 8 approach
 //! directions u ⟂ (b − a) the two jaws and the palm are free of cloud points. Each jaw is a
 //! box behind its contact: `finger_depth` thick along the closing line, `finger_width` wide,
-//! reaching `finger_length` back from the fingertip along −u; the palm joins the jaws there.
+//! from half a pad beyond the contact along u to `finger_length` behind it along −u, where the
+//! palm joins the jaws.
 //! A point within [`CLEARANCE`] · `finger_width` of a jaw's inner face is taken for the surface
 //! under the pad (sensor noise), not a collision. Every free approach is one configuration;
 //! its joints are the opening and `approach`, the angle between u and the direction from the
@@ -32,7 +33,7 @@ pub struct ParallelJawParams {
     /// How far a jaw reaches past the contact, away from the object: that much free space is
     /// needed behind each contact for the jaw to come in.
     pub finger_depth: f64,
-    /// 3D: how far the jaws reach from the fingertips back to the palm, along the approach;
+    /// 3D: how far the jaws reach from the contacts back to the palm, along the approach;
     /// deeper than that, the object would hit the palm.
     pub finger_length: f64,
     /// 2D (contours) or 3D (clouds).
@@ -346,8 +347,8 @@ impl ParallelJaw {
     }
 
     /// Whether the jaws and the palm, coming in along `u`, miss every obstacle: a jaw is the
-    /// box from `finger_length` behind its fingertip to half a pad beyond the contact, the
-    /// palm the `finger_depth` thick plate across the jaws' roots.
+    /// box from `finger_length` behind its contact to half a pad beyond it, the palm the
+    /// `finger_depth` thick plate across the jaws' roots.
     fn free_3d(&self, obstacles: &[(Vec3, bool)], d: Vec3, u: Vec3) -> bool {
         let p = &self.params;
         let hw = p.finger_width / 2.0;
@@ -369,7 +370,9 @@ impl ParallelJaw {
     /// line that meets the surface at a slant, with one small radius query per contact.
     fn blocked_near(&self, s: &CloudSurface, g: &Grip3) -> bool {
         let p = &self.params;
-        let hw = p.finger_width / 2.0;
+        // Within this distance of the closing line a point is in the jaw for every approach:
+        // the jaw's cross-section holds the disc of radius min(half a pad, its reach).
+        let hw = (p.finger_width / 2.0).min(p.finger_length);
         let clear = CLEARANCE * p.finger_width;
         let band = (2.0 * clear).min(p.finger_depth);
         let rho = (hw * hw + band * band).sqrt();
@@ -759,7 +762,10 @@ mod tests {
                 q[0], q[1], q[2], q[3],
             ));
             let x = q * nalgebra::Vector3::x();
+            let y = q * nalgebra::Vector3::y();
             let z = q * nalgebra::Vector3::z();
+            // Right-handed: y = z × x.
+            assert!((z.cross(&x) - y).norm() < 1e-9, "{x:?} {y:?} {z:?}");
             // x is the closing line, z the approach, perpendicular to it.
             assert!((x.x.abs() - 1.0).abs() < 1e-9, "{x:?}");
             assert!(z.x.abs() < 1e-9, "{z:?}");

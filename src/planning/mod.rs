@@ -57,8 +57,9 @@ pub struct PlannerSettings {
     pub relax: bool,
     /// Share of the points the relaxed step 1 keeps (at least n).
     pub relaxed_fraction: f64,
-    /// Milliseconds from the start of the plan after which step 2 stops enumerating and the
-    /// plan goes on with the sets found so far (it says so, with the share it covered).
+    /// Milliseconds from the start of the plan (surface building included) after which step 2
+    /// stops enumerating and the plan goes on with the sets found so far (it says so, with
+    /// the share it covered). Only step 2, the one that grows as C(z′, n), is cut short.
     pub deadline_ms: Option<u64>,
 }
 
@@ -569,7 +570,7 @@ impl<'a> Planner<'a> {
         let t0 = Instant::now();
         let surface = self.surface(object)?;
         let surface_us = micros(t0);
-        let mut plan = self.plan_surface(&surface, settings)?;
+        let mut plan = self.plan_surface_from(&surface, settings, t0)?;
         plan.timings_us.surface = surface_us;
         plan.timings_us.total = micros(t0);
         Ok(plan)
@@ -584,6 +585,16 @@ impl<'a> Planner<'a> {
         surface: &Surface,
         settings: &PlannerSettings,
     ) -> Result<Plan, PlanError> {
+        self.plan_surface_from(surface, settings, Instant::now())
+    }
+
+    /// [`Planner::plan_surface`] with the deadline counted from `start`.
+    fn plan_surface_from(
+        &self,
+        surface: &Surface,
+        settings: &PlannerSettings,
+        start: Instant,
+    ) -> Result<Plan, PlanError> {
         settings.check()?;
         if surface.feature_settings() != &self.model.features {
             return Err(PlanError::Settings {
@@ -594,11 +605,11 @@ impl<'a> Planner<'a> {
         let t_all = Instant::now();
         let deadline = settings
             .deadline_ms
-            .map(|ms| t_all + std::time::Duration::from_millis(ms));
+            .map(|ms| start + std::time::Duration::from_millis(ms));
         let strict = self.stages(surface, settings, false, deadline);
         // The relaxed step 1 keeps a subset of the strict one's points when the strict one
-        // kept more: if none of those sets was reachable (and step 2 was not cut short),
-        // none of the relaxed ones is.
+        // kept more: if none of those sets was reachable (and max_sets did not cut step 2
+        // short), none of the relaxed ones is. Past the deadline a relaxed pass cannot help.
         let relaxed_points = self.relaxed_count(surface.len(), settings);
         let relaxable = strict.grasps.is_empty()
             && settings.relax

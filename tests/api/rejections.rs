@@ -77,8 +77,8 @@ fn cases() -> Vec<Case> {
         .map(|k| [0.02 * f64::from(k & 1), 0.02 * f64::from((k >> 1) & 1), 0.02 * f64::from(k >> 2)])
         .chain([[0.01, 0.01, 0.0], [0.01, 0.01, 0.02], [0.0, 0.01, 0.01], [0.02, 0.01, 0.01]])
         .collect();
-    let mut nan_cloud = cloud.clone();
-    nan_cloud[3][1] = f64::NAN;
+    let mut far_cloud = cloud.clone();
+    far_cloud[3][1] = 2e6;
     let ex = "/v1/hands/jaw/examples";
     let batch = "/v1/hands/jaw/examples:batch";
     let train = "/v1/hands/jaw/train";
@@ -114,7 +114,7 @@ fn cases() -> Vec<Case> {
         case("POST", ex, Json(json!({"object": {"contour": square, "normals": [[0.0, 0.0, 1.0]]}, "contacts": [0, 2]})), 422, invalid, Some("object.normals")),
         case("POST", ex, Json(json!({"object": {"contour": square, "center_of_mass": [0.0, 0.0, 0.0]}, "contacts": [0, 2]})), 422, invalid, Some("object.center_of_mass")),
         case("POST", plan, Json(json!({"object": {"points": cloud}})), 422, invalid, Some("object.points")),
-        case("POST", "/v1/hands/jaw3d/examples", Json(json!({"object": {"points": nan_cloud}, "contacts": [8, 9]})), 422, invalid, Some("object.points[3][1]")),
+        case("POST", "/v1/hands/jaw3d/examples", Json(json!({"object": {"points": far_cloud}, "contacts": [8, 9]})), 422, invalid, Some("object.points[3][1]")),
         case("POST", "/v1/hands/jaw3d/examples", Json(json!({"object": {"points": cloud, "normals": [[0.0, 0.0, 1.0]]}, "contacts": [8, 9]})), 422, invalid, Some("object.normals")),
         case("POST", "/v1/hands/jaw3d/examples", Json(json!({"object": {"points": &cloud[..6]}, "contacts": [0, 1]})), 422, invalid, Some("object.points")),
         case("POST", "/v1/hands/jaw3d/examples", Json(example.clone()), 422, invalid, Some("object.contour")),

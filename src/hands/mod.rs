@@ -4,6 +4,7 @@
 //! validates parameters and returns a [`Hand`], the hand model examples and models belong to.
 
 pub mod parallel_jaw;
+pub mod scara;
 
 use crate::geometry::Surface;
 use serde::{Deserialize, Serialize};
@@ -11,6 +12,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::sync::Arc;
 
 pub use parallel_jaw::{ParallelJaw, ParallelJawParams, ParallelJawPlugin};
+pub use scara::{Scara, ScaraParams, ScaraPlugin};
 
 /// Dimensions a plugin works in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, utoipa::ToSchema)]
@@ -137,6 +139,7 @@ impl Default for Registry {
     fn default() -> Self {
         let mut r = Self::empty();
         r.register(Arc::new(ParallelJawPlugin));
+        r.register(Arc::new(ScaraPlugin));
         r
     }
 }
@@ -230,6 +233,27 @@ impl<'a> ParamReader<'a> {
                 reason: format!("must be \"2d\" or \"3d\", got {v}"),
             }),
         }
+    }
+
+    /// Two finite numbers `[a, b]`, `default` when absent.
+    pub(crate) fn pair(&self, name: &str, default: [f64; 2]) -> Result<[f64; 2], HandError> {
+        let Some(v) = self.map.get(name) else {
+            return Ok(default);
+        };
+        let bad = || HandError::InvalidParam {
+            field: name.into(),
+            reason: format!("must be two finite numbers [a, b], got {v}"),
+        };
+        let items = v.as_array().filter(|a| a.len() == 2).ok_or_else(bad)?;
+        let a = items[0]
+            .as_f64()
+            .filter(|x| x.is_finite())
+            .ok_or_else(bad)?;
+        let b = items[1]
+            .as_f64()
+            .filter(|x| x.is_finite())
+            .ok_or_else(bad)?;
+        Ok([a, b])
     }
 
     /// A finite number, `default` when absent (or an error when there is no default).

@@ -12,7 +12,7 @@ use crate::learning::DecisionPath;
 use crate::learning::c45::Split;
 use crate::training::ModelBundle;
 use serde::{Deserialize, Serialize};
-use std::collections::BinaryHeap;
+use std::collections::{BTreeMap, BinaryHeap};
 use std::time::Instant;
 
 /// The four stages, by name.
@@ -1114,13 +1114,12 @@ impl<'a> Planner<'a> {
         configurations: &[Configuration],
         example: i64,
     ) -> Option<Configuration> {
-        let reference = self.model.example_joints.get(&example);
-        let Some(reference) = reference else {
+        if self.model.example_joints.is_empty() {
             return configurations.first().cloned();
-        };
+        }
         let joints = self.hand.joints();
         let span = self.hand.span().max(1e-9);
-        let cost = |c: &Configuration| -> f64 {
+        let distance = |c: &Configuration, reference: &BTreeMap<String, f64>| -> f64 {
             joints
                 .iter()
                 .filter_map(|j| {
@@ -1134,18 +1133,31 @@ impl<'a> Planner<'a> {
                 })
                 .sum()
         };
+        // Nearest neighbour over every example configuration; the set's own nearest example
+        // breaks ties.
+        let own = self.model.example_joints.get(&example);
+        let cost = |c: &Configuration| -> (f64, f64) {
+            let nearest = self
+                .model
+                .example_joints
+                .values()
+                .map(|r| distance(c, r))
+                .fold(f64::INFINITY, f64::min);
+            (nearest, own.map_or(0.0, |r| distance(c, r)))
+        };
         configurations
             .iter()
-            .min_by(|a, b| cost(a).total_cmp(&cost(b)))
-            .cloned()
+            .map(|c| (cost(c), c))
+            .min_by(|a, b| a.0.0.total_cmp(&b.0.0).then(a.0.1.total_cmp(&b.0.1)))
+            .map(|(_, c)| c.clone())
     }
 }
 
-/// Depth-first n-subsets of `valid` in ascending order whose points are pairwise within `span`;
-/// `visit` returns false to stop.
 /// Above this many sets C(z′, n), step 2 runs in parallel.
 const PARALLEL_SETS: f64 = 20_000.0;
 
+/// Depth-first n-subsets of `valid` in ascending order whose points are pairwise within `span`;
+/// `visit` returns false to stop.
 fn enumerate(
     surface: &Surface,
     valid: &[usize],

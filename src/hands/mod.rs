@@ -4,6 +4,7 @@
 //! validates parameters and returns a [`Hand`], the hand model examples and models belong to.
 
 pub mod parallel_jaw;
+pub mod planar_fingers;
 pub mod scara;
 
 use crate::geometry::Surface;
@@ -12,6 +13,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::sync::Arc;
 
 pub use parallel_jaw::{ParallelJaw, ParallelJawParams, ParallelJawPlugin};
+pub use planar_fingers::{PlanarFingers, PlanarFingersParams, PlanarFingersPlugin};
 pub use scara::{Scara, ScaraParams, ScaraPlugin};
 
 /// Dimensions a plugin works in.
@@ -140,6 +142,7 @@ impl Default for Registry {
         let mut r = Self::empty();
         r.register(Arc::new(ParallelJawPlugin));
         r.register(Arc::new(ScaraPlugin));
+        r.register(Arc::new(PlanarFingersPlugin));
         r
     }
 }

@@ -53,6 +53,10 @@ pub struct GraspRequest {
     /// and `stages.coverage` then say so. The other steps are not cut short.
     #[serde(default)]
     pub deadline_ms: Option<u64>,
+    /// Step 4: a factor (≥ 0) on the weight of each named joint when choosing among the
+    /// hand's solutions by the nearest example configuration; others keep 1.
+    #[serde(default)]
+    pub joint_weights: std::collections::BTreeMap<String, f64>,
 }
 
 fn default_relax() -> bool {
@@ -93,6 +97,7 @@ async fn plan_grasps(
         require_force_closure: body.require_force_closure,
         relax: body.relax,
         deadline_ms: body.deadline_ms,
+        joint_weights: body.joint_weights.clone(),
         ..PlannerSettings::default()
     };
     // The whole body is checked before any lookup: a bad request is 422 whatever the state.

@@ -61,6 +61,9 @@ pub struct PlannerSettings {
     /// stops enumerating and the plan goes on with the sets found so far (it says so, with
     /// the share it covered). Only step 2, the one that grows as C(z′, n), is cut short.
     pub deadline_ms: Option<u64>,
+    /// Step 4: a factor on the weight of each named joint (others keep 1), on top of the
+    /// default weighting that favours joints nearer the fingertip.
+    pub joint_weights: BTreeMap<String, f64>,
 }
 
 impl Default for PlannerSettings {
@@ -76,6 +79,7 @@ impl Default for PlannerSettings {
             relax: true,
             relaxed_fraction: 0.25,
             deadline_ms: None,
+            joint_weights: BTreeMap::new(),
         }
     }
 }
@@ -113,6 +117,16 @@ impl PlannerSettings {
                 "diversity",
                 format!("must be a finite number ≥ 0, got {}", self.diversity),
             ));
+        }
+        if let Some((name, w)) = self
+            .joint_weights
+            .iter()
+            .find(|(_, w)| !(w.is_finite() && **w >= 0.0))
+        {
+            return Err(PlanError::Settings {
+                field: "joint_weights",
+                reason: format!("{name}: must be a finite number ≥ 0, got {w}"),
+            });
         }
         if self.deadline_ms.is_some_and(|d| d == 0 || d > 600_000) {
             return Err(bad(
@@ -1062,9 +1076,11 @@ impl<'a> Planner<'a> {
                 continue;
             }
             let configurations = self.hand.configurations(surface, contacts);
-            let Some(configuration) =
-                self.choose_configuration(&configurations, cand.nearest_example)
-            else {
+            let Some(configuration) = self.choose_configuration(
+                &configurations,
+                cand.nearest_example,
+                &settings.joint_weights,
+            ) else {
                 continue;
             };
             let features = surface.global_features(contacts).values;
@@ -1113,6 +1129,7 @@ impl<'a> Planner<'a> {
         &self,
         configurations: &[Configuration],
         example: i64,
+        factors: &BTreeMap<String, f64>,
     ) -> Option<Configuration> {
         if self.model.example_joints.is_empty() {
             return configurations.first().cloned();
@@ -1129,7 +1146,8 @@ impl<'a> Planner<'a> {
                         d = d.rem_euclid(std::f64::consts::TAU);
                         d = d.min(std::f64::consts::TAU - d);
                     }
-                    Some(d * d / (1.0 + j.distance_to_fingertip / span))
+                    let factor = factors.get(&j.name).copied().unwrap_or(1.0);
+                    Some(factor * d * d / (1.0 + j.distance_to_fingertip / span))
                 })
                 .sum()
         };

@@ -140,6 +140,7 @@ fn cases() -> Vec<Case> {
         case("POST", plan, Json(json!({"object": {"contour": square}, "top_k": "one"})), 422, invalid, Some("top_k")),
         case("POST", plan, Json(json!({"object": {"contour": square}, "mu": -1.0})), 422, invalid, Some("mu")),
         case("POST", plan, Json(json!({"object": {"contour": square}, "deadline_ms": 0})), 422, invalid, Some("deadline_ms")),
+        case("POST", plan, Json(json!({"object": {"contour": square}, "joint_weights": {"opening": -1.0}})), 422, invalid, Some("joint_weights")),
         case("POST", plan, Json(json!({"object": {"contour": many}})), 422, invalid, Some("object.contour")),
         case("POST", plan, Json(json!({"object": huge["object"]})), 413, "body_too_large", None),
         case("POST", plan, Json(json!({"object": {"contour": square}, "task": "pour"})), 409, "no_model", None),

@@ -205,6 +205,28 @@ impl Registry {
     }
 }
 
+/// Whether joint value `a` is within `[lo, hi]` (to rounding).
+pub(crate) fn within(a: f64, [lo, hi]: [f64; 2]) -> bool {
+    a >= lo - 1e-12 && a <= hi + 1e-12
+}
+
+/// Checks joint limits `[lower, upper]`: ordered and within `±bound`.
+pub(crate) fn check_limits(name: &str, [lo, hi]: [f64; 2], bound: f64) -> Result<(), HandError> {
+    let bad = |reason: String| HandError::InvalidParam {
+        field: name.into(),
+        reason,
+    };
+    if lo > hi {
+        return Err(bad(format!("lower {lo} is above upper {hi}")));
+    }
+    if lo < -bound || hi > bound {
+        return Err(bad(format!(
+            "[{lo}, {hi}] is outside [−{bound:.4}, {bound:.4}]"
+        )));
+    }
+    Ok(())
+}
+
 /// Reads the parameters object of a plugin: numbers by name, with defaults, rejecting unknown
 /// fields. Shared by plugins so that every one names fields the same way.
 pub(crate) struct ParamReader<'a> {

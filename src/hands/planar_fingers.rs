@@ -12,6 +12,7 @@
 
 use super::{
     Configuration, Dims, Hand, HandError, HandPlugin, JointInfo, JointKind, ParamReader, Pose,
+    check_limits, within,
 };
 use crate::geometry::{Surface, Vec2};
 use serde::{Deserialize, Serialize};
@@ -126,17 +127,8 @@ impl PlanarFingersParams {
                 return Err(bad(name, format!("must be in (0, 1] m, got {v}")));
             }
         }
-        for (name, [lo, hi]) in [
-            ("base_limits", self.base_limits),
-            ("middle_limits", self.middle_limits),
-        ] {
-            if lo > hi {
-                return Err(bad(name, format!("lower {lo} is above upper {hi}")));
-            }
-            if lo < -std::f64::consts::PI || hi > std::f64::consts::PI {
-                return Err(bad(name, format!("[{lo}, {hi}] is outside [−π, π]")));
-            }
-        }
+        check_limits("base_limits", self.base_limits, std::f64::consts::PI)?;
+        check_limits("middle_limits", self.middle_limits, std::f64::consts::PI)?;
         Ok(())
     }
 }
@@ -194,10 +186,6 @@ impl HandPlugin for PlanarFingersPlugin {
 #[derive(Debug, Clone)]
 pub struct PlanarFingers {
     params: PlanarFingersParams,
-}
-
-fn within(a: f64, [lo, hi]: [f64; 2]) -> bool {
-    a >= lo - 1e-12 && a <= hi + 1e-12
 }
 
 fn rotate(v: Vec2, a: f64) -> Vec2 {

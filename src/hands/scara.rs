@@ -11,7 +11,7 @@
 
 use super::{
     Configuration, Dims, Hand, HandError, HandPlugin, JointInfo, JointKind, ParallelJaw,
-    ParallelJawParams, ParamReader, Pose,
+    ParallelJawParams, ParamReader, Pose, check_limits, within,
 };
 use crate::geometry::{Surface, Vec2};
 use serde::{Deserialize, Serialize};
@@ -105,17 +105,12 @@ impl ScaraParams {
                 return Err(bad(name, format!("must be in (0, 10] m, got {l}")));
             }
         }
-        for (name, [lo, hi]) in [
+        for (name, limits) in [
             ("shoulder_limits", self.shoulder_limits),
             ("elbow_limits", self.elbow_limits),
             ("wrist_limits", self.wrist_limits),
         ] {
-            if lo > hi {
-                return Err(bad(name, format!("lower {lo} is above upper {hi}")));
-            }
-            if lo < -2.0 * PI || hi > 2.0 * PI {
-                return Err(bad(name, format!("[{lo}, {hi}] is outside [−2π, 2π]")));
-            }
+            check_limits(name, limits, 2.0 * PI)?;
         }
         self.gripper.check()
     }
@@ -188,10 +183,6 @@ pub struct Scara {
 fn wrap(a: f64) -> f64 {
     let w = (a + PI).rem_euclid(2.0 * PI) - PI;
     if w <= -PI { w + 2.0 * PI } else { w }
-}
-
-fn within(a: f64, [lo, hi]: [f64; 2]) -> bool {
-    a >= lo - 1e-12 && a <= hi + 1e-12
 }
 
 impl Scara {

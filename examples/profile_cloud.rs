@@ -1,7 +1,8 @@
 //! One plan on a 20,000-point cloud with the 3D parallel jaw, stage by stage, beside the
 //! brute-force variant (no point filter) in the same run:
 //! `cargo run --release --example profile_cloud [points] [solid 0-3]`; `TREE=1` prints the
-//! point tree, `RATIO=r` trains with r negative points per positive (default 5).
+//! point tree, `RATIO=r` trains with r negative points per positive (default 5), `EXTENDED=0`
+//! without the extended local features.
 
 use grasp_synth::hands::{ParallelJaw, ParallelJawParams};
 use grasp_synth::planning::{Planner, PlannerSettings};
@@ -24,8 +25,13 @@ fn main() {
         .ok()
         .and_then(|r| r.parse().ok())
         .unwrap_or(5.0);
+    let extended = std::env::var("EXTENDED").map_or(true, |v| v != "0");
     let settings = TrainingSettings {
         point_negative_ratio: ratio,
+        features: grasp_synth::geometry::FeatureSettings {
+            extended,
+            ..Default::default()
+        },
         ..TrainingSettings::default()
     };
     let model = train(&hand, "default", &examples, &settings).expect("trains");

@@ -205,6 +205,44 @@ impl Registry {
     }
 }
 
+/// JSON Schema of a number parameter, with its default when it has one.
+pub(crate) fn schema_number(description: &str, default: Option<f64>) -> serde_json::Value {
+    let mut m = serde_json::json!({"type": "number", "description": description});
+    if let Some(d) = default {
+        m["default"] = d.into();
+    }
+    m
+}
+
+/// JSON Schema of a length parameter (a number ≥ 0).
+pub(crate) fn schema_metres(description: &str, default: Option<f64>) -> serde_json::Value {
+    let mut m = schema_number(description, default);
+    m["minimum"] = 0.0.into();
+    m
+}
+
+/// JSON Schema of a `[a, b]` parameter.
+pub(crate) fn schema_pair(description: &str, default: [f64; 2]) -> serde_json::Value {
+    serde_json::json!({"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2, "description": description, "default": default})
+}
+
+/// The JSON Schema of a plugin's parameters object: `properties`, and the names required.
+pub(crate) fn schema_object(
+    properties: serde_json::Map<String, serde_json::Value>,
+    required: &[&str],
+) -> serde_json::Value {
+    let mut schema = serde_json::json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "type": "object",
+        "additionalProperties": false,
+        "properties": properties,
+    });
+    if !required.is_empty() {
+        schema["required"] = serde_json::json!(required);
+    }
+    schema
+}
+
 /// Whether joint value `a` is within `[lo, hi]` (to rounding).
 pub(crate) fn within(a: f64, [lo, hi]: [f64; 2]) -> bool {
     a >= lo - 1e-12 && a <= hi + 1e-12

@@ -15,6 +15,7 @@
 
 use super::{
     Configuration, Dims, Hand, HandError, HandPlugin, JointInfo, JointKind, ParamReader, Pose,
+    schema_metres, schema_object,
 };
 use crate::geometry::{CloudSurface, ContourSurface, Surface, Vec2, Vec3};
 use serde::{Deserialize, Serialize};
@@ -76,15 +77,50 @@ impl ParallelJawParams {
     pub fn from_json(v: &serde_json::Value) -> Result<Self, HandError> {
         let r = ParamReader::new(v, &Self::FIELDS)?;
         let p = Self {
+            finger_length: r.number("finger_length", Some(0.04))?,
+            dims: r.dims("dims", Dims::Two)?,
+            ..Self::read_gripper(&r)?
+        };
+        p.check()?;
+        Ok(p)
+    }
+
+    /// The four gripper parameters every jaw-carrying plugin takes (`min_aperture`,
+    /// `max_aperture` required, `finger_width`, `finger_depth`), the rest from
+    /// [`ParallelJawParams::EXAMPLE`]; not checked yet.
+    pub(crate) fn read_gripper(r: &ParamReader<'_>) -> Result<Self, HandError> {
+        Ok(Self {
             min_aperture: r.number("min_aperture", Some(0.0))?,
             max_aperture: r.number("max_aperture", None)?,
             finger_width: r.number("finger_width", Some(0.01))?,
             finger_depth: r.number("finger_depth", Some(0.02))?,
-            finger_length: r.number("finger_length", Some(0.04))?,
-            dims: r.dims("dims", Dims::Two)?,
-        };
-        p.check()?;
-        Ok(p)
+            ..Self::EXAMPLE
+        })
+    }
+
+    /// JSON Schema properties of those four parameters.
+    pub(crate) fn gripper_schema() -> serde_json::Map<String, serde_json::Value> {
+        [
+            (
+                "min_aperture",
+                schema_metres("smallest opening between the jaws, m", Some(0.0)),
+            ),
+            (
+                "max_aperture",
+                schema_metres("largest opening between the jaws, m (≤ 10)", None),
+            ),
+            (
+                "finger_width",
+                schema_metres("width of a jaw's pad, m", Some(0.01)),
+            ),
+            (
+                "finger_depth",
+                schema_metres("free space a jaw needs behind its contact, m", Some(0.02)),
+            ),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect()
     }
 
     /// Checks ranges: `0 ≤ min_aperture < max_aperture ≤ 10 m`, positive finger sizes.
@@ -183,27 +219,19 @@ impl HandPlugin for ParallelJawPlugin {
     }
 
     fn params_schema(&self) -> serde_json::Value {
-        let metres = |desc: &str, default: Option<f64>| {
-            let mut m = serde_json::json!({"type": "number", "minimum": 0.0, "description": desc});
-            if let Some(d) = default {
-                m["default"] = d.into();
-            }
-            m
-        };
-        serde_json::json!({
-            "$schema": "https://json-schema.org/draft/2020-12/schema",
-            "type": "object",
-            "additionalProperties": false,
-            "required": ["max_aperture"],
-            "properties": {
-                "min_aperture": metres("smallest opening between the jaws, m", Some(0.0)),
-                "max_aperture": metres("largest opening between the jaws, m (≤ 10)", None),
-                "finger_width": metres("width of a jaw's pad, m", Some(0.01)),
-                "finger_depth": metres("free space a jaw needs behind its contact, m", Some(0.02)),
-                "finger_length": metres("3D: reach of the jaws from fingertip to palm, m", Some(0.04)),
-                "dims": {"type": "string", "enum": ["2d", "3d"], "default": "2d", "description": "contours (2d) or point clouds (3d)"},
-            }
-        })
+        let mut properties = ParallelJawParams::gripper_schema();
+        properties.insert(
+            "finger_length".into(),
+            schema_metres(
+                "3D: reach of the jaws from fingertip to palm, m",
+                Some(0.04),
+            ),
+        );
+        properties.insert(
+            "dims".into(),
+            serde_json::json!({"type": "string", "enum": ["2d", "3d"], "default": "2d", "description": "contours (2d) or point clouds (3d)"}),
+        );
+        schema_object(properties, &["max_aperture"])
     }
 
     fn build(&self, params: &serde_json::Value) -> Result<Arc<dyn Hand>, HandError> {

@@ -12,7 +12,7 @@
 
 use super::{
     Configuration, Dims, Hand, HandError, HandPlugin, JointInfo, JointKind, ParamReader, Pose,
-    check_limits, within,
+    check_limits, schema_metres, schema_object, schema_pair, within,
 };
 use crate::geometry::{Surface, Vec2};
 use serde::{Deserialize, Serialize};
@@ -156,23 +156,20 @@ impl HandPlugin for PlanarFingersPlugin {
 
     fn params_schema(&self) -> serde_json::Value {
         let e = PlanarFingersParams::EXAMPLE;
-        let number = |desc: &str, default: f64| serde_json::json!({"type": "number", "description": desc, "default": default});
-        let pair = |desc: &str, default: [f64; 2]| serde_json::json!({"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2, "description": desc, "default": default});
-        serde_json::json!({
-            "$schema": "https://json-schema.org/draft/2020-12/schema",
-            "type": "object",
-            "additionalProperties": false,
-            "properties": {
-                "fingers": {"type": "integer", "minimum": 3, "maximum": 5, "default": e.fingers, "description": "number of fingers"},
-                "palm_width": number("distance between the outermost finger bases, m", e.palm_width),
-                "palm_distance": number("distance from the palm to the contacts' centroid, m", e.palm_distance),
-                "link1": number("base-to-middle link, m", e.link1),
-                "link2": number("middle-to-tip link, m", e.link2),
-                "base_limits": pair("[lower, upper] of each base joint, rad", e.base_limits),
-                "middle_limits": pair("[lower, upper] of each middle joint, rad", e.middle_limits),
-                "pad_radius": number("radius of a fingertip's contact patch, m", e.pad_radius),
-            }
-        })
+        let properties = [
+            ("fingers", serde_json::json!({"type": "integer", "minimum": 3, "maximum": 5, "default": e.fingers, "description": "number of fingers"})),
+            ("palm_width", schema_metres("distance between the outermost finger bases, m", Some(e.palm_width))),
+            ("palm_distance", schema_metres("distance from the palm to the contacts' centroid, m", Some(e.palm_distance))),
+            ("link1", schema_metres("base-to-middle link, m", Some(e.link1))),
+            ("link2", schema_metres("middle-to-tip link, m", Some(e.link2))),
+            ("base_limits", schema_pair("[lower, upper] of each base joint, rad", e.base_limits)),
+            ("middle_limits", schema_pair("[lower, upper] of each middle joint, rad", e.middle_limits)),
+            ("pad_radius", schema_metres("radius of a fingertip's contact patch, m", Some(e.pad_radius))),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect();
+        schema_object(properties, &[])
     }
 
     fn build(&self, params: &serde_json::Value) -> Result<Arc<dyn Hand>, HandError> {

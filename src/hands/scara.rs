@@ -11,7 +11,8 @@
 
 use super::{
     Configuration, Dims, Hand, HandError, HandPlugin, JointInfo, JointKind, ParallelJaw,
-    ParallelJawParams, ParamReader, Pose, check_limits, within,
+    ParallelJawParams, ParamReader, Pose, check_limits, schema_metres, schema_object, schema_pair,
+    within,
 };
 use crate::geometry::{Surface, Vec2};
 use serde::{Deserialize, Serialize};
@@ -79,13 +80,7 @@ impl ScaraParams {
             shoulder_limits: r.pair("shoulder_limits", e.shoulder_limits)?,
             elbow_limits: r.pair("elbow_limits", e.elbow_limits)?,
             wrist_limits: r.pair("wrist_limits", e.wrist_limits)?,
-            gripper: ParallelJawParams {
-                min_aperture: r.number("min_aperture", Some(0.0))?,
-                max_aperture: r.number("max_aperture", None)?,
-                finger_width: r.number("finger_width", Some(0.01))?,
-                finger_depth: r.number("finger_depth", Some(0.02))?,
-                ..ParallelJawParams::EXAMPLE
-            },
+            gripper: ParallelJawParams::read_gripper(&r)?,
         };
         p.check()?;
         Ok(p)
@@ -138,33 +133,38 @@ impl HandPlugin for ScaraPlugin {
     }
 
     fn params_schema(&self) -> serde_json::Value {
-        let number = |desc: &str, default: Option<f64>| {
-            let mut m = serde_json::json!({"type": "number", "description": desc});
-            if let Some(d) = default {
-                m["default"] = d.into();
-            }
-            m
-        };
-        let pair = |desc: &str, default: [f64; 2]| serde_json::json!({"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2, "description": desc, "default": default});
         let e = ScaraParams::EXAMPLE;
-        serde_json::json!({
-            "$schema": "https://json-schema.org/draft/2020-12/schema",
-            "type": "object",
-            "additionalProperties": false,
-            "required": ["max_aperture"],
-            "properties": {
-                "link1": number("shoulder to elbow, m", Some(e.link1)),
-                "link2": number("elbow to the gripper's centre, m", Some(e.link2)),
-                "base": pair("the shoulder's position [x, y], m", e.base),
-                "shoulder_limits": pair("[lower, upper] of the shoulder, rad", e.shoulder_limits),
-                "elbow_limits": pair("[lower, upper] of the elbow, rad", e.elbow_limits),
-                "wrist_limits": pair("[lower, upper] of the wrist, rad", e.wrist_limits),
-                "min_aperture": number("smallest opening between the jaws, m", Some(0.0)),
-                "max_aperture": number("largest opening between the jaws, m (≤ 10)", None),
-                "finger_width": number("width of a jaw's pad, m", Some(0.01)),
-                "finger_depth": number("free space a jaw needs behind its contact, m", Some(0.02)),
-            }
-        })
+        let mut properties: serde_json::Map<String, serde_json::Value> = [
+            (
+                "link1",
+                schema_metres("shoulder to elbow, m", Some(e.link1)),
+            ),
+            (
+                "link2",
+                schema_metres("elbow to the gripper's centre, m", Some(e.link2)),
+            ),
+            (
+                "base",
+                schema_pair("the shoulder's position [x, y], m", e.base),
+            ),
+            (
+                "shoulder_limits",
+                schema_pair("[lower, upper] of the shoulder, rad", e.shoulder_limits),
+            ),
+            (
+                "elbow_limits",
+                schema_pair("[lower, upper] of the elbow, rad", e.elbow_limits),
+            ),
+            (
+                "wrist_limits",
+                schema_pair("[lower, upper] of the wrist, rad", e.wrist_limits),
+            ),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect();
+        properties.extend(ParallelJawParams::gripper_schema());
+        schema_object(properties, &["max_aperture"])
     }
 
     fn build(&self, params: &serde_json::Value) -> Result<Arc<dyn Hand>, HandError> {

@@ -205,19 +205,8 @@ pub fn prepare_example(
         field,
         reason,
     };
-    let hand_dims = match hand.dims() {
-        crate::hands::Dims::Two => 2,
-        crate::hands::Dims::Three => 3,
-    };
-    if ex.object.dims() != hand_dims {
-        let (field, want) = match ex.object {
-            Object::Contour(_) => ("object.contour", "3D point clouds (object.points)"),
-            Object::Cloud(_) => ("object.points", "2D contours (object.contour)"),
-        };
-        return Err(fail(
-            field.into(),
-            format!("the {} hand plans on {want}", hand.plugin()),
-        ));
+    if let Some(e) = crate::hands::dims_mismatch(hand, (&ex.object).into()) {
+        return Err(fail(format!("object.{}", e.field()), e.to_string()));
     }
     let surface = Surface::from_input(&ex.object, sampling, features)
         .map_err(|e: GeometryError| fail(format!("object.{}", e.field()), e.to_string()))?;

@@ -336,16 +336,8 @@ pub fn run(settings: &EvalSettings, progress: Progress<'_>) -> Result<Report, Ev
                 };
                 let plan = planner.plan(&input, &PlannerSettings::default())?;
                 // Complexity is the strict pass's: a relaxed plan's z′ is a fixed share of z.
-                let strict = if plan.relaxed.is_some() {
-                    let strict_only = PlannerSettings {
-                        relax: false,
-                        ..PlannerSettings::default()
-                    };
-                    planner.plan(&input, &strict_only)?.stages
-                } else {
-                    plan.stages.clone()
-                };
-                score(&mut result, &plan, &strict, &test);
+                let strict = plan.strict_stages.as_ref().unwrap_or(&plan.stages);
+                score(&mut result, &plan, strict, &test);
                 let with_filter = PlannerSettings {
                     require_force_closure: true,
                     ..PlannerSettings::default()

@@ -42,16 +42,6 @@ impl From<CloudInput> for Object {
     }
 }
 
-impl Object {
-    /// 2 or 3.
-    pub fn dims(&self) -> usize {
-        match self {
-            Self::Contour(_) => 2,
-            Self::Cloud(_) => 3,
-        }
-    }
-}
-
 /// A borrowed object of either form (what [`Surface::from_input`] takes).
 #[derive(Debug, Clone, Copy)]
 pub enum ObjectRef<'a> {

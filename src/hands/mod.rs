@@ -7,7 +7,7 @@ pub mod parallel_jaw;
 pub mod planar_fingers;
 pub mod scara;
 
-use crate::geometry::Surface;
+use crate::geometry::{GeometryError, ObjectRef, Surface};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
 use std::sync::Arc;
@@ -203,6 +203,28 @@ impl Registry {
         })?;
         plugin.build(params)
     }
+}
+
+/// When `object` is not of the dimension `hand` plans in: an error on the field that was sent
+/// (`contour` or `points`), saying what to send instead.
+pub fn dims_mismatch(hand: &dyn Hand, object: ObjectRef<'_>) -> Option<GeometryError> {
+    let (dims, field) = match object {
+        ObjectRef::Contour(_) => (Dims::Two, "contour"),
+        ObjectRef::Cloud(_) => (Dims::Three, "points"),
+    };
+    (dims != hand.dims()).then(|| GeometryError::Invalid {
+        field: field.into(),
+        reason: match hand.dims() {
+            Dims::Two => format!(
+                "the {} hand plans on 2D contours: send object.contour",
+                hand.plugin()
+            ),
+            Dims::Three => format!(
+                "the {} hand plans on 3D point clouds: send object.points",
+                hand.plugin()
+            ),
+        },
+    })
 }
 
 /// JSON Schema of a number parameter, with its default when it has one.

@@ -7,7 +7,7 @@
 //!    neighbour to the nearest example's joint values.
 
 use crate::geometry::{FeatureScratch, GeometryError, ObjectRef, Quality, Surface};
-use crate::hands::{Configuration, Dims, Hand, JointKind};
+use crate::hands::{Configuration, Hand, JointKind};
 use crate::learning::DecisionPath;
 use crate::learning::c45::Split;
 use crate::training::ModelBundle;
@@ -123,10 +123,10 @@ impl PlannerSettings {
             .iter()
             .find(|(_, w)| !(w.is_finite() && **w >= 0.0))
         {
-            return Err(PlanError::Settings {
-                field: "joint_weights",
-                reason: format!("{name}: must be a finite number ≥ 0, got {w}"),
-            });
+            return Err(bad(
+                "joint_weights",
+                format!("{name}: must be a finite number ≥ 0, got {w}"),
+            ));
         }
         if self.deadline_ms.is_some_and(|d| d == 0 || d > 600_000) {
             return Err(bad(
@@ -309,6 +309,9 @@ pub struct Plan {
     /// are the relaxed pass's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub relaxed: Option<EmptyReason>,
+    /// With `relaxed`: the strict pass's stage counts (what the paper's method alone did).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub strict_stages: Option<StageCounts>,
 }
 
 /// Output of step 1.
@@ -542,25 +545,12 @@ impl<'a> Planner<'a> {
     /// Builds the surface of `object` with the model's sampling and feature settings.
     ///
     /// # Errors
-    /// [`PlanError::Object`] naming the field.
-    ///
-    /// # Errors
     /// [`PlanError::Object`] for an invalid object, or one of the other dimension than the
     /// hand's (named `contour` or `points`, whichever was sent).
     pub fn surface<'o>(&self, object: impl Into<ObjectRef<'o>>) -> Result<Surface, PlanError> {
         let object = object.into();
-        let (dims, field) = match object {
-            ObjectRef::Contour(_) => (Dims::Two, "contour"),
-            ObjectRef::Cloud(_) => (Dims::Three, "points"),
-        };
-        if dims != self.hand.dims() {
-            return Err(PlanError::Object(GeometryError::Invalid {
-                field: field.into(),
-                reason: match self.hand.dims() {
-                    Dims::Two => "this hand plans on 2D contours: send object.contour".into(),
-                    Dims::Three => "this hand plans on 3D point clouds: send object.points".into(),
-                },
-            }));
+        if let Some(e) = crate::hands::dims_mismatch(self.hand, object) {
+            return Err(PlanError::Object(e));
         }
         Ok(Surface::from_input(
             object,
@@ -648,6 +638,7 @@ impl<'a> Planner<'a> {
             return Ok(strict);
         }
         plan.relaxed = strict.reason;
+        plan.strict_stages = Some(strict.stages);
         plan.timings_us.total = micros(t_all);
         Ok(plan)
     }
@@ -689,6 +680,7 @@ impl<'a> Planner<'a> {
                 timings_us: timings,
                 reason,
                 relaxed: None,
+                strict_stages: None,
             }
         };
 

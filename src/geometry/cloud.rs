@@ -110,11 +110,7 @@ impl CloudSurface {
             finite("points", Some(i), p, true)?;
         }
         let distinct = {
-            let mut keys: Vec<[u64; 3]> = object
-                .points
-                .iter()
-                .map(|p| p.map(|v| (v + 0.0).to_bits()))
-                .collect();
+            let mut keys: Vec<[u64; 3]> = object.points.iter().map(|p| exact_key(*p)).collect();
             keys.sort_unstable();
             keys.dedup();
             keys.len()
@@ -173,7 +169,7 @@ impl CloudSurface {
             Some(v) => group(&input, given_normals.as_deref(), |p| voxel_key(p, v)),
             // Exact duplicates become one point (PCA cannot tell a direction from copies).
             None if distinct < input.len() => group(&input, given_normals.as_deref(), |p| {
-                p.to_array().map(|v| (v + 0.0).to_bits())
+                exact_key(p.to_array())
             }),
             None => (
                 input.clone(),
@@ -527,6 +523,11 @@ fn voxel_for(points: &[Vec3], cap: usize) -> f64 {
         }
     }
     coarse
+}
+
+/// A point's exact coordinates as a sortable key (−0 and +0 alike).
+fn exact_key(p: [f64; 3]) -> [u64; 3] {
+    p.map(|v| (v + 0.0).to_bits())
 }
 
 fn voxel_key(p: Vec3, v: f64) -> [i64; 3] {

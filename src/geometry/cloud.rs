@@ -17,7 +17,7 @@ use super::{GeometryError, Vec3};
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use serde::{Deserialize, Serialize};
 use std::num::NonZeroUsize;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 /// A 3D object as a caller gives it: points in metres, optional outward normals and center of
 /// mass.
@@ -57,6 +57,18 @@ pub struct CloudSurface {
     /// For each caller's point, the surface point it went into.
     of_source: Vec<usize>,
     tree: Arc<ImmutableKdTree<f64, 3>>,
+    /// Every point's neighbours within the first radius [`CloudSurface::near_point`] was
+    /// asked for, built on that first call.
+    near: OnceLock<Neighbourhoods>,
+}
+
+/// The points within `radius` of each point, in one flat table.
+#[derive(Debug, Clone)]
+struct Neighbourhoods {
+    radius: f64,
+    /// Point i's neighbours are `items[offsets[i]..offsets[i + 1]]`.
+    offsets: Vec<usize>,
+    items: Vec<u32>,
 }
 
 fn invalid(field: impl Into<String>, reason: impl Into<String>) -> GeometryError {
@@ -166,7 +178,10 @@ impl CloudSurface {
             }
         };
         let (points, normals0, source, of_source) = match voxel {
-            Some(v) => group(&input, given_normals.as_deref(), |p| voxel_key(p, v)),
+            Some(v) => {
+                let lo = bounds(&input).0;
+                group(&input, given_normals.as_deref(), |p| voxel_key(p - lo, v))
+            }
             // Exact duplicates become one point (PCA cannot tell a direction from copies).
             None if distinct < input.len() => group(&input, given_normals.as_deref(), |p| {
                 exact_key(p.to_array())
@@ -211,6 +226,7 @@ impl CloudSurface {
             source,
             of_source,
             tree,
+            near: OnceLock::new(),
         };
         let base = match normals0 {
             Some(n) => n,
@@ -288,6 +304,63 @@ impl CloudSurface {
             .collect()
     }
 
+    /// Calls `visit` with every point within `radius` of `p`, and perhaps others (the caller
+    /// tests what it needs), until `visit` returns false. A ball holding the whole cloud is
+    /// a plain scan of the points, with no query and no allocation.
+    pub fn visit_within(&self, p: Vec3, radius: f64, mut visit: impl FnMut(usize) -> bool) {
+        if (p - self.center_of_mass).length() + self.radius <= radius {
+            for k in 0..self.points.len() {
+                if !visit(k) {
+                    return;
+                }
+            }
+        } else {
+            for k in self.within(p, radius) {
+                if !visit(k) {
+                    return;
+                }
+            }
+        }
+    }
+
+    /// Indices of the points within `radius` of surface point `i` (itself included), unsorted.
+    /// A hand asks the same radius around every contact of every candidate set, so the first
+    /// radius asked of a surface is answered from a table of all points built on that call;
+    /// any other radius by a fresh query.
+    pub fn near_point(&self, i: usize, radius: f64) -> std::borrow::Cow<'_, [u32]> {
+        let table = self.near.get_or_init(|| {
+            let mut offsets = Vec::with_capacity(self.points.len() + 1);
+            use rayon::prelude::*;
+            let lists: Vec<Vec<usize>> = self
+                .points
+                .par_iter()
+                .map(|&p| self.within(p, radius))
+                .collect();
+            let mut items = Vec::with_capacity(lists.iter().map(Vec::len).sum());
+            offsets.push(0);
+            for list in lists {
+                items.extend(list.into_iter().map(|k| k as u32));
+                offsets.push(items.len());
+            }
+            Neighbourhoods {
+                radius,
+                offsets,
+                items,
+            }
+        });
+        if table.radius == radius {
+            std::borrow::Cow::Borrowed(&table.items[table.offsets[i]..table.offsets[i + 1]])
+        } else {
+            let p = self.points[i];
+            std::borrow::Cow::Owned(
+                self.within(p, radius)
+                    .into_iter()
+                    .map(|k| k as u32)
+                    .collect(),
+            )
+        }
+    }
+
     /// Indices of the `k` points nearest to `p`.
     fn nearest(&self, p: Vec3, k: usize) -> Vec<usize> {
         let k = NonZeroUsize::new(k.min(self.points.len()).max(1)).unwrap_or(NonZeroUsize::MIN);
@@ -303,8 +376,9 @@ impl CloudSurface {
     /// Normals by PCA of the nearest neighbours (the eigenvector of the smallest eigenvalue of
     /// their covariance), oriented away from the center of mass.
     fn pca_normals(&self) -> Vec<Vec3> {
+        use rayon::prelude::*;
         self.points
-            .iter()
+            .par_iter()
             .map(|&p| {
                 let near = self.nearest(p, NORMAL_NEIGHBOURS);
                 let n = smallest_eigenvector(near.iter().map(|&j| self.points[j]));
@@ -317,25 +391,33 @@ impl CloudSurface {
     /// Per point, the mean of the ball of radius `h` and its mean normal (renormalised; the
     /// point's own normal when they cancel).
     fn ball_means(&self, h: f64) -> (Vec<Vec3>, Vec<Vec3>) {
-        let mut means = Vec::with_capacity(self.points.len());
-        let mut normals = Vec::with_capacity(self.points.len());
-        for (i, &p) in self.points.iter().enumerate() {
-            let ball = self.within(p, h);
-            let (mut sp, mut sn) = (Vec3::ZERO, Vec3::ZERO);
-            for &j in &ball {
-                sp += self.points[j];
-                sn += self.normals[0][j];
-            }
-            let count = ball.len().max(1) as f64;
-            means.push(if ball.is_empty() { p } else { sp / count });
-            let n = sn.normalize_or_zero();
-            normals.push(if n == Vec3::ZERO {
-                self.normals[0][i]
-            } else {
-                n
-            });
-        }
-        (means, normals)
+        use rayon::prelude::*;
+        self.points
+            .par_iter()
+            .enumerate()
+            .map(|(i, &p)| {
+                let ball = self.within(p, h);
+                let (mut sp, mut sn) = (Vec3::ZERO, Vec3::ZERO);
+                for &j in &ball {
+                    sp += self.points[j];
+                    sn += self.normals[0][j];
+                }
+                let mean = if ball.is_empty() {
+                    p
+                } else {
+                    sp / ball.len() as f64
+                };
+                let n = sn.normalize_or_zero();
+                (
+                    mean,
+                    if n == Vec3::ZERO {
+                        self.normals[0][i]
+                    } else {
+                        n
+                    },
+                )
+            })
+            .unzip()
     }
 
     /// Local features, row-major: `d_com`, `conv_1..S` (and with `extended`, `d_rel`,
@@ -497,14 +579,11 @@ fn smallest_eigenvector(points: impl Iterator<Item = Vec3>) -> Vec3 {
 /// The finest voxel size (to within 1 %) whose grid leaves at most `cap` occupied voxels:
 /// bracketed by 1.5× steps from an estimate, then bisected on a log scale.
 fn voxel_for(points: &[Vec3], cap: usize) -> f64 {
-    let (lo, hi) = points.iter().fold(
-        (Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY)),
-        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-    );
+    let (lo, hi) = bounds(points);
     let extent = (hi - lo).max_element().max(1e-9);
     // A closed surface of extent e at voxel v occupies about 6 (e / v)² voxels.
     let v = extent * (6.0 / cap.max(1) as f64).sqrt();
-    let fits = |v: f64| occupied(points, v) <= cap;
+    let fits = |v: f64| occupied(points, lo, extent, v) <= cap;
     let (mut fine, mut coarse) = if fits(v) { (v / 1.5, v) } else { (v, v * 1.5) };
     while fits(fine) && fine > extent * 1e-6 {
         coarse = fine;
@@ -525,6 +604,15 @@ fn voxel_for(points: &[Vec3], cap: usize) -> f64 {
     coarse
 }
 
+/// The low and high corners of the points' bounding box. Voxels are counted from the low
+/// corner, so that thinning does not depend on where the cloud is.
+fn bounds(points: &[Vec3]) -> (Vec3, Vec3) {
+    points.iter().fold(
+        (Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    )
+}
+
 /// A point's exact coordinates as a sortable key (−0 and +0 alike).
 fn exact_key(p: [f64; 3]) -> [u64; 3] {
     p.map(|v| (v + 0.0).to_bits())
@@ -538,8 +626,22 @@ fn voxel_key(p: Vec3, v: f64) -> [i64; 3] {
     ]
 }
 
-fn occupied(points: &[Vec3], v: f64) -> usize {
-    let mut keys: Vec<[i64; 3]> = points.iter().map(|p| voxel_key(*p, v)).collect();
+/// Occupied voxels of size `v`. Called a dozen times per thinning: the three cell indices,
+/// counted from the cloud's low corner, are packed in one `u64` (21 bits each) when they fit,
+/// which sorts several times faster than the triples.
+fn occupied(points: &[Vec3], lo: Vec3, extent: f64, v: f64) -> usize {
+    const BITS: u32 = 21;
+    if extent / v < f64::from(1u32 << BITS) - 2.0 {
+        let cell = |x: f64, l: f64| ((x - l) / v).floor().max(0.0) as u64;
+        let mut keys: Vec<u64> = points
+            .iter()
+            .map(|p| (cell(p.x, lo.x) << (2 * BITS)) | (cell(p.y, lo.y) << BITS) | cell(p.z, lo.z))
+            .collect();
+        keys.sort_unstable();
+        keys.dedup();
+        return keys.len();
+    }
+    let mut keys: Vec<[i64; 3]> = points.iter().map(|p| voxel_key(*p - lo, v)).collect();
     keys.sort_unstable();
     keys.dedup();
     keys.len()
@@ -695,6 +797,62 @@ mod tests {
             assert_eq!(s.index_of_source(src), Some(i));
             assert!((vec3(&pts[src]) - s.points[i]).length() < 0.01);
         }
+    }
+
+    #[test]
+    fn thinning_moves_with_the_cloud() {
+        let mut rng = SplitMix64::new(5);
+        // On a grid of 2⁻²⁰ m and moved by multiples of it, every coordinate and every
+        // difference is exact: the same points must fall into the same voxels.
+        let grid = |v: f64| (v * 1048576.0).round() / 1048576.0;
+        let pts: Vec<[f64; 3]> = sphere(20_000, 0.05, [0.0; 3], 0.0002, &mut rng)
+            .into_iter()
+            .map(|p| p.map(grid))
+            .collect();
+        let shift = [12.5, -6.75, 0.125];
+        let moved: Vec<[f64; 3]> = pts
+            .iter()
+            .map(|p| [p[0] + shift[0], p[1] + shift[1], p[2] + shift[2]])
+            .collect();
+        let (a, b) = (cloud(pts), cloud(moved));
+        assert_eq!(a.len(), b.len());
+        assert!(a.len() <= AUTO_CLOUD_FACTOR * 512, "{} points", a.len());
+        let d = vec3(&shift);
+        for i in 0..a.len() {
+            assert_eq!(a.source_index(i), b.source_index(i));
+            assert!((a.points[i] + d - b.points[i]).length() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn the_neighbour_table_answers_as_a_query_does() {
+        let mut rng = SplitMix64::new(6);
+        let s = cloud(sphere(1500, 0.05, [0.0; 3], 0.0002, &mut rng));
+        let sorted = |mut v: Vec<usize>| {
+            v.sort_unstable();
+            v
+        };
+        for radius in [0.006, 0.011, 0.006] {
+            for i in (0..s.len()).step_by(37) {
+                let got: Vec<usize> = s
+                    .near_point(i, radius)
+                    .iter()
+                    .map(|&k| k as usize)
+                    .collect();
+                assert_eq!(
+                    sorted(got),
+                    sorted(s.within(s.points[i], radius)),
+                    "point {i}"
+                );
+            }
+        }
+        // A ball holding the whole cloud is scanned point by point.
+        let mut seen = 0;
+        s.visit_within(s.center_of_mass(), 2.0 * s.radius(), |_| {
+            seen += 1;
+            true
+        });
+        assert_eq!(seen, s.len());
     }
 
     #[test]

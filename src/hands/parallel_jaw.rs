@@ -2,7 +2,7 @@
 //! with a 6-DoF pose.
 //!
 //! In 3D, a contact pair (a, b) is reachable when the opening |b − a| is within the aperture,
-//! the closing line enters the cloud at both contacts, and for at least one of 8 approach
+//! the closing line enters the cloud at both contacts within 45° of their normals, and for at least one of 8 approach
 //! directions u ⟂ (b − a) the two jaws and the palm are free of cloud points. Each jaw is a
 //! box behind its contact: `finger_depth` thick along the closing line, `finger_width` wide,
 //! from half a pad beyond the contact along u to `finger_length` behind it along −u, where the
@@ -190,6 +190,13 @@ impl ParallelJawParams {
 /// surface rather than into it.
 const TANGENT: f64 = 1e-6;
 
+/// 3D: a pad meets the surface at most 45° off its normal (|cos| ≥ this). A flat pad tilted
+/// against a locally flat surface by more than atan(2 · [`CLEARANCE`]) ≈ 11° digs into it and
+/// is rejected by the collision test anyway; this cut spares that test the many slanted
+/// pairs of a cloud, and drops contacts on edges and corners, whose estimated normals
+/// average two faces.
+pub const MIN_PAD_COS: f64 = std::f64::consts::FRAC_1_SQRT_2;
+
 /// 3D: approach directions tried around the closing line.
 pub const APPROACHES: usize = 8;
 
@@ -318,7 +325,7 @@ impl ParallelJaw {
             return None;
         }
         let d = (b - a) / width;
-        if !(s.normal(i).dot(d) < -TANGENT && s.normal(j).dot(d) > TANGENT) {
+        if !(s.normal(i).dot(d) < -MIN_PAD_COS && s.normal(j).dot(d) > MIN_PAD_COS) {
             return None;
         }
         let perp = |v: Vec3| v - d * v.dot(d);
@@ -349,54 +356,67 @@ impl ParallelJaw {
         g.reference * phi.cos() + e * phi.sin()
     }
 
-    /// The cloud points that a jaw or the palm could meet for some approach: those whose
-    /// coordinate along the closing line is within the jaws' outer faces, as (x along d,
-    /// the offset perpendicular to d, whether it lies in a jaw's slab). One radius query.
-    fn obstacles(&self, s: &CloudSurface, g: &Grip3) -> Vec<(Vec3, bool)> {
+    /// Which of the [`APPROACHES`] directions leave the jaws and the palm free of cloud
+    /// points (bit k: direction k), from one radius query. A jaw is the box from
+    /// `finger_length` behind its contact to half a pad beyond it along the approach, the palm
+    /// the `finger_depth` thick plate across the jaws' roots. A point can only meet a jaw if
+    /// its coordinate along the closing line is beyond a contact by more than the clearance,
+    /// and only the palm if it is at least `finger_length` from the closing line: the many
+    /// points between the jaws and near the line are skipped before the per-direction test.
+    fn free_approaches(&self, s: &CloudSurface, g: &Grip3) -> u8 {
+        const ALL: u8 = ((1u16 << APPROACHES) - 1) as u8;
         let p = &self.params;
         let hw = p.finger_width / 2.0;
         let clear = CLEARANCE * p.finger_width;
-        let half_d = g.width / 2.0 + p.finger_depth;
-        let reach = (p.finger_length + p.finger_depth).max(hw);
+        let (fl, fd) = (p.finger_length, p.finger_depth);
+        let half_d = g.width / 2.0 + fd;
+        let reach = (fl + fd).max(hw);
         let mid = g.a + g.d * (g.width / 2.0);
         let radius = (half_d * half_d + reach * reach + hw * hw).sqrt();
-        s.within(mid, radius)
-            .into_iter()
-            .filter_map(|k| {
-                let q = s.points()[k] - g.a;
-                let x = q.dot(g.d);
-                if x < -p.finger_depth || x > g.width + p.finger_depth {
-                    return None;
-                }
-                let in_jaw = x <= -clear || x >= g.width + clear;
-                Some((q - g.d * x, in_jaw))
-            })
-            .collect()
-    }
-
-    /// Whether the jaws and the palm, coming in along `u`, miss every obstacle: a jaw is the
-    /// box from `finger_length` behind its contact to half a pad beyond it, the palm the
-    /// `finger_depth` thick plate across the jaws' roots.
-    fn free_3d(&self, obstacles: &[(Vec3, bool)], d: Vec3, u: Vec3) -> bool {
-        let p = &self.params;
-        let hw = p.finger_width / 2.0;
-        let e = d.cross(u);
-        obstacles.iter().all(|&(r, in_jaw)| {
-            if r.dot(e).abs() > hw {
+        let outer2 = (fl + fd) * (fl + fd) + hw * hw;
+        let e0 = g.d.cross(g.reference);
+        let dirs: [(f64, f64); APPROACHES] = std::array::from_fn(|k| {
+            let phi = std::f64::consts::TAU * k as f64 / APPROACHES as f64;
+            (phi.cos(), phi.sin())
+        });
+        let mut blocked = 0u8;
+        s.visit_within(mid, radius, |k| {
+            let q = s.points()[k] - g.a;
+            let x = q.dot(g.d);
+            if x < -fd || x > g.width + fd {
                 return true;
             }
-            let along = r.dot(u);
-            let palm = along >= -p.finger_length - p.finger_depth && along <= -p.finger_length;
-            let jaw = in_jaw && along >= -p.finger_length && along <= hw;
-            !(palm || jaw)
-        })
+            let in_jaw = x <= -clear || x >= g.width + clear;
+            let r = q - g.d * x;
+            let r2 = r.length_squared();
+            if r2 > outer2 || (!in_jaw && r2 < fl * fl) {
+                return true;
+            }
+            let (r1, r2) = (r.dot(g.reference), r.dot(e0));
+            for (bit, &(c, sn)) in dirs.iter().enumerate() {
+                // u = reference·cos + e0·sin; the pad's width runs along d × u.
+                let along = r1 * c + r2 * sn;
+                let lateral = r2 * c - r1 * sn;
+                if lateral.abs() > hw {
+                    continue;
+                }
+                let palm = along >= -fl - fd && along <= -fl;
+                let jaw = in_jaw && along >= -fl && along <= hw;
+                if palm || jaw {
+                    blocked |= 1 << bit;
+                }
+            }
+            blocked != ALL
+        });
+        !blocked & ALL
     }
 
-    /// A cheap exact rejection before [`ParallelJaw::obstacles`]: a cloud point just behind a
-    /// contact (within two clearances of the jaw's face) and within half a pad of the closing
-    /// line is inside that jaw whatever the approach. It finds the common case of a closing
-    /// line that meets the surface at a slant, with one small radius query per contact.
-    fn blocked_near(&self, s: &CloudSurface, g: &Grip3) -> bool {
+    /// A cheap exact rejection before [`ParallelJaw::free_approaches`]: a cloud point just
+    /// behind a contact (within two clearances of the jaw's face) and within half a pad of the
+    /// closing line is inside that jaw whatever the approach. It finds the common case of a
+    /// closing line that meets the surface at a slant, among the neighbours of each contact
+    /// within one small radius (the same for every pair, so the surface keeps them).
+    fn blocked_near(&self, s: &CloudSurface, g: &Grip3, i: usize, j: usize) -> bool {
         let p = &self.params;
         // Within this distance of the closing line a point is in the jaw for every approach:
         // the jaw's cross-section holds the disc of radius min(half a pad, its reach).
@@ -404,10 +424,9 @@ impl ParallelJaw {
         let clear = CLEARANCE * p.finger_width;
         let band = (2.0 * clear).min(p.finger_depth);
         let rho = (hw * hw + band * band).sqrt();
-        let b = g.a + g.d * g.width;
-        [(g.a, true), (b, false)].into_iter().any(|(c, first)| {
-            s.within(c, rho).into_iter().any(|k| {
-                let q = s.points()[k] - g.a;
+        [(i, true), (j, false)].into_iter().any(|(c, first)| {
+            s.near_point(c, rho).iter().any(|&k| {
+                let q = s.points()[k as usize] - g.a;
                 let x = q.dot(g.d);
                 let behind = if first {
                     x <= -clear && x >= -band
@@ -430,21 +449,15 @@ impl ParallelJaw {
         let Some(g) = self.grip_3d(s, i, j) else {
             return Vec::new();
         };
-        if self.blocked_near(s, &g) {
+        if self.blocked_near(s, &g, i, j) {
             return Vec::new();
         }
-        let obstacles = self.obstacles(s, &g);
-        let mut out = Vec::new();
-        for k in 0..APPROACHES {
-            let u = Self::approach(&g, k);
-            if self.free_3d(&obstacles, g.d, u) {
-                out.push((g, u));
-                if first_only {
-                    break;
-                }
-            }
-        }
-        out
+        let free = self.free_approaches(s, &g);
+        (0..APPROACHES)
+            .filter(|k| free & (1 << k) != 0)
+            .take(if first_only { 1 } else { APPROACHES })
+            .map(|k| (g, Self::approach(&g, k)))
+            .collect()
     }
 }
 

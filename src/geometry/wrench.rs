@@ -251,13 +251,20 @@ fn support<const D: usize>(wrenches: &[[f64; D]], u: &[f64; D]) -> f64 {
 /// Local searches started from the best sampled directions.
 const STARTS: usize = 16;
 
+/// Most rounds of one descent.
+const DESCENT_ROUNDS: usize = 400;
+
 /// Minimises the support function from `u` (with value `h`): first along the tangent of the
 /// active wrench (a subgradient step on the sphere), then by a pattern search over the axes,
 /// halving the step when neither helps.
 fn descend<const D: usize>(wrenches: &[[f64; D]], mut u: [f64; D], mut h: f64) -> ([f64; D], f64) {
     let dot = |a: &[f64; D], b: &[f64; D]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
     let mut step = 0.1;
-    while step > 1e-9 {
+    // Every round either lowers h or halves the step; the cap bounds a long zig-zag of tiny
+    // improvements (the facet refinement after the descent makes ε exact anyway).
+    let mut rounds = 0;
+    while step > 1e-9 && rounds < DESCENT_ROUNDS {
+        rounds += 1;
         let mut improved = false;
         // The wrenches active at u (within a hair of the maximum): moving u away from their
         // mean, along the sphere, lowers all of them at once.

@@ -6,6 +6,7 @@
 pub mod parallel_jaw;
 pub mod planar_fingers;
 pub mod scara;
+pub mod three_finger;
 
 use crate::geometry::{GeometryError, ObjectRef, Surface};
 use serde::{Deserialize, Serialize};
@@ -15,6 +16,7 @@ use std::sync::Arc;
 pub use parallel_jaw::{ParallelJaw, ParallelJawParams, ParallelJawPlugin};
 pub use planar_fingers::{PlanarFingers, PlanarFingersParams, PlanarFingersPlugin};
 pub use scara::{Scara, ScaraParams, ScaraPlugin};
+pub use three_finger::{ThreeFinger, ThreeFingerParams, ThreeFingerPlugin};
 
 /// Dimensions a plugin works in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, utoipa::ToSchema)]
@@ -143,6 +145,7 @@ impl Default for Registry {
         r.register(Arc::new(ParallelJawPlugin));
         r.register(Arc::new(ScaraPlugin));
         r.register(Arc::new(PlanarFingersPlugin));
+        r.register(Arc::new(ThreeFingerPlugin));
         r
     }
 }
@@ -263,6 +266,18 @@ pub(crate) fn schema_object(
         schema["required"] = serde_json::json!(required);
     }
     schema
+}
+
+/// `[w, x, y, z]` of the rotation whose columns are the given orthonormal axes.
+pub(crate) fn quaternion(
+    x: crate::geometry::Vec3,
+    y: crate::geometry::Vec3,
+    z: crate::geometry::Vec3,
+) -> Vec<f64> {
+    let m = nalgebra::Matrix3::new(x.x, y.x, z.x, x.y, y.y, z.y, x.z, y.z, z.z);
+    let r = nalgebra::Rotation3::from_matrix_unchecked(m);
+    let q = nalgebra::UnitQuaternion::from_rotation_matrix(&r);
+    vec![q.w, q.i, q.j, q.k]
 }
 
 /// Whether joint value `a` is within `[lo, hi]` (to rounding).

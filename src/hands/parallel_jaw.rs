@@ -461,14 +461,6 @@ impl ParallelJaw {
     }
 }
 
-/// `[w, x, y, z]` of the rotation whose columns are the given orthonormal axes.
-fn quaternion(x: Vec3, y: Vec3, z: Vec3) -> Vec<f64> {
-    let m = nalgebra::Matrix3::new(x.x, y.x, z.x, x.y, y.y, z.y, x.z, y.z, z.z);
-    let r = nalgebra::Rotation3::from_matrix_unchecked(m);
-    let q = nalgebra::UnitQuaternion::from_rotation_matrix(&r);
-    vec![q.w, q.i, q.j, q.k]
-}
-
 impl Hand for ParallelJaw {
     fn plugin(&self) -> &'static str {
         "parallel_jaw"
@@ -525,7 +517,7 @@ impl Hand for ParallelJaw {
                     Configuration {
                         pose: Pose {
                             position: vec![m.x, m.y, m.z],
-                            rotation: quaternion(g.d, e, u),
+                            rotation: super::quaternion(g.d, e, u),
                         },
                         joints: BTreeMap::from([
                             ("approach".to_string(), approach),

@@ -478,6 +478,9 @@ impl SetTreeKernel {
 /// Admitted sets ranked per requested grasp before step 4 (the rest are only counted).
 const CANDIDATES_PER_GRASP: usize = 16;
 
+/// Most candidate sets the relaxed step 1 leaves for step 2.
+pub const RELAXED_SET_BUDGET: f64 = 50_000.0;
+
 /// C(z, n) as a float (exact up to 2^53, then approximate).
 pub fn binomial(z: usize, n: usize) -> f64 {
     if n > z {
@@ -913,12 +916,16 @@ impl<'a> Planner<'a> {
         self.select(surface, sets, settings, keep, true)
     }
 
-    /// How many points the relaxed step 1 keeps of `z`: `relaxed_fraction` of them, at
-    /// least n.
+    /// How many points the relaxed step 1 keeps of `z`: `relaxed_fraction` of them, and no
+    /// more than leave [`RELAXED_SET_BUDGET`] candidate sets (for three fingers C(z′, 3)
+    /// grows fast: a quarter of 2,048 cloud points would be 22 million sets); at least n.
     pub fn relaxed_count(&self, z: usize, settings: &PlannerSettings) -> usize {
-        ((settings.relaxed_fraction * z as f64).ceil() as usize)
-            .max(self.hand.fingers())
-            .min(z)
+        let n = self.hand.fingers();
+        let mut count = ((settings.relaxed_fraction * z as f64).ceil() as usize).min(z);
+        while count > n && binomial(count, n) > RELAXED_SET_BUDGET {
+            count -= 1;
+        }
+        count.max(n).min(z)
     }
 
     /// Step 1 of the relaxed pass: the `count` points of highest "valid" probability,

@@ -11,7 +11,8 @@ pub use library::{Category, LibraryObject, LibraryShape};
 pub use operator::{ScriptedOperator, SimulatedOperator};
 pub use shapes::{Shape, ShapeKind};
 pub use solids::{
-    SOLIDS, SampledCloud, Solid, sample_cloud, scripted_examples_3d, scripted_grasp_3d,
+    SOLIDS, SampledCloud, Solid, THREE_FINGER_SCALE, sample_cloud, scripted_examples_3d,
+    scripted_grasp_3d,
 };
 
 use crate::geometry::ObjectInput;

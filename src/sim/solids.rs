@@ -113,7 +113,21 @@ impl Solid {
         }
     }
 
-    /// A random solid of this kind: sizes ±20 % around a 3–6 cm object.
+    /// The same solid `f` times as large.
+    pub fn scaled(&self, f: f64) -> Self {
+        match *self {
+            Self::Sphere { r } => Self::Sphere { r: r * f },
+            Self::Cuboid { size } => Self::Cuboid {
+                size: size.map(|v| v * f),
+            },
+            Self::Cylinder { r, h } => Self::Cylinder { r: r * f, h: h * f },
+            Self::Ellipsoid { axes } => Self::Ellipsoid {
+                axes: axes.map(|v| v * f),
+            },
+        }
+    }
+
+    /// A random solid of this kind: sizes ±20 % around this one's.
     pub fn random_like(&self, rng: &mut SplitMix64) -> Self {
         let mut f = || rng.range(0.8, 1.2);
         match *self {
@@ -131,6 +145,10 @@ impl Solid {
         }
     }
 }
+
+/// How much larger than [`SOLIDS`] the objects of the three-finger hand are: its fingers are
+/// 12.6 cm long, the solids 5–8 cm across.
+pub const THREE_FINGER_SCALE: f64 = 1.8;
 
 /// The solids of the 3D tests and benchmarks, at their nominal sizes.
 pub const SOLIDS: [Solid; 4] = [
@@ -219,8 +237,9 @@ pub fn sample_cloud(
     }
 }
 
-/// The best of `tries` random reachable force-closure pairs on a cloud for a two-finger 3D
-/// hand, by ε at friction `mu`: contacts as indices into the cloud's points.
+/// The best of `tries` random reachable force-closure contact sets (as many contacts as the
+/// hand has fingers) on a cloud, by ε at friction `mu`: contacts as indices into the cloud's
+/// points.
 pub fn scripted_grasp_3d(
     hand: &dyn Hand,
     cloud: &CloudInput,
@@ -230,22 +249,20 @@ pub fn scripted_grasp_3d(
 ) -> Option<Vec<usize>> {
     let surface =
         Surface::from_input(cloud, &Sampling::default(), &FeatureSettings::default()).ok()?;
-    let z = surface.len();
-    let mut best: Option<(f64, [usize; 2])> = None;
+    let (z, n) = (surface.len(), hand.fingers());
+    let mut best: Option<(f64, Vec<usize>)> = None;
     for _ in 0..tries {
-        let (i, j) = (rng.below(z), rng.below(z));
-        if i == j {
-            continue;
-        }
-        let set = if i < j { [i, j] } else { [j, i] };
-        if !hand.reachable(&surface, &set) {
+        let mut set: Vec<usize> = (0..n).map(|_| rng.below(z)).collect();
+        set.sort_unstable();
+        set.dedup();
+        if set.len() != n || !hand.reachable(&surface, &set) {
             continue;
         }
         if !surface.force_closure(&set, mu) {
             continue;
         }
         let q = surface.quality(&set, mu);
-        if best.is_none_or(|(e, _)| q.epsilon > e) {
+        if best.as_ref().is_none_or(|(e, _)| q.epsilon > *e) {
             best = Some((q.epsilon, set));
         }
     }

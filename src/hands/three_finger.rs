@@ -1,0 +1,728 @@
+//! `three_finger`: a Barrett-like 3D hand. A thumb opposes two fingers that spread
+//! symmetrically about the palm's axis; every finger is a two-link chain (proximal and distal
+//! joints) in a plane through the palm normal, with the contact at its tip.
+//!
+//! Palm frame: `z` is the palm normal (towards the object), the thumb's base is at
+//! `−finger_base · x`, the two fingers' bases at `finger_base · x ± finger_separation / 2 · y`.
+//! The thumb's plane is spanned by `x` and `z`; finger 1 turns about its base by `+spread`
+//! from `x` towards `y`, finger 2 by `−spread`. A joint angle of 0 points a link straight
+//! along `z`; positive angles curl it towards the palm's centre.
+//!
+//! For a contact triple the palm faces the plane of the contacts from the side opposite the
+//! center of mass. For each choice of thumb and of which finger takes which contact, for
+//! each of [`PALM_TURNS`] palm directions around the thumb-to-fingers line and each of
+//! `SCAN_STEPS + 1` palm positions along it, the spread is the mean of the two the fingers'
+//! contacts would need; each finger's contact must then lie within `pad_radius` of its
+//! finger's plane (it touches the pad off its centre line). At each of [`PALM_HEIGHTS`]
+//! above the contact plane, one of each finger's two elbow solutions must be within its
+//! limits and put the pad against the surface (pushing within [`PUSH_CONE`] of the inward
+//! normal), and no cloud point may lie inside the palm. Each solution is one configuration.
+//! Links are not collision-checked.
+//!
+//! The contacts' normals must point away from their centroid (a hand closes on an object
+//! from outside): a cheap test before any of the above.
+
+use super::{
+    Configuration, Dims, Hand, HandError, HandPlugin, JointInfo, JointKind, ParamReader, Pose,
+    check_limits, schema_metres, schema_object, schema_pair, within,
+};
+use crate::geometry::{CloudSurface, Surface, Vec3};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+/// Palm directions tried, as turns (radians) from the thumb-to-fingers line.
+pub const PALM_TURNS: [f64; 3] = [0.0, 0.35, -0.35];
+/// Palm heights above the contact plane tried, as fractions of a finger's length.
+pub const PALM_HEIGHTS: [f64; 2] = [0.6, 0.85];
+/// A pad pushes at most this far (radians) off the surface's inward normal.
+pub const PUSH_CONE: f64 = PI / 3.0;
+/// Steps of the scan for the palm's position along the thumb-to-fingers line.
+const SCAN_STEPS: usize = 8;
+
+/// Parameters of the hand, metres and radians.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ThreeFingerParams {
+    /// Distance from the palm's centre to the thumb's base and to the line of the fingers'
+    /// bases.
+    pub finger_base: f64,
+    /// Distance between the two fingers' bases.
+    pub finger_separation: f64,
+    /// Proximal link.
+    pub link1: f64,
+    /// Distal link.
+    pub link2: f64,
+    /// Radius of the palm disc.
+    pub palm_radius: f64,
+    /// Thickness of the palm behind its face.
+    pub palm_thickness: f64,
+    /// `[lower, upper]` of the spread joint.
+    pub spread_limits: [f64; 2],
+    /// `[lower, upper]` of each proximal joint.
+    pub proximal_limits: [f64; 2],
+    /// `[lower, upper]` of each distal joint.
+    pub distal_limits: [f64; 2],
+    /// Radius of a fingertip's contact patch.
+    pub pad_radius: f64,
+}
+
+impl ThreeFingerParams {
+    /// Names of the parameters.
+    pub const FIELDS: [&'static str; 10] = [
+        "finger_base",
+        "finger_separation",
+        "link1",
+        "link2",
+        "palm_radius",
+        "palm_thickness",
+        "spread_limits",
+        "proximal_limits",
+        "distal_limits",
+        "pad_radius",
+    ];
+
+    /// Proportions of a Barrett BH8: 7 cm proximal and 5.6 cm distal links, 2.5 cm from the
+    /// palm's centre to the finger bases.
+    pub const EXAMPLE: Self = Self {
+        finger_base: 0.025,
+        finger_separation: 0.05,
+        link1: 0.07,
+        link2: 0.056,
+        palm_radius: 0.045,
+        palm_thickness: 0.02,
+        spread_limits: [0.0, PI],
+        proximal_limits: [-0.8, 2.44],
+        distal_limits: [0.0, 1.6],
+        pad_radius: 0.01,
+    };
+
+    /// Reads and validates parameters (defaults: [`ThreeFingerParams::EXAMPLE`]).
+    ///
+    /// # Errors
+    /// [`HandError::InvalidParam`] naming the parameter.
+    pub fn from_json(v: &serde_json::Value) -> Result<Self, HandError> {
+        let r = ParamReader::new(v, &Self::FIELDS)?;
+        let e = Self::EXAMPLE;
+        let p = Self {
+            finger_base: r.number("finger_base", Some(e.finger_base))?,
+            finger_separation: r.number("finger_separation", Some(e.finger_separation))?,
+            link1: r.number("link1", Some(e.link1))?,
+            link2: r.number("link2", Some(e.link2))?,
+            palm_radius: r.number("palm_radius", Some(e.palm_radius))?,
+            palm_thickness: r.number("palm_thickness", Some(e.palm_thickness))?,
+            spread_limits: r.pair("spread_limits", e.spread_limits)?,
+            proximal_limits: r.pair("proximal_limits", e.proximal_limits)?,
+            distal_limits: r.pair("distal_limits", e.distal_limits)?,
+            pad_radius: r.number("pad_radius", Some(e.pad_radius))?,
+        };
+        p.check()?;
+        Ok(p)
+    }
+
+    /// Checks lengths in (0, 1] m (`finger_base`, `finger_separation` in [0, 1]), limits
+    /// ordered within [−π, π].
+    ///
+    /// # Errors
+    /// [`HandError::InvalidParam`] naming the parameter.
+    pub fn check(&self) -> Result<(), HandError> {
+        let bad = |field: &str, reason: String| HandError::InvalidParam {
+            field: field.into(),
+            reason,
+        };
+        for (name, v) in [
+            ("finger_base", self.finger_base),
+            ("finger_separation", self.finger_separation),
+        ] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(bad(name, format!("must be in [0, 1] m, got {v}")));
+            }
+        }
+        for (name, v) in [
+            ("link1", self.link1),
+            ("link2", self.link2),
+            ("palm_radius", self.palm_radius),
+            ("palm_thickness", self.palm_thickness),
+            ("pad_radius", self.pad_radius),
+        ] {
+            if !(v > 0.0 && v <= 1.0) {
+                return Err(bad(name, format!("must be in (0, 1] m, got {v}")));
+            }
+        }
+        check_limits("spread_limits", self.spread_limits, PI)?;
+        check_limits("proximal_limits", self.proximal_limits, PI)?;
+        check_limits("distal_limits", self.distal_limits, PI)?;
+        Ok(())
+    }
+}
+
+/// The `three_finger` plugin.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ThreeFingerPlugin;
+
+impl HandPlugin for ThreeFingerPlugin {
+    fn name(&self) -> &'static str {
+        "three_finger"
+    }
+
+    fn description(&self) -> &'static str {
+        "Barrett-like 3D hand: a thumb opposing two symmetrically spreading fingers"
+    }
+
+    fn dims(&self) -> Vec<Dims> {
+        vec![Dims::Three]
+    }
+
+    fn fingers(&self) -> usize {
+        3
+    }
+
+    fn params_schema(&self) -> serde_json::Value {
+        let e = ThreeFingerParams::EXAMPLE;
+        let properties = [
+            (
+                "finger_base",
+                schema_metres(
+                    "palm centre to the thumb's base and to the fingers' base line, m",
+                    Some(e.finger_base),
+                ),
+            ),
+            (
+                "finger_separation",
+                schema_metres(
+                    "distance between the two fingers' bases, m",
+                    Some(e.finger_separation),
+                ),
+            ),
+            ("link1", schema_metres("proximal link, m", Some(e.link1))),
+            ("link2", schema_metres("distal link, m", Some(e.link2))),
+            (
+                "palm_radius",
+                schema_metres("radius of the palm disc, m", Some(e.palm_radius)),
+            ),
+            (
+                "palm_thickness",
+                schema_metres("thickness of the palm, m", Some(e.palm_thickness)),
+            ),
+            (
+                "spread_limits",
+                schema_pair("[lower, upper] of the spread joint, rad", e.spread_limits),
+            ),
+            (
+                "proximal_limits",
+                schema_pair(
+                    "[lower, upper] of each proximal joint, rad",
+                    e.proximal_limits,
+                ),
+            ),
+            (
+                "distal_limits",
+                schema_pair("[lower, upper] of each distal joint, rad", e.distal_limits),
+            ),
+            (
+                "pad_radius",
+                schema_metres(
+                    "radius of a fingertip's contact patch, m",
+                    Some(e.pad_radius),
+                ),
+            ),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect();
+        schema_object(properties, &[])
+    }
+
+    fn build(&self, params: &serde_json::Value) -> Result<Arc<dyn Hand>, HandError> {
+        Ok(Arc::new(ThreeFinger::new(ThreeFingerParams::from_json(
+            params,
+        )?)?))
+    }
+}
+
+/// A Barrett-like three-finger hand.
+#[derive(Debug, Clone)]
+pub struct ThreeFinger {
+    params: ThreeFingerParams,
+}
+
+/// One way the hand holds a contact triple.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ThreeFingerGrasp {
+    /// Palm centre.
+    pub palm: Vec3,
+    /// Palm frame: `x` from the thumb towards the fingers, `z` the palm normal.
+    pub axes: [Vec3; 3],
+    /// Spread of the two fingers.
+    pub spread: f64,
+    /// `[proximal, distal]` of the thumb, finger 1, finger 2.
+    pub joints: [[f64; 2]; 3],
+    /// Where on each pad the contact is: its distance from the finger's plane, along
+    /// `z × u` (u: the plane's outward direction), at most `pad_radius`. The thumb's is 0.
+    pub pad_offsets: [f64; 3],
+    /// Which contact (position in the caller's list) the thumb, finger 1 and finger 2 hold.
+    pub assignment: [usize; 3],
+}
+
+impl ThreeFingerGrasp {
+    /// Where finger k touches: its tip by forward kinematics, moved across the pad by its
+    /// offset.
+    pub fn contact_point(&self, hand: &ThreeFinger, k: usize) -> Vec3 {
+        let [x, y, z] = self.axes;
+        let (_, [ux, uy]) = hand.base_and_direction(k, self.spread);
+        let u = x * ux + y * uy;
+        hand.fingertip(self.palm, self.axes, self.spread, k, self.joints[k])
+            + z.cross(u) * self.pad_offsets[k]
+    }
+}
+
+/// The joints' names, in [`ThreeFingerGrasp::joints`] order.
+const FINGER_NAMES: [&str; 3] = ["thumb", "finger1", "finger2"];
+
+impl ThreeFinger {
+    /// A hand with these parameters.
+    ///
+    /// # Errors
+    /// [`HandError::InvalidParam`] when they are out of range.
+    pub fn new(params: ThreeFingerParams) -> Result<Self, HandError> {
+        params.check()?;
+        Ok(Self { params })
+    }
+
+    /// Finger k's base and the outward direction of its plane, in the palm frame
+    /// (`x`, `y` components; the plane also holds `z`).
+    fn base_and_direction(&self, k: usize, spread: f64) -> ([f64; 2], [f64; 2]) {
+        let (s, c) = spread.sin_cos();
+        self.base_and_direction_cs(k, c, s)
+    }
+
+    /// [`ThreeFinger::base_and_direction`] from the spread's cosine and sine.
+    fn base_and_direction_cs(&self, k: usize, c: f64, s: f64) -> ([f64; 2], [f64; 2]) {
+        let p = &self.params;
+        let w = p.finger_separation / 2.0;
+        match k {
+            0 => ([-p.finger_base, 0.0], [-1.0, 0.0]),
+            1 => ([p.finger_base, w], [c, s]),
+            _ => ([p.finger_base, -w], [c, -s]),
+        }
+    }
+
+    /// Forward kinematics: finger k's tip in the world, for a palm pose, spread and joints.
+    pub fn fingertip(
+        &self,
+        palm: Vec3,
+        axes: [Vec3; 3],
+        spread: f64,
+        k: usize,
+        [q1, q2]: [f64; 2],
+    ) -> Vec3 {
+        let p = &self.params;
+        let ([bx, by], [ux, uy]) = self.base_and_direction(k, spread);
+        let [x, y, z] = axes;
+        let base = palm + x * bx + y * by;
+        let u = x * ux + y * uy;
+        // In the finger's plane: along z, and inwards (−u) for positive angles.
+        let along = p.link1 * q1.cos() + p.link2 * (q1 + q2).cos();
+        let inward = p.link1 * q1.sin() + p.link2 * (q1 + q2).sin();
+        base + z * along - u * inward
+    }
+
+    /// Joint values putting finger k's tip at `rho` outward from its base and `h` along z,
+    /// with its pad pushing within [`PUSH_CONE`] of `-normal`: of the two elbow solutions, the
+    /// first (distal joint curled inwards, then outwards) within the limits that does.
+    fn finger_ik(&self, rho: f64, h: f64, u: Vec3, z: Vec3, normal: Vec3) -> Option<[f64; 2]> {
+        let p = &self.params;
+        let (qa, qi) = (h, -rho);
+        let c2 =
+            (qa * qa + qi * qi - p.link1 * p.link1 - p.link2 * p.link2) / (2.0 * p.link1 * p.link2);
+        if !(-1.0..=1.0).contains(&c2) {
+            return None;
+        }
+        let bend = c2.acos();
+        let towards = qi.atan2(qa);
+        let (sb, cb) = bend.sin_cos();
+        for (q2, s2) in [(bend, sb), (-bend, -sb)] {
+            if !within(q2, p.distal_limits) {
+                continue;
+            }
+            let q1 = towards - (p.link2 * s2).atan2(p.link1 + p.link2 * cb);
+            if !within(q1, p.proximal_limits) {
+                continue;
+            }
+            // The pad's inward normal: perpendicular to the distal link, towards −u.
+            let phi = q1 + q2;
+            let push = -z * phi.sin() - u * phi.cos();
+            if -normal.dot(push) >= PUSH_CONE.cos() {
+                return Some([q1, q2]);
+            }
+        }
+        None
+    }
+
+    /// Whether any cloud point lies inside the palm disc centred at `palm` facing `z`.
+    fn palm_blocked(&self, s: &CloudSurface, palm: Vec3, z: Vec3) -> bool {
+        let p = &self.params;
+        let centre = palm - z * (p.palm_thickness / 2.0);
+        let radius = (p.palm_radius.powi(2) + (p.palm_thickness / 2.0).powi(2)).sqrt();
+        let mut blocked = false;
+        s.visit_within(centre, radius, |k| {
+            let q = s.points()[k] - palm;
+            let along = q.dot(z);
+            if along <= 0.0
+                && along >= -p.palm_thickness
+                && (q - z * along).length_squared() <= p.palm_radius * p.palm_radius
+            {
+                blocked = true;
+            }
+            !blocked
+        });
+        blocked
+    }
+
+    /// Every grasp of the contact triple (at most one with `first_only`).
+    pub fn solve(
+        &self,
+        s: &CloudSurface,
+        contacts: &[usize],
+        first_only: bool,
+    ) -> Vec<ThreeFingerGrasp> {
+        let mut out = Vec::new();
+        let [a, b, c] = contacts else {
+            return out;
+        };
+        let pts = [s.points()[*a], s.points()[*b], s.points()[*c]];
+        let normals = [s.normal(*a), s.normal(*b), s.normal(*c)];
+        let g = (pts[0] + pts[1] + pts[2]) / 3.0;
+        let mut z = (pts[1] - pts[0]).cross(pts[2] - pts[0]);
+        if z.length() < 1e-12 {
+            return out;
+        }
+        z = z.normalize();
+        if z.dot(s.center_of_mass() - g) < 0.0 {
+            z = -z;
+        }
+        // Normals away from the centroid, within the contact plane.
+        if (0..3).any(|k| {
+            let r = pts[k] - g;
+            normals[k].dot(r - z * r.dot(z)) <= 0.0
+        }) {
+            return out;
+        }
+        let p = &self.params;
+        let w = p.finger_separation / 2.0;
+        let reach = p.link1 + p.link2;
+        for (thumb, f1, f2) in [
+            (0, 1, 2),
+            (0, 2, 1),
+            (1, 0, 2),
+            (1, 2, 0),
+            (2, 0, 1),
+            (2, 1, 0),
+        ] {
+            let mid = (pts[f1] + pts[f2]) * 0.5 - pts[thumb];
+            let mid = mid - z * mid.dot(z);
+            if mid.length() < 1e-9 {
+                continue;
+            }
+            let x0 = mid.normalize();
+            let y0 = z.cross(x0);
+            for turn in PALM_TURNS {
+                let (st, ct) = turn.sin_cos();
+                let x = x0 * ct + y0 * st;
+                let y = z.cross(x);
+                // The thumb pushes along x·cos φ − z·sin φ for some φ: with no such direction
+                // within the cone of its contact's inward normal, this palm turn cannot work.
+                let nt = normals[thumb];
+                if (nt.dot(x).powi(2) + nt.dot(z).powi(2)).sqrt() < PUSH_CONE.cos() {
+                    continue;
+                }
+                // Palm centre m = thumb contact + t·x (in the contact plane). The spread each
+                // finger's plane would need to hold its contact, as the angle of a line in
+                // [0, π).
+                // As a unit vector (cos, sin) with sin ≥ 0, so no angle is computed in the
+                // scan; the bisector of two such vectors is their mean angle's.
+                let need = |m: Vec3, k: usize, side: f64| -> [f64; 2] {
+                    let r = pts[k] - (m + x * p.finger_base + y * (side * w));
+                    let (lon, lat) = (r.dot(x), side * r.dot(y));
+                    let l = (lon * lon + lat * lat).sqrt().max(1e-300);
+                    if lat < 0.0 {
+                        [-lon / l, -lat / l]
+                    } else {
+                        [lon / l, lat / l]
+                    }
+                };
+                let t_max = mid.length() + reach;
+                for step in 0..=SCAN_STEPS {
+                    let t = t_max * step as f64 / SCAN_STEPS as f64;
+                    let m = pts[thumb] + x * t;
+                    // One spread for both: each finger's contact may then lie off its plane,
+                    // across its pad, by at most the pad's radius.
+                    let ([c1, s1], [c2, s2]) = (need(m, f1, 1.0), need(m, f2, -1.0));
+                    let (cs, sn) = (c1 + c2, s1 + s2);
+                    let l = (cs * cs + sn * sn).sqrt();
+                    if l < 1e-9 {
+                        continue;
+                    }
+                    let (cs, sn) = (cs / l, sn / l);
+                    let order = [thumb, f1, f2];
+                    let mut rho = [0.0; 3];
+                    let mut offsets = [0.0; 3];
+                    let mut planes = [Vec3::ZERO; 3];
+                    // The thumb's plane holds its contact by construction: fingers 1 and 2.
+                    let ([bx, by], [ux, uy]) = self.base_and_direction_cs(0, cs, sn);
+                    planes[0] = x * ux + y * uy;
+                    rho[0] = (pts[thumb] - (m + x * bx + y * by)).dot(planes[0]);
+                    let fits = (1..3).all(|k| {
+                        let ([bx, by], [ux, uy]) = self.base_and_direction_cs(k, cs, sn);
+                        let u = x * ux + y * uy;
+                        let r = pts[order[k]] - (m + x * bx + y * by);
+                        planes[k] = u;
+                        rho[k] = r.dot(u);
+                        offsets[k] = r.dot(z.cross(u));
+                        offsets[k].abs() <= p.pad_radius
+                    });
+                    let spread = sn.atan2(cs);
+                    if !fits || !within(spread, p.spread_limits) {
+                        continue;
+                    }
+                    for frac in PALM_HEIGHTS {
+                        let h = frac * reach;
+                        let palm = m - z * h;
+                        let mut joints = [[0.0; 2]; 3];
+                        let ok = (0..3).all(|k| {
+                            match self.finger_ik(rho[k], h, planes[k], z, normals[order[k]]) {
+                                Some(q) => {
+                                    joints[k] = q;
+                                    true
+                                }
+                                None => false,
+                            }
+                        });
+                        if !ok || self.palm_blocked(s, palm, z) {
+                            continue;
+                        }
+                        out.push(ThreeFingerGrasp {
+                            palm,
+                            axes: [x, y, z],
+                            spread,
+                            joints,
+                            pad_offsets: offsets,
+                            assignment: order,
+                        });
+                        if first_only {
+                            return out;
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+impl Hand for ThreeFinger {
+    fn plugin(&self) -> &'static str {
+        "three_finger"
+    }
+
+    fn fingers(&self) -> usize {
+        3
+    }
+
+    fn dims(&self) -> Dims {
+        Dims::Three
+    }
+
+    fn params(&self) -> serde_json::Value {
+        serde_json::to_value(self.params).unwrap_or_default()
+    }
+
+    fn span(&self) -> f64 {
+        let p = &self.params;
+        2.0 * (p.link1 + p.link2) + 2.0 * p.finger_base + p.finger_separation
+    }
+
+    fn contact_patch_radius(&self) -> f64 {
+        self.params.pad_radius
+    }
+
+    fn reachable(&self, surface: &Surface, contacts: &[usize]) -> bool {
+        match surface {
+            Surface::Cloud(s) => !self.solve(s, contacts, true).is_empty(),
+            Surface::Contour(_) => false,
+        }
+    }
+
+    fn configurations(&self, surface: &Surface, contacts: &[usize]) -> Vec<Configuration> {
+        let Surface::Cloud(s) = surface else {
+            return Vec::new();
+        };
+        self.solve(s, contacts, false)
+            .into_iter()
+            .map(|g| {
+                let [x, y, z] = g.axes;
+                let mut joints = BTreeMap::from([("spread".to_string(), g.spread)]);
+                for (name, [q1, q2]) in FINGER_NAMES.iter().zip(g.joints) {
+                    joints.insert(format!("{name}_proximal"), q1);
+                    joints.insert(format!("{name}_distal"), q2);
+                }
+                Configuration {
+                    pose: Pose {
+                        position: vec![g.palm.x, g.palm.y, g.palm.z],
+                        rotation: super::quaternion(x, y, z),
+                    },
+                    joints,
+                }
+            })
+            .collect()
+    }
+
+    fn joints(&self) -> Vec<JointInfo> {
+        let p = &self.params;
+        let mut out = vec![JointInfo {
+            name: "spread".into(),
+            kind: JointKind::Revolute,
+            distance_to_fingertip: p.link1 + p.link2,
+        }];
+        for name in FINGER_NAMES {
+            out.push(JointInfo {
+                name: format!("{name}_proximal"),
+                kind: JointKind::Revolute,
+                distance_to_fingertip: p.link1 + p.link2,
+            });
+            out.push(JointInfo {
+                name: format!("{name}_distal"),
+                kind: JointKind::Revolute,
+                distance_to_fingertip: p.link2,
+            });
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{CloudInput, FeatureSettings, Sampling};
+
+    fn hand() -> ThreeFinger {
+        ThreeFinger::new(ThreeFingerParams::EXAMPLE).unwrap()
+    }
+
+    /// A sphere of radius r on a Fibonacci lattice, exact normals.
+    fn sphere(r: f64, n: usize) -> Surface {
+        let golden = PI * (3.0 - 5f64.sqrt());
+        let mut points = Vec::new();
+        let mut normals = Vec::new();
+        for i in 0..n {
+            let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+            let rho = (1.0 - z * z).sqrt();
+            let t = golden * i as f64;
+            let d = [rho * t.cos(), rho * t.sin(), z];
+            points.push(d.map(|v| v * r));
+            normals.push(d);
+        }
+        let input = CloudInput {
+            points,
+            normals: Some(normals),
+            center_of_mass: Some([0.0; 3]),
+        };
+        Surface::from_input(&input, &Sampling::Count(n), &FeatureSettings::default()).unwrap()
+    }
+
+    fn nearest(s: &Surface, p: Vec3) -> usize {
+        let Surface::Cloud(c) = s else { unreachable!() };
+        (0..c.len())
+            .min_by(|&a, &b| {
+                (c.points()[a] - p)
+                    .length()
+                    .total_cmp(&(c.points()[b] - p).length())
+            })
+            .unwrap()
+    }
+
+    #[test]
+    fn params_are_validated_with_the_field_named() {
+        let err = |v: serde_json::Value| match ThreeFingerPlugin.build(&v) {
+            Err(HandError::InvalidParam { field, .. }) => field,
+            other => panic!("expected an error, got {other:?}"),
+        };
+        assert_eq!(err(serde_json::json!({"link1": 0})), "link1");
+        assert_eq!(
+            err(serde_json::json!({"spread_limits": [1, 0]})),
+            "spread_limits"
+        );
+        assert_eq!(err(serde_json::json!({"palm": 1})), "palm");
+        assert!(ThreeFingerPlugin.build(&serde_json::json!({})).is_ok());
+    }
+
+    #[test]
+    fn three_contacts_around_a_sphere_are_held_and_fk_puts_every_tip_on_its_contact() {
+        let h = hand();
+        let s = sphere(0.05, 3000);
+        let Surface::Cloud(c) = &s else {
+            unreachable!()
+        };
+        let set: Vec<usize> = (0..3)
+            .map(|k| {
+                let a = 2.0 * PI * k as f64 / 3.0 + 0.2;
+                nearest(&s, Vec3::new(0.05 * a.cos(), 0.05 * a.sin(), 0.0))
+            })
+            .collect();
+        let grasps = h.solve(c, &set, false);
+        assert!(!grasps.is_empty(), "an equatorial triple must be reachable");
+        assert!(h.reachable(&s, &set));
+        let p = &h.params;
+        for g in &grasps {
+            assert!(within(g.spread, p.spread_limits));
+            for k in 0..3 {
+                let [q1, q2] = g.joints[k];
+                assert!(within(q1, p.proximal_limits) && within(q2, p.distal_limits));
+                assert!(g.pad_offsets[k].abs() <= p.pad_radius);
+                let tip = g.contact_point(&h, k);
+                let target = c.points()[set[g.assignment[k]]];
+                assert!(
+                    (tip - target).length() < 1e-4,
+                    "finger {k}: tip {tip:?} is {:.2e} m from its contact",
+                    (tip - target).length()
+                );
+            }
+            // A right-handed palm frame facing the sphere's centre from outside.
+            let [x, y, z] = g.axes;
+            assert!((x.cross(y) - z).length() < 1e-9);
+            assert!(z.dot(-g.palm) > 0.0);
+        }
+        let configs = h.configurations(&s, &set);
+        assert_eq!(configs.len(), grasps.len());
+        assert_eq!(configs[0].joints.len(), 7);
+    }
+
+    #[test]
+    fn contacts_whose_normals_face_inwards_or_lie_on_one_side_are_not_reachable() {
+        let h = hand();
+        let s = sphere(0.03, 3000);
+        // Three points close together on one side: normals do not point away from their
+        // centroid... they do, but the palm would have to sit inside the sphere.
+        let cap: Vec<usize> = [[0.0, 0.0, 1.0], [0.1, 0.0, 0.995], [0.0, 0.1, 0.995]]
+            .iter()
+            .map(|d| nearest(&s, Vec3::new(d[0], d[1], d[2]) * 0.03))
+            .collect();
+        assert!(!h.reachable(&s, &cap));
+        // A 2D contour is never reachable by a 3D hand.
+        let contour = Surface::from_input(
+            &crate::geometry::ObjectInput {
+                contour: (0..40)
+                    .map(|i| {
+                        let a = i as f64 * 0.157;
+                        [0.03 * a.cos(), 0.03 * a.sin()]
+                    })
+                    .collect(),
+                center_of_mass: None,
+            },
+            &Sampling::default(),
+            &FeatureSettings::default(),
+        )
+        .unwrap();
+        assert!(!h.reachable(&contour, &[0, 13, 26]));
+    }
+}

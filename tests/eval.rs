@@ -11,7 +11,7 @@ fn temp_dir(name: &str) -> PathBuf {
 }
 
 #[test]
-fn eval_quick_writes_a_report_with_all_five_parts_and_numbers_in_range() {
+fn eval_quick_writes_a_report_with_all_six_parts_and_numbers_in_range() {
     let out = temp_dir("eval");
     let status = Command::new(env!("CARGO_BIN_EXE_grasp-synth"))
         .args(["eval", "--quick", "--seed", "3", "--out"])
@@ -27,6 +27,7 @@ fn eval_quick_writes_a_report_with_all_five_parts_and_numbers_in_range() {
         "## 3. Leave one object out",
         "## 4. Complexity",
         "## 5. Figures 7 and 8",
+        "## 6. 3D: leave one solid out",
         "| DT (C4.5) |",
         "91.25",
     ] {
@@ -90,7 +91,7 @@ fn eval_quick_writes_a_report_with_all_five_parts_and_numbers_in_range() {
         .sum();
     assert!(ok >= 10, "{ok} of 16 geometric plans");
     let checks = report["checks"].as_array().unwrap();
-    assert_eq!(checks.len(), 5);
+    assert_eq!(checks.len(), 7);
 
     // 5. One three-panel figure per object.
     let figures = report["figures"].as_array().unwrap();
@@ -100,6 +101,25 @@ fn eval_quick_writes_a_report_with_all_five_parts_and_numbers_in_range() {
         assert!(svg.starts_with("<svg") && svg.matches("<polygon").count() == 3);
         assert!(md.contains(f["file"].as_str().unwrap()));
     }
+
+    // 6. 3D: both hands on each of the four solids left out, counts consistent; the jaw
+    // grasps most of them.
+    let solids = report["solids"].as_array().unwrap();
+    assert_eq!(solids.len(), 8);
+    let mut jaw_planned = 0;
+    for r in solids {
+        let n = |k: &str| r[k].as_u64().unwrap();
+        assert_eq!(n("plans"), 2, "{r}");
+        assert!(n("force_closure") <= n("planned") && n("planned") <= n("plans"));
+        assert!(n("examples") >= 6, "{r}");
+        if r["hand"] == "parallel_jaw" {
+            jaw_planned += n("planned");
+        }
+    }
+    assert!(
+        jaw_planned >= 6,
+        "{jaw_planned} of 8 jaw plans found a grasp"
+    );
     let _ = std::fs::remove_dir_all(&out);
 }
 

@@ -10,11 +10,14 @@
 //!    operator teaches, as in the paper): only a new draw of it is planned on.
 //! 4. Complexity — z, z′ and r = C(z, 2) / C(z′, 2) of those plans.
 //! 5. Figures 7 and 8 — valid points, admitted sets and the chosen grasp, per object.
+//! 6. 3D, beyond the paper — leave one solid out with the 3D parallel jaw and the
+//!    three-finger hand on simulated point clouds ([`three_d`]).
 //!
 //! Everything is seeded: the same seed gives the same report, timings aside.
 
 mod report;
 mod svg;
+pub mod three_d;
 
 use crate::geometry::{FeatureSettings, ObjectInput, Sampling, Surface};
 use crate::hands::{Hand, ParallelJaw, ParallelJawParams};
@@ -50,6 +53,12 @@ pub struct EvalSettings {
     pub training_vertices: usize,
     /// Contour points of the objects planned on.
     pub test_vertices: usize,
+    /// 3D: scripted examples per training solid.
+    pub solid_examples: usize,
+    /// 3D: plans per left-out solid and hand.
+    pub solid_plans: usize,
+    /// 3D: points of each cloud planned on.
+    pub solid_points: usize,
 }
 
 impl EvalSettings {
@@ -66,6 +75,9 @@ impl EvalSettings {
             loo_repetitions: 10,
             training_vertices: 240,
             test_vertices: 300,
+            solid_examples: 10,
+            solid_plans: 10,
+            solid_points: 5000,
         }
     }
 
@@ -82,6 +94,9 @@ impl EvalSettings {
             loo_repetitions: 1,
             training_vertices: 160,
             test_vertices: 200,
+            solid_examples: 4,
+            solid_plans: 2,
+            solid_points: 2000,
         }
     }
 }
@@ -202,6 +217,8 @@ pub struct Report {
     pub loo_mixed: Vec<ObjectResult>,
     /// Figures 7 and 8.
     pub figures: Vec<Figure>,
+    /// 3D leave one solid out, per hand and solid.
+    pub solids: Vec<three_d::SolidResult>,
     /// The targets, met or not.
     pub checks: Vec<Check>,
     /// Wall time, seconds.
@@ -365,6 +382,7 @@ pub fn run(settings: &EvalSettings, progress: Progress<'_>) -> Result<Report, Ev
     };
     let loo_geometric = loo(&geometric, "geometric", &mut figures)?;
     let loo_mixed = loo(&all, "mixed", &mut figures)?;
+    let solids = three_d::leave_one_solid_out(settings, &mut rng, progress)?;
 
     let mut report = Report {
         settings: settings.clone(),
@@ -374,6 +392,7 @@ pub fn run(settings: &EvalSettings, progress: Progress<'_>) -> Result<Report, Ev
         loo_geometric,
         loo_mixed,
         figures,
+        solids,
         checks: Vec::new(),
         seconds: started.elapsed().as_secs_f64(),
     };

@@ -1,6 +1,7 @@
 //! The report: Markdown for people, JSON for programs, SVG pictures.
 
 use super::{Category, Check, ObjectResult, Report, svg};
+use crate::sim::THREE_FINGER_SCALE;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
@@ -61,6 +62,18 @@ pub(super) fn checks(report: &Report) -> Vec<Check> {
         value: format!("{o} of {on}"),
         met: o >= 6,
     });
+    for (hand, label, share) in [
+        ("parallel_jaw", "3D parallel jaw", 0.85),
+        ("three_finger", "three-finger hand", 0.80),
+    ] {
+        let (f, n) = super::three_d::force_closure_share(&report.solids, hand);
+        out.push(Check {
+            name: format!("3D leave one solid out: {label} plans that are force closure"),
+            target: format!("≥ {:.0} %", share * 100.0),
+            value: format!("{f} of {n}"),
+            met: n > 0 && f as f64 >= share * n as f64,
+        });
+    }
     out
 }
 
@@ -286,6 +299,38 @@ pub fn markdown(report: &Report) -> String {
     for f in &report.figures {
         let _ = writeln!(out, "![{}]({})\n", f.object, f.file);
     }
+
+    let _ = writeln!(out, "\n## 6. 3D: leave one solid out\n");
+    let _ = writeln!(
+        out,
+        "Beyond the paper. Per hand and solid: a model trained on {} scripted grasps (the best ε of random reachable force-closure sets) on each of the three other solids, {} plans on new draws of the one left out ({} points, sizes ±20 %, random pose, 0.5 mm noise, every other draw a single-view partial cloud). The three-finger hand's solids are {THREE_FINGER_SCALE} times as large. A plan counts as force closure when its first grasp is.\n",
+        s.solid_examples, s.solid_plans, s.solid_points
+    );
+    let _ = writeln!(
+        out,
+        "| hand | solid left out | examples | plans | with a grasp | force closure | of them single-view | relaxed | median ms | force closure with `require_force_closure` |"
+    );
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|");
+    for r in &report.solids {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.0} | {} |",
+            r.hand,
+            r.solid,
+            r.examples,
+            r.plans,
+            r.planned,
+            r.force_closure,
+            r.force_closure_single_view,
+            r.relaxed,
+            r.median_ms,
+            r.required_force_closure
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\nA single view of a box shows at most three faces, meeting at a corner: no two of them face each other, so few grasps of the visible points are force closure."
+    );
     out
 }
 

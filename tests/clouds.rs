@@ -5,7 +5,7 @@ use grasp_synth::geometry::{CloudInput, FeatureSettings, Sampling, Surface, Vec3
 use grasp_synth::hands::{Hand, ParallelJaw, ParallelJawParams};
 use grasp_synth::planning::{Planner, PlannerSettings};
 use grasp_synth::rng::SplitMix64;
-use grasp_synth::sim::{SOLIDS, Solid, sample_cloud, scripted_examples_3d};
+use grasp_synth::sim::{COMPOUNDS, SOLIDS, Solid, sample_cloud, scripted_examples_3d};
 use grasp_synth::training::{TrainingSettings, train};
 
 fn surface(input: &CloudInput) -> Surface {
@@ -72,13 +72,25 @@ fn the_3d_jaw_trained_on_three_solids_grasps_ones_it_never_saw() {
     let mut rng = SplitMix64::new(21);
     let (mut planned, mut closed, mut total) = (0, 0, 0);
     let unseen = [
-        Solid::Sphere { r: 0.03 },
-        Solid::Cuboid {
-            size: [0.03, 0.07, 0.05],
-        },
+        (Solid::Sphere { r: 0.03 }, true),
+        (
+            Solid::Cuboid {
+                size: [0.03, 0.07, 0.05],
+            },
+            true,
+        ),
+        // Everyday objects with a handle or a neck, whole.
+        (COMPOUNDS[1], false),
+        (COMPOUNDS[3], false),
+        (COMPOUNDS[4], false),
     ];
-    for solid in unseen {
-        for view in [None, Some([0.0, 0.0, -1.0])] {
+    for (solid, both_views) in unseen {
+        let views: &[Option<[f64; 3]>] = if both_views {
+            &[None, Some([0.0, 0.0, -1.0])]
+        } else {
+            &[None]
+        };
+        for &view in views {
             total += 1;
             let cloud = sample_cloud(solid.random_like(&mut rng), 1500, 0.0005, view, &mut rng);
             let plan = planner
@@ -125,7 +137,7 @@ fn the_3d_jaw_trained_on_three_solids_grasps_ones_it_never_saw() {
         }
     }
     assert!(planned == total, "{planned} of {total} plans gave a grasp");
-    assert!(closed >= 3, "{closed} of {total} grasps are force closure");
+    assert!(closed >= 5, "{closed} of {total} grasps are force closure");
 }
 
 #[test]

@@ -27,7 +27,7 @@ fn eval_quick_writes_a_report_with_all_six_parts_and_numbers_in_range() {
         "## 3. Leave one object out",
         "## 4. Complexity",
         "## 5. Figures 7 and 8",
-        "## 6. 3D: leave one solid out",
+        "## 6. 3D: leave one object out",
         "| DT (C4.5) |",
         "91.25",
     ] {

@@ -10,8 +10,9 @@
 //!    operator teaches, as in the paper): only a new draw of it is planned on.
 //! 4. Complexity — z, z′ and r = C(z, 2) / C(z′, 2) of those plans.
 //! 5. Figures 7 and 8 — valid points, admitted sets and the chosen grasp, per object.
-//! 6. 3D, beyond the paper — leave one solid out with the 3D parallel jaw and the
-//!    three-finger hand on simulated point clouds ([`three_d`]).
+//! 6. 3D, beyond the paper — leave one object out with the 3D parallel jaw and the
+//!    three-finger hand on simulated point clouds of solids and everyday objects
+//!    ([`three_d`]).
 //!
 //! Everything is seeded: the same seed gives the same report, timings aside.
 
@@ -59,6 +60,8 @@ pub struct EvalSettings {
     pub solid_plans: usize,
     /// 3D: points of each cloud planned on.
     pub solid_points: usize,
+    /// 3D: the everyday objects (torus, mug, pan, bottle, hammer) join the four solids.
+    pub compounds: bool,
 }
 
 impl EvalSettings {
@@ -78,6 +81,7 @@ impl EvalSettings {
             solid_examples: 10,
             solid_plans: 10,
             solid_points: 5000,
+            compounds: true,
         }
     }
 
@@ -97,6 +101,7 @@ impl EvalSettings {
             solid_examples: 4,
             solid_plans: 2,
             solid_points: 2000,
+            compounds: false,
         }
     }
 }
@@ -217,7 +222,7 @@ pub struct Report {
     pub loo_mixed: Vec<ObjectResult>,
     /// Figures 7 and 8.
     pub figures: Vec<Figure>,
-    /// 3D leave one solid out, per hand and solid.
+    /// 3D leave one object out, per hand and object.
     pub solids: Vec<three_d::SolidResult>,
     /// The targets, met or not.
     pub checks: Vec<Check>,

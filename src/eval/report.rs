@@ -68,7 +68,7 @@ pub(super) fn checks(report: &Report) -> Vec<Check> {
     ] {
         let (f, n) = super::three_d::force_closure_share(&report.solids, hand);
         out.push(Check {
-            name: format!("3D leave one solid out: {label} plans that are force closure"),
+            name: format!("3D leave one object out: {label} plans that are force closure"),
             target: format!("≥ {:.0} %", share * 100.0),
             value: format!("{f} of {n}"),
             met: n > 0 && f as f64 >= share * n as f64,
@@ -300,15 +300,15 @@ pub fn markdown(report: &Report) -> String {
         let _ = writeln!(out, "![{}]({})\n", f.object, f.file);
     }
 
-    let _ = writeln!(out, "\n## 6. 3D: leave one solid out\n");
+    let _ = writeln!(out, "\n## 6. 3D: leave one object out\n");
     let _ = writeln!(
         out,
-        "Beyond the paper. Per hand and solid: a model trained on {} scripted grasps (the best ε of random reachable force-closure sets) on each of the three other solids, {} plans on new draws of the one left out ({} points, sizes ±20 %, random pose, 0.5 mm noise, every other draw a single-view partial cloud). The three-finger hand's solids are {THREE_FINGER_SCALE} times as large. A plan counts as force closure when its first grasp is.\n",
+        "Beyond the paper. Per hand and object: a model trained on {} scripted grasps (the best ε of random reachable force-closure sets) on each of the other objects, {} plans on new draws of the one left out ({} points, sizes ±20 %, random pose, 0.5 mm noise, every other draw a single-view partial cloud). The objects are the four solids (for the three-finger hand {THREE_FINGER_SCALE} times as large) and, in the full protocol, a torus, a mug, a pan, a bottle and a hammer at their real sizes. A plan counts as force closure when its first grasp is; the operator and the count ignore handles.\n",
         s.solid_examples, s.solid_plans, s.solid_points
     );
     let _ = writeln!(
         out,
-        "| hand | solid left out | examples | plans | with a grasp | force closure | of them single-view | relaxed | median ms | force closure with `require_force_closure` |"
+        "| hand | object left out | examples | plans | with a grasp | force closure | of them single-view | relaxed | median ms | force closure with `require_force_closure` |"
     );
     let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|");
     for r in &report.solids {
@@ -327,9 +327,23 @@ pub fn markdown(report: &Report) -> String {
             r.required_force_closure
         );
     }
+    for hand in ["parallel_jaw", "three_finger"] {
+        let of: Vec<_> = report.solids.iter().filter(|r| r.hand == hand).collect();
+        let full: usize = of.iter().map(|r| r.plans.div_ceil(2)).sum();
+        let full_fc: usize = of
+            .iter()
+            .map(|r| r.force_closure - r.force_closure_single_view)
+            .sum();
+        let single: usize = of.iter().map(|r| r.plans / 2).sum();
+        let single_fc: usize = of.iter().map(|r| r.force_closure_single_view).sum();
+        let _ = writeln!(
+            out,
+            "\n{hand}: force closure on {full_fc} of {full} full clouds, {single_fc} of {single} single views."
+        );
+    }
     let _ = writeln!(
         out,
-        "\nA single view of a box shows at most three faces, meeting at a corner: no two of them face each other, so few grasps of the visible points are force closure."
+        "\nA single view shows one side: of a box at most three faces, meeting at a corner, no two of which face each other; of a pan its inside or its bottom. Few grasps of the visible points are then force closure."
     );
     out
 }

@@ -1,6 +1,8 @@
-//! Part 6 of `eval`: leave one solid out in 3D, for the 3D parallel jaw and the three-finger
-//! hand. For each of the four solids, a model is trained on the scripted operator's grasps
-//! of the other three, and plans are made on new random draws of the one left out (sizes
+//! Part 6 of `eval`: leave one object out in 3D, for the 3D parallel jaw and the three-finger
+//! hand. The objects are the four solids (1.8 times as large for the three-finger hand) and,
+//! in the full protocol, the everyday objects at their real sizes (torus, mug, pan, bottle,
+//! hammer). For each, a model is trained on the scripted operator's grasps of the others,
+//! and plans are made on new random draws of the one left out (sizes
 //! ±20 %, random pose, 0.5 mm noise; every other draw a single-view partial cloud). A plan
 //! counts as force closure when its first grasp is; a plan with no grasp counts against.
 //! Each cloud is planned on again with `require_force_closure`, reported beside.
@@ -9,7 +11,9 @@ use super::{EvalError, EvalSettings, Progress};
 use crate::hands::{Hand, ParallelJaw, ParallelJawParams, ThreeFinger, ThreeFingerParams};
 use crate::planning::{Planner, PlannerSettings};
 use crate::rng::SplitMix64;
-use crate::sim::{SOLIDS, Solid, THREE_FINGER_SCALE, sample_cloud, scripted_examples_3d};
+use crate::sim::{
+    COMPOUNDS, SOLIDS, Solid, THREE_FINGER_SCALE, sample_cloud, scripted_examples_3d,
+};
 use crate::training::{TrainingSettings, train};
 use serde::Serialize;
 use std::time::Instant;
@@ -55,11 +59,16 @@ pub fn leave_one_solid_out(
     let jaw = ParallelJaw::new(ParallelJawParams::EXAMPLE_3D).expect("valid example");
     let three = ThreeFinger::new(ThreeFingerParams::EXAMPLE).expect("valid example");
     let hands: [(&dyn Hand, f64); 2] = [(&jaw, 1.0), (&three, THREE_FINGER_SCALE)];
-    let units = hands.len() * SOLIDS.len() * settings.solid_plans;
+    let everyday: &[Solid] = if settings.compounds { &COMPOUNDS } else { &[] };
+    let units = hands.len() * (SOLIDS.len() + everyday.len()) * settings.solid_plans;
     let mut done = 0;
     let mut out = Vec::new();
     for (hand, scale) in hands {
-        let solids: Vec<Solid> = SOLIDS.iter().map(|s| s.scaled(scale)).collect();
+        let solids: Vec<Solid> = SOLIDS
+            .iter()
+            .map(|s| s.scaled(scale))
+            .chain(everyday.iter().copied())
+            .collect();
         for (k, &left_out) in solids.iter().enumerate() {
             let others: Vec<Solid> = solids
                 .iter()
@@ -122,7 +131,7 @@ pub fn leave_one_solid_out(
                         .is_some_and(|g| g.quality.force_closure),
                 );
                 done += 1;
-                progress("3D leave one solid out", done, units);
+                progress("3D leave one object out", done, units);
             }
             times.sort_by(f64::total_cmp);
             result.median_ms = times.get(times.len() / 2).copied().unwrap_or(0.0);

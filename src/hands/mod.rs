@@ -108,6 +108,12 @@ pub trait Hand: Send + Sync + std::fmt::Debug {
     /// Whether the hand can put its fingers on these surface points. Called C(z′, n) times:
     /// must be fast.
     fn reachable(&self, surface: &Surface, contacts: &[usize]) -> bool;
+    /// Most candidate sets step 1 should leave for step 2, as the cost of
+    /// [`Hand::reachable`] allows: beyond it the strict step 1 keeps only its most probable
+    /// points, and the relaxed step 1 keeps at most as many as leave a quarter of it.
+    fn candidate_budget(&self) -> f64 {
+        200_000.0
+    }
     /// Every configuration (IK solution) that reaches the contacts; empty if none.
     fn configurations(&self, surface: &Surface, contacts: &[usize]) -> Vec<Configuration>;
     /// The joints configurations set, with their distance to the fingertip.

@@ -546,6 +546,12 @@ impl Hand for ThreeFinger {
         self.params.pad_radius
     }
 
+    /// A rejected triple costs ≈ 10 µs (up to 6 × 3 × 9 palm placements): 50,000 sets, 67
+    /// points, ≈ 0.3 s on two cores.
+    fn candidate_budget(&self) -> f64 {
+        50_000.0
+    }
+
     fn reachable(&self, surface: &Surface, contacts: &[usize]) -> bool {
         match surface {
             Surface::Cloud(s) => !self.solve(s, contacts, true).is_empty(),

@@ -252,6 +252,11 @@ pub struct StageCounts {
     pub filtered_sets: f64,
     /// r = C(z, n) / C(z′, n); absent when z′ < n.
     pub reduction: Option<f64>,
+    /// Whether step 1 admitted more points than leave the hand's candidate budget
+    /// (`Hand::candidate_budget`) of sets, so that only the most probable of them were kept
+    /// (`valid_points` counts those).
+    #[serde(default)]
+    pub capped: bool,
     /// Whether step 2 stopped at `max_sets`.
     pub truncated: bool,
     /// Whether step 2 stopped at the request's deadline.
@@ -478,8 +483,14 @@ impl SetTreeKernel {
 /// Admitted sets ranked per requested grasp before step 4 (the rest are only counted).
 const CANDIDATES_PER_GRASP: usize = 16;
 
-/// Most candidate sets the relaxed step 1 leaves for step 2.
-pub const RELAXED_SET_BUDGET: f64 = 50_000.0;
+/// The largest k ≤ `count` with C(k, n) ≤ `budget` (at least n when count ≥ n).
+fn within_budget(count: usize, n: usize, budget: f64) -> usize {
+    let mut k = count;
+    while k > n && binomial(k, n) > budget {
+        k -= 1;
+    }
+    k
+}
 
 /// C(z, n) as a float (exact up to 2^53, then approximate).
 pub fn binomial(z: usize, n: usize) -> f64 {
@@ -668,6 +679,7 @@ impl<'a> Planner<'a> {
             brute_force_sets: binomial(z, n),
             filtered_sets: 0.0,
             reduction: None,
+            capped: false,
             truncated: false,
             timed_out: false,
             coverage: 1.0,
@@ -688,11 +700,19 @@ impl<'a> Planner<'a> {
         };
 
         let t = Instant::now();
-        let filtered = if relaxed {
+        let mut filtered = if relaxed {
             self.most_probable_points(surface, self.relaxed_count(z, settings))
         } else {
             self.point_filter(surface, settings.point_filter, settings.point_threshold)
         };
+        if !relaxed
+            && settings.point_filter
+            && binomial(filtered.valid.len(), n) > self.hand.candidate_budget()
+        {
+            let count = within_budget(filtered.valid.len(), n, self.hand.candidate_budget());
+            filtered = self.most_probable_points(surface, count);
+            stages.capped = true;
+        }
         timings.point_filter = micros(t);
         stages.valid_points = filtered.valid.len();
         stages.filtered_sets = binomial(filtered.valid.len(), n);
@@ -917,15 +937,15 @@ impl<'a> Planner<'a> {
     }
 
     /// How many points the relaxed step 1 keeps of `z`: `relaxed_fraction` of them, and no
-    /// more than leave [`RELAXED_SET_BUDGET`] candidate sets (for three fingers C(z′, 3)
-    /// grows fast: a quarter of 2,048 cloud points would be 22 million sets); at least n.
+    /// more than leave a quarter of [`Hand::candidate_budget`] sets (for three fingers
+    /// C(z′, 3) grows fast: a quarter of 2,048 cloud points would be 22 million sets); at
+    /// least n.
     pub fn relaxed_count(&self, z: usize, settings: &PlannerSettings) -> usize {
         let n = self.hand.fingers();
-        let mut count = ((settings.relaxed_fraction * z as f64).ceil() as usize).min(z);
-        while count > n && binomial(count, n) > RELAXED_SET_BUDGET {
-            count -= 1;
-        }
-        count.max(n).min(z)
+        let count = ((settings.relaxed_fraction * z as f64).ceil() as usize).min(z);
+        within_budget(count, n, self.hand.candidate_budget() / 4.0)
+            .max(n)
+            .min(z)
     }
 
     /// Step 1 of the relaxed pass: the `count` points of highest "valid" probability,

@@ -2,16 +2,18 @@
 //! best grasp) and a simulated one (a human-like grasp), for tests, benchmarks, demos and
 //! `eval`.
 
+pub mod compound;
 pub mod library;
 pub mod operator;
 pub mod shapes;
 pub mod solids;
 
+pub use compound::Compound;
 pub use library::{Category, LibraryObject, LibraryShape};
 pub use operator::{ScriptedOperator, SimulatedOperator};
 pub use shapes::{Shape, ShapeKind};
 pub use solids::{
-    SOLIDS, SampledCloud, Solid, THREE_FINGER_SCALE, sample_cloud, scripted_examples_3d,
+    COMPOUNDS, SOLIDS, SampledCloud, Solid, THREE_FINGER_SCALE, sample_cloud, scripted_examples_3d,
     scripted_grasp_3d,
 };
 

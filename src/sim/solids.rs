@@ -1,6 +1,7 @@
 //! Simulated 3D objects sampled as point clouds with sensor-like noise, full or as one view
 //! (the points a depth camera on one side would see), and a scripted 3D operator.
 
+use super::compound::{self, Compound, Part};
 use crate::geometry::{CloudInput, FeatureSettings, Object, Sampling, Surface, Vec3};
 use crate::hands::Hand;
 use crate::rng::SplitMix64;
@@ -31,6 +32,14 @@ pub enum Solid {
         /// Semi-axes along x, y, z.
         axes: [f64; 3],
     },
+    /// An everyday object built from parts (a mug with its handle, …), `scale` times its
+    /// real size.
+    Compound {
+        /// Which.
+        kind: Compound,
+        /// Size factor.
+        scale: f64,
+    },
 }
 
 impl Solid {
@@ -41,6 +50,15 @@ impl Solid {
             Self::Cuboid { .. } => "box",
             Self::Cylinder { .. } => "cylinder",
             Self::Ellipsoid { .. } => "ellipsoid",
+            Self::Compound { kind, .. } => kind.name(),
+        }
+    }
+
+    /// The center of mass in the solid's own frame (the origin but for compounds).
+    pub fn center_of_mass(&self) -> Vec3 {
+        match *self {
+            Self::Compound { kind, scale } => compound::center_of_mass(&kind.parts(scale)),
+            _ => Vec3::ZERO,
         }
     }
 
@@ -67,49 +85,19 @@ impl Solid {
                     }
                 }
             }
-            Self::Cuboid { size } => {
-                let [x, y, z] = size;
-                let areas = [y * z, y * z, x * z, x * z, x * y, x * y];
-                let total: f64 = areas.iter().sum();
-                let mut pick = rng.next_f64() * total;
-                let mut face = 5;
-                for (k, a) in areas.iter().enumerate() {
-                    if pick < *a {
-                        face = k;
-                        break;
-                    }
-                    pick -= a;
-                }
-                let axis = face / 2;
-                let sign = if face % 2 == 0 { 1.0 } else { -1.0 };
-                let mut p = [
-                    rng.range(-x / 2.0, x / 2.0),
-                    rng.range(-y / 2.0, y / 2.0),
-                    rng.range(-z / 2.0, z / 2.0),
-                ];
-                p[axis] = sign * size[axis] / 2.0;
-                let mut n = [0.0; 3];
-                n[axis] = sign;
-                (Vec3::from_array(p), Vec3::from_array(n))
+            Self::Cuboid { size } => Part::Cuboid {
+                c: Vec3::ZERO,
+                size: Vec3::from_array(size),
             }
-            Self::Cylinder { r, h } => {
-                let side = std::f64::consts::TAU * r * h;
-                let cap = std::f64::consts::PI * r * r;
-                let pick = rng.next_f64() * (side + 2.0 * cap);
-                if pick < side {
-                    let t = rng.range(0.0, std::f64::consts::TAU);
-                    let n = Vec3::new(t.cos(), t.sin(), 0.0);
-                    (n * r + Vec3::Z * rng.range(-h / 2.0, h / 2.0), n)
-                } else {
-                    let sign = if pick < side + cap { 1.0 } else { -1.0 };
-                    let rr = r * rng.next_f64().sqrt();
-                    let t = rng.range(0.0, std::f64::consts::TAU);
-                    (
-                        Vec3::new(rr * t.cos(), rr * t.sin(), sign * h / 2.0),
-                        Vec3::Z * sign,
-                    )
-                }
+            .sample(rng),
+            Self::Compound { kind, scale } => compound::sample(&kind.parts(scale), rng),
+            Self::Cylinder { r, h } => Part::Cylinder {
+                c: Vec3::ZERO,
+                axis: 2,
+                r,
+                h,
             }
+            .sample(rng),
         }
     }
 
@@ -123,6 +111,10 @@ impl Solid {
             Self::Cylinder { r, h } => Self::Cylinder { r: r * f, h: h * f },
             Self::Ellipsoid { axes } => Self::Ellipsoid {
                 axes: axes.map(|v| v * f),
+            },
+            Self::Compound { kind, scale } => Self::Compound {
+                kind,
+                scale: scale * f,
             },
         }
     }
@@ -142,6 +134,10 @@ impl Solid {
             Self::Ellipsoid { axes } => Self::Ellipsoid {
                 axes: [axes[0] * f(), axes[1] * f(), axes[2] * f()],
             },
+            Self::Compound { kind, scale } => Self::Compound {
+                kind,
+                scale: scale * f(),
+            },
         }
     }
 }
@@ -149,6 +145,30 @@ impl Solid {
 /// How much larger than [`SOLIDS`] the objects of the three-finger hand are: its fingers are
 /// 12.6 cm long, the solids 5–8 cm across.
 pub const THREE_FINGER_SCALE: f64 = 1.8;
+
+/// Everyday objects at their real sizes: a torus, a mug, a pan, a bottle, a hammer.
+pub const COMPOUNDS: [Solid; 5] = [
+    Solid::Compound {
+        kind: Compound::Torus,
+        scale: 1.0,
+    },
+    Solid::Compound {
+        kind: Compound::Mug,
+        scale: 1.0,
+    },
+    Solid::Compound {
+        kind: Compound::Pan,
+        scale: 1.0,
+    },
+    Solid::Compound {
+        kind: Compound::Bottle,
+        scale: 1.0,
+    },
+    Solid::Compound {
+        kind: Compound::Hammer,
+        scale: 1.0,
+    },
+];
 
 /// The solids of the 3D tests and benchmarks, at their nominal sizes.
 pub const SOLIDS: [Solid; 4] = [
@@ -229,7 +249,7 @@ pub fn sample_cloud(
             points,
             normals: None,
             center_of_mass: Some({
-                let c = offset;
+                let c = offset + turn(solid.center_of_mass());
                 [c.x, c.y, c.z]
             }),
         },

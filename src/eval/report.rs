@@ -343,7 +343,7 @@ pub fn markdown(report: &Report) -> String {
     }
     let _ = writeln!(
         out,
-        "\nA single view shows one side: of a box at most three faces, meeting at a corner, no two of which face each other; of a pan its inside or its bottom. Few grasps of the visible points are then force closure."
+        "\nA single view shows one side: of a box at most three faces, meeting at a corner, no two of which face each other; of a pan its top or its bottom. Few grasps of the visible points are then force closure."
     );
     out
 }

@@ -59,8 +59,11 @@ pub struct CloudSurface {
     tree: Arc<ImmutableKdTree<f64, 3>>,
     /// Every point's neighbours within the first radius [`CloudSurface::near_point`] was
     /// asked for, built on that first call.
-    near: OnceLock<Neighbourhoods>,
+    near: OnceLock<Option<Neighbourhoods>>,
 }
+
+/// Most points a surface tables the neighbours of (see [`CloudSurface::near_point`]).
+pub const NEAR_TABLE_POINTS: usize = 20_000;
 
 /// The points within `radius` of each point, in one flat table.
 #[derive(Debug, Clone)]
@@ -325,39 +328,39 @@ impl CloudSurface {
 
     /// Indices of the points within `radius` of surface point `i` (itself included), unsorted.
     /// A hand asks the same radius around every contact of every candidate set, so the first
-    /// radius asked of a surface is answered from a table of all points built on that call;
-    /// any other radius by a fresh query.
+    /// radius asked of a surface is answered from a table of all points built on that call
+    /// (sequentially: the call may come from inside step 2's parallel loop, and a nested
+    /// parallel build there could re-enter the lock), when the table stays small: a radius
+    /// of at most a quarter of R on at most [`NEAR_TABLE_POINTS`] points. Any other radius
+    /// is a fresh query.
     pub fn near_point(&self, i: usize, radius: f64) -> std::borrow::Cow<'_, [u32]> {
         let table = self.near.get_or_init(|| {
+            if self.points.len() > NEAR_TABLE_POINTS || radius > 0.25 * self.radius {
+                return None;
+            }
             let mut offsets = Vec::with_capacity(self.points.len() + 1);
-            use rayon::prelude::*;
-            let lists: Vec<Vec<usize>> = self
-                .points
-                .par_iter()
-                .map(|&p| self.within(p, radius))
-                .collect();
-            let mut items = Vec::with_capacity(lists.iter().map(Vec::len).sum());
+            let mut items = Vec::new();
             offsets.push(0);
-            for list in lists {
-                items.extend(list.into_iter().map(|k| k as u32));
+            for &p in &self.points {
+                items.extend(self.within(p, radius).into_iter().map(|k| k as u32));
                 offsets.push(items.len());
             }
-            Neighbourhoods {
+            Some(Neighbourhoods {
                 radius,
                 offsets,
                 items,
-            }
+            })
         });
-        if table.radius == radius {
-            std::borrow::Cow::Borrowed(&table.items[table.offsets[i]..table.offsets[i + 1]])
-        } else {
-            let p = self.points[i];
-            std::borrow::Cow::Owned(
-                self.within(p, radius)
+        match table {
+            Some(t) if t.radius == radius => {
+                std::borrow::Cow::Borrowed(&t.items[t.offsets[i]..t.offsets[i + 1]])
+            }
+            _ => std::borrow::Cow::Owned(
+                self.within(self.points[i], radius)
                     .into_iter()
                     .map(|k| k as u32)
                     .collect(),
-            )
+            ),
         }
     }
 
@@ -833,6 +836,7 @@ mod tests {
             v
         };
         for radius in [0.006, 0.011, 0.006] {
+            // The first radius is tabled, the second queried.
             for i in (0..s.len()).step_by(37) {
                 let got: Vec<usize> = s
                     .near_point(i, radius)
@@ -846,6 +850,11 @@ mod tests {
                 );
             }
         }
+        assert!(
+            s.near
+                .get()
+                .is_some_and(|t| t.as_ref().is_some_and(|t| t.radius == 0.006))
+        );
         // A ball holding the whole cloud is scanned point by point.
         let mut seen = 0;
         s.visit_within(s.center_of_mass(), 2.0 * s.radius(), |_| {

@@ -261,7 +261,8 @@ fn descend<const D: usize>(wrenches: &[[f64; D]], mut u: [f64; D], mut h: f64) -
     let dot = |a: &[f64; D], b: &[f64; D]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
     let mut step = 0.1;
     // Every round either lowers h or halves the step; the cap bounds a long zig-zag of tiny
-    // improvements (the facet refinement after the descent makes ε exact anyway).
+    // improvements (the facet refinement after the descent finds the exact facet when it is
+    // among the most extreme wrenches, as in the hull test).
     let mut rounds = 0;
     while step > 1e-9 && rounds < DESCENT_ROUNDS {
         rounds += 1;

@@ -373,7 +373,8 @@ impl ParallelJaw {
         let reach = (fl + fd).max(hw);
         let mid = g.a + g.d * (g.width / 2.0);
         let radius = (half_d * half_d + reach * reach + hw * hw).sqrt();
-        let outer2 = (fl + fd) * (fl + fd) + hw * hw;
+        // A jaw reaches `along` up to half a pad beyond the contact: `reach` ≥ hw covers it.
+        let outer2 = reach * reach + hw * hw;
         let e0 = g.d.cross(g.reference);
         let dirs: [(f64, f64); APPROACHES] = std::array::from_fn(|k| {
             let phi = std::f64::consts::TAU * k as f64 / APPROACHES as f64;
@@ -392,11 +393,11 @@ impl ParallelJaw {
             if r2 > outer2 || (!in_jaw && r2 < fl * fl) {
                 return true;
             }
-            let (r1, r2) = (r.dot(g.reference), r.dot(e0));
+            let (ra, rb) = (r.dot(g.reference), r.dot(e0));
             for (bit, &(c, sn)) in dirs.iter().enumerate() {
                 // u = reference·cos + e0·sin; the pad's width runs along d × u.
-                let along = r1 * c + r2 * sn;
-                let lateral = r2 * c - r1 * sn;
+                let along = ra * c + rb * sn;
+                let lateral = rb * c - ra * sn;
                 if lateral.abs() > hw {
                     continue;
                 }

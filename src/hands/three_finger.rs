@@ -9,10 +9,10 @@
 //! along `z`; positive angles curl it towards the palm's centre.
 //!
 //! For a contact triple the palm faces the plane of the contacts from the side opposite the
-//! center of mass. For each choice of thumb and of which finger takes which contact, for
-//! each of [`PALM_TURNS`] palm directions around the thumb-to-fingers line and each of
-//! `SCAN_STEPS + 1` palm positions along it, the spread is the mean of the two the fingers'
-//! contacts would need; each finger's contact must then lie within `pad_radius` of its
+//! center of mass. For each choice of thumb (the other two contacts go to the fingers in
+//! the order that does not cross them), each of [`PALM_TURNS`] palm directions around the
+//! thumb-to-fingers line and each of `SCAN_STEPS + 1` palm positions along it, the spread is
+//! the mean of the two the fingers' contacts would need; each finger's contact must then lie within `pad_radius` of its
 //! finger's plane (it touches the pad off its centre line). At each of [`PALM_HEIGHTS`]
 //! above the contact plane, one of each finger's two elbow solutions must be within its
 //! limits and put the pad against the surface (pushing within [`PUSH_CONE`] of the inward
@@ -150,6 +150,15 @@ impl ThreeFingerParams {
             }
         }
         check_limits("spread_limits", self.spread_limits, PI)?;
+        if self.spread_limits[0] < 0.0 {
+            return Err(bad(
+                "spread_limits",
+                format!(
+                    "must be within [0, π]: a spread is the angle of a line, got lower {}",
+                    self.spread_limits[0]
+                ),
+            ));
+        }
         check_limits("proximal_limits", self.proximal_limits, PI)?;
         check_limits("distal_limits", self.distal_limits, PI)?;
         Ok(())
@@ -430,6 +439,10 @@ impl ThreeFinger {
                 let (st, ct) = turn.sin_cos();
                 let x = x0 * ct + y0 * st;
                 let y = z.cross(x);
+                // Finger 1's base is on the +y side: its contact too, or the fingers cross.
+                if (pts[f1] - pts[f2]).dot(y) < 0.0 {
+                    continue;
+                }
                 // The thumb pushes along x·cos φ − z·sin φ for some φ: with no such direction
                 // within the cone of its contact's inward normal, this palm turn cannot work.
                 let nt = normals[thumb];
@@ -457,8 +470,15 @@ impl ThreeFinger {
                     let m = pts[thumb] + x * t;
                     // One spread for both: each finger's contact may then lie off its plane,
                     // across its pad, by at most the pad's radius.
-                    let ([c1, s1], [c2, s2]) = (need(m, f1, 1.0), need(m, f2, -1.0));
-                    let (cs, sn) = (c1 + c2, s1 + s2);
+                    let ([c1, s1], [mut c2, mut s2]) = (need(m, f1, 1.0), need(m, f2, -1.0));
+                    // Lines, not directions: two lines near 0 and near π are alike.
+                    if c1 * c2 + s1 * s2 < 0.0 {
+                        (c2, s2) = (-c2, -s2);
+                    }
+                    let (mut cs, mut sn) = (c1 + c2, s1 + s2);
+                    if sn < 0.0 {
+                        (cs, sn) = (-cs, -sn);
+                    }
                     let l = (cs * cs + sn * sn).sqrt();
                     if l < 1e-9 {
                         continue;
@@ -546,8 +566,8 @@ impl Hand for ThreeFinger {
         self.params.pad_radius
     }
 
-    /// A rejected triple costs ≈ 10 µs (up to 6 × 3 × 9 palm placements): 50,000 sets, 67
-    /// points, ≈ 0.3 s on two cores.
+    /// A rejected triple costs ≈ 5 µs (up to 3 × 3 × 9 palm placements): 50,000 sets, 67
+    /// points, ≈ 0.25 s on two cores.
     fn candidate_budget(&self) -> f64 {
         50_000.0
     }
@@ -707,13 +727,29 @@ mod tests {
     fn contacts_whose_normals_face_inwards_or_lie_on_one_side_are_not_reachable() {
         let h = hand();
         let s = sphere(0.03, 3000);
-        // Three points close together on one side: normals do not point away from their
-        // centroid... they do, but the palm would have to sit inside the sphere.
+        // Three points close together on the top: the palm sits outside, but no pad can push
+        // within the cone of such nearly parallel normals with these joint limits.
         let cap: Vec<usize> = [[0.0, 0.0, 1.0], [0.1, 0.0, 0.995], [0.0, 0.1, 0.995]]
             .iter()
             .map(|d| nearest(&s, Vec3::new(d[0], d[1], d[2]) * 0.03))
             .collect();
         assert!(!h.reachable(&s, &cap));
+        // The equatorial triple that is held (the test above), with its normals turned
+        // inwards: rejected before any search.
+        let s = sphere(0.05, 3000);
+        let set: Vec<usize> = (0..3)
+            .map(|k| {
+                let a = 2.0 * PI * k as f64 / 3.0 + 0.2;
+                nearest(&s, Vec3::new(0.05 * a.cos(), 0.05 * a.sin(), 0.0))
+            })
+            .collect();
+        assert!(h.reachable(&s, &set));
+        let Surface::Cloud(c) = &s else {
+            unreachable!()
+        };
+        let mut flipped = c.clone();
+        flipped.normals[0] = flipped.normals[0].iter().map(|&n| -n).collect();
+        assert!(h.solve(&flipped, &set, true).is_empty());
         // A 2D contour is never reachable by a 3D hand.
         let contour = Surface::from_input(
             &crate::geometry::ObjectInput {

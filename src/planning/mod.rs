@@ -709,8 +709,9 @@ impl<'a> Planner<'a> {
             && settings.point_filter
             && binomial(filtered.valid.len(), n) > self.hand.candidate_budget()
         {
+            // The most probable points of all are among those step 1 admitted.
             let count = within_budget(filtered.valid.len(), n, self.hand.candidate_budget());
-            filtered = self.most_probable_points(surface, count);
+            filtered = self.most_probable(std::mem::take(&mut filtered.features), count);
             stages.capped = true;
         }
         timings.point_filter = micros(t);
@@ -952,7 +953,11 @@ impl<'a> Planner<'a> {
     /// ascending. Points tied at the cut-off probability (a tree has few leaves, so ties are
     /// common) are thinned evenly along the surface rather than taken from its start.
     pub fn most_probable_points(&self, surface: &Surface, count: usize) -> PointFilterOutput {
-        let features = surface.local_features();
+        self.most_probable(surface.local_features(), count)
+    }
+
+    /// [`Planner::most_probable_points`] from local features already computed.
+    fn most_probable(&self, features: Vec<f64>, count: usize) -> PointFilterOutput {
         let width = self.model.features.local_names().len();
         let tree = &self.model.point_tree;
         let probability: Vec<f64> = features

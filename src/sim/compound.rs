@@ -13,7 +13,7 @@ pub enum Compound {
     Torus,
     /// A 7 cm wide, 9 cm tall mug with a ring handle on one side.
     Mug,
-    /// A 16 cm pan, 4 cm deep, with a 14 cm flat handle.
+    /// A pan: a closed disc 16 cm wide and 4 cm tall (no hollow), with a 14 cm flat handle.
     Pan,
     /// A 6.4 cm wide bottle, 16 cm tall body, with a 2.6 cm neck.
     Bottle,
@@ -216,7 +216,7 @@ impl Compound {
                     r: 0.035 * s,
                     h: 0.09 * s,
                 },
-                // A ring in the x–z plane, its inner edge 2 cm from the body.
+                // A ring in the x–z plane; its hole reaches 3.6 cm out from the body's wall.
                 Part::Torus {
                     c: v(0.052, 0.0, 0.0),
                     axis: 1,

@@ -28,8 +28,10 @@ pub struct PluginDto {
     pub description: String,
     /// Dimensions it works in.
     pub dims: Vec<Dims>,
-    /// Fingers of the hands it builds.
+    /// Fingers of a hand built with the default parameters.
     pub fingers: usize,
+    /// Fewest and most fingers its hands can have (`planar_fingers`: 3 to 5).
+    pub finger_range: [usize; 2],
     /// JSON Schema of its parameters.
     pub params: serde_json::Value,
 }
@@ -135,6 +137,7 @@ async fn list_plugins(State(state): State<AppState>) -> axum::Json<Vec<PluginDto
                 description: p.description().to_string(),
                 dims: p.dims(),
                 fingers: p.fingers(),
+                finger_range: p.finger_range(),
                 params: p.params_schema(),
             })
             .collect(),

@@ -128,8 +128,12 @@ pub trait HandPlugin: Send + Sync {
     fn description(&self) -> &'static str;
     /// Dimensions it supports.
     fn dims(&self) -> Vec<Dims>;
-    /// Finger count of the hands it builds.
+    /// Finger count of a hand built with the default parameters.
     fn fingers(&self) -> usize;
+    /// Fewest and most fingers the hands it builds can have.
+    fn finger_range(&self) -> [usize; 2] {
+        [self.fingers(); 2]
+    }
     /// JSON Schema of its parameters.
     fn params_schema(&self) -> serde_json::Value;
     /// Validates `params` and builds a hand.

@@ -154,6 +154,10 @@ impl HandPlugin for PlanarFingersPlugin {
         PlanarFingersParams::EXAMPLE.fingers
     }
 
+    fn finger_range(&self) -> [usize; 2] {
+        [3, 5]
+    }
+
     fn params_schema(&self) -> serde_json::Value {
         let e = PlanarFingersParams::EXAMPLE;
         let properties = [

@@ -45,8 +45,24 @@ async fn plugins_list_parallel_jaw_with_its_parameter_schema() {
         .find(|p| p["name"] == "parallel_jaw")
         .expect("listed");
     assert_eq!(jaw["fingers"], 2);
+    assert_eq!(jaw["finger_range"], json!([2, 2]));
     assert_eq!(jaw["dims"], json!(["2d", "3d"]));
     assert_eq!(jaw["params"]["required"], json!(["max_aperture"]));
+    // Every built-in is listed; a planar hand has 3 to 5 fingers, the Barrett-like one 3, in 3D.
+    let by_name = |name: &str| {
+        plugins
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["name"] == name)
+            .unwrap_or_else(|| panic!("{name} is listed"))
+            .clone()
+    };
+    assert_eq!(by_name("planar_fingers")["finger_range"], json!([3, 5]));
+    let three = by_name("three_finger");
+    assert_eq!(three["fingers"], 3);
+    assert_eq!(three["dims"], json!(["3d"]));
+    assert!(by_name("scara_parallel_jaw")["params"]["properties"].is_object());
 }
 
 #[tokio::test]

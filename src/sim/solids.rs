@@ -230,8 +230,16 @@ pub fn sample_cloud(
     let camera = view.map(|v| Vec3::from_array(v).normalize_or_zero());
     let mut points = Vec::with_capacity(n);
     let mut normals = Vec::with_capacity(n);
+    // A compound's parts once, not per point.
+    let parts = match solid {
+        Solid::Compound { kind, scale } => Some(kind.parts(scale)),
+        _ => None,
+    };
     while points.len() < n {
-        let (p, nrm) = solid.sample(rng);
+        let (p, nrm) = match &parts {
+            Some(parts) => compound::sample(parts, rng),
+            None => solid.sample(rng),
+        };
         let (p, nrm) = (turn(p), turn(nrm));
         if let Some(c) = camera
             && nrm.dot(-c) <= 0.0

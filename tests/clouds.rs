@@ -1,7 +1,7 @@
 //! 3D point clouds end to end: feature invariance, and the 3D parallel jaw trained on scripted
 //! examples planning force-closure grasps on solids it never saw.
 
-use grasp_synth::geometry::{CloudInput, FeatureSettings, Sampling, Surface, Vec3, quality_3d};
+use grasp_synth::geometry::{CloudInput, FeatureSettings, Sampling, Surface};
 use grasp_synth::hands::{Hand, ParallelJaw, ParallelJawParams};
 use grasp_synth::planning::{Planner, PlannerSettings};
 use grasp_synth::rng::SplitMix64;
@@ -101,18 +101,13 @@ fn the_3d_jaw_trained_on_three_solids_grasps_ones_it_never_saw() {
                 continue;
             };
             planned += 1;
-            // Judge with the solid's exact normals at the contacts, not the estimated ones.
-            let contacts: Vec<(Vec3, Vec3)> = grasp
+            // Judged on the true object: its exact surface and normals at the contacts.
+            let points: Vec<[f64; 3]> = grasp
                 .contacts
                 .iter()
-                .map(|c| {
-                    let n = cloud.normals[c.input_index];
-                    let p = cloud.input.points[c.input_index];
-                    (Vec3::from_array(p), -Vec3::from_array(n))
-                })
+                .map(|c| [c.point[0], c.point[1], c.point[2]])
                 .collect();
-            let com = Vec3::from_array(cloud.input.center_of_mass.unwrap());
-            let q = quality_3d(&contacts, com, 0.04, 0.5);
+            let truly = cloud.truth_force_closure(&points, 0.5);
             eprintln!(
                 "{} view {view:?}: relaxed {:?} timings {:?} z {} z' {} reachable {} grasp {:?} force closure {} (planner: {})",
                 solid.name(),
@@ -126,18 +121,72 @@ fn the_3d_jaw_trained_on_three_solids_grasps_ones_it_never_saw() {
                     .iter()
                     .map(|c| c.input_index)
                     .collect::<Vec<_>>(),
-                q.force_closure,
+                truly,
                 grasp.quality.force_closure
             );
             assert!(hand.reachable(
                 &planner.surface(&cloud.input).unwrap(),
                 &grasp.contacts.iter().map(|c| c.index).collect::<Vec<_>>()
             ));
-            closed += usize::from(q.force_closure);
+            closed += usize::from(truly);
         }
     }
     assert!(planned == total, "{planned} of {total} plans gave a grasp");
     assert!(closed >= 5, "{closed} of {total} grasps are force closure");
+}
+
+#[test]
+fn a_single_view_of_a_box_is_grasped_across_its_mirrored_hidden_side() {
+    let hand = ParallelJaw::new(ParallelJawParams::EXAMPLE_3D).unwrap();
+    let examples = scripted_examples_3d(&hand, &[SOLIDS[1], SOLIDS[2]], 8, 1500, 9);
+    let model = train(&hand, "default", &examples, &TrainingSettings::default()).unwrap();
+    let planner = Planner::new(&model, &hand).unwrap();
+    let mut rng = SplitMix64::new(4);
+    let box_ = Solid::Cuboid {
+        size: [0.04, 0.05, 0.06],
+    };
+    // Across a corner: three faces seen, no two of them opposite.
+    let corner = [1.0, 1.0, 1.0].map(|v: f64| v / 3f64.sqrt());
+    let (mut mirrored_grasps, mut truly) = (0, 0);
+    for _ in 0..3 {
+        let cloud = sample_cloud(box_, 3000, 0.0005, Some(corner), &mut rng);
+        let off = PlannerSettings {
+            mirror_hidden_side: false,
+            ..PlannerSettings::default()
+        };
+        let seen_only = planner.plan(&cloud.input, &off).unwrap();
+        assert_eq!(seen_only.stages.mirrored_points, 0);
+        assert!(
+            seen_only.grasps.iter().all(|g| g.contacts.iter().all(|c| c.observed)),
+            "a contact off the seen points without mirroring"
+        );
+        let plan = planner
+            .plan(&cloud.input, &PlannerSettings::default())
+            .unwrap();
+        assert!(
+            plan.stages.mirrored_points > plan.stages.points / 3,
+            "{} of {} points mirrored",
+            plan.stages.mirrored_points,
+            plan.stages.points
+        );
+        let Some(g) = plan.grasps.first() else {
+            continue;
+        };
+        mirrored_grasps += usize::from(g.contacts.iter().any(|c| !c.observed));
+        let points: Vec<[f64; 3]> = g
+            .contacts
+            .iter()
+            .map(|c| [c.point[0], c.point[1], c.point[2]])
+            .collect();
+        truly += usize::from(cloud.truth_force_closure(&points, 0.5));
+        // A mirrored contact names the seen point it mirrors.
+        for c in &g.contacts {
+            assert!(c.input_index < cloud.input.points.len());
+        }
+    }
+    // A box seen across a corner has no opposite faces to grasp; mirrored, it has.
+    assert!(mirrored_grasps >= 2, "{mirrored_grasps} of 3 grasps use the hidden side");
+    assert!(truly >= 2, "{truly} of 3 grasps are force closure on the true box");
 }
 
 #[test]

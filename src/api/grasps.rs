@@ -43,9 +43,19 @@ pub struct GraspRequest {
     /// Drop sets that are not force closure (default false).
     #[serde(default)]
     pub require_force_closure: bool,
+    /// Step 4 returns the force-closure sets among the nearest ranked before the others
+    /// (default true; false ranks by the nearest good example alone, as the paper does).
+    #[serde(default = "default_true")]
+    #[schema(default = true)]
+    pub prefer_force_closure: bool,
+    /// A one-sided cloud (a single view) with a `center_of_mass` gets its hidden side by
+    /// symmetry about that center; contacts there say `observed: false` (default true).
+    #[serde(default = "default_true")]
+    #[schema(default = true)]
+    pub mirror_hidden_side: bool,
     /// When the strict pass finds nothing, plan again with a relaxed point filter and no
     /// set-tree admission; the answer then says why in `relaxed` (default true).
-    #[serde(default = "default_relax")]
+    #[serde(default = "default_true")]
     #[schema(default = true)]
     pub relax: bool,
     /// Milliseconds (1–600000) from the start of the plan after which step 2 stops
@@ -59,7 +69,7 @@ pub struct GraspRequest {
     pub joint_weights: std::collections::BTreeMap<String, f64>,
 }
 
-fn default_relax() -> bool {
+fn default_true() -> bool {
     true
 }
 
@@ -95,6 +105,8 @@ async fn plan_grasps(
         top_k: body.top_k,
         mu: body.mu.unwrap_or(PlannerSettings::default().mu),
         require_force_closure: body.require_force_closure,
+        prefer_force_closure: body.prefer_force_closure,
+        mirror_hidden_side: body.mirror_hidden_side,
         relax: body.relax,
         deadline_ms: body.deadline_ms,
         joint_weights: body.joint_weights.clone(),

@@ -303,18 +303,21 @@ pub fn markdown(report: &Report) -> String {
     let _ = writeln!(out, "\n## 6. 3D: leave one object out\n");
     let _ = writeln!(
         out,
-        "Beyond the paper. Per hand and object: a model trained on {} scripted grasps (the best ε of random reachable force-closure sets) on each of the other objects, {} plans on new draws of the one left out ({} points, sizes ±20 %, random pose, 0.5 mm noise, every other draw a single-view partial cloud). The objects are the four solids (for the three-finger hand {THREE_FINGER_SCALE} times as large) and, in the full protocol, a torus, a mug, a pan, a bottle and a hammer at their real sizes. A plan counts as force closure when its first grasp is; the operator and the count ignore handles.\n",
-        s.solid_examples, s.solid_plans, s.solid_points
+        "Beyond the paper. Per hand and object: a model trained on {} scripted grasps (the best ε of random reachable force-closure sets) on each of the other objects, {} plans on new draws of the one left out ({} points, sizes ±20 %, random pose, 0.5 mm noise, every other draw a single-view partial cloud). The objects are the four solids (for the three-finger hand {THREE_FINGER_SCALE} times as large) and, in the full protocol, a torus, a mug, a pan, a bottle and a hammer at their real sizes. A plan counts as force closure when its first grasp is on the true object: every contact within {:.0} mm of the whole noise-free surface (a contact mirrored onto a hidden side that is not there fails) and force closure with the true normals and center of mass. The planner's own verdict (on its PCA normals and mirrored points) is beside. A single view's hidden side is mirrored through the given center of mass (`mirror_hidden_side`, on by default). The operator and the count ignore handles.\n",
+        s.solid_examples,
+        s.solid_plans,
+        s.solid_points,
+        crate::sim::solids::TRUTH_TOLERANCE * 1e3
     );
     let _ = writeln!(
         out,
-        "| hand | object left out | examples | plans | with a grasp | force closure | of them single-view | relaxed | median ms | force closure with `require_force_closure` |"
+        "| hand | object left out | examples | plans | with a grasp | force closure | of them single-view | by the planner's verdict | a contact mirrored | relaxed | median ms | force closure with `require_force_closure` |"
     );
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in &report.solids {
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.0} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.0} | {} |",
             r.hand,
             r.solid,
             r.examples,
@@ -322,6 +325,8 @@ pub fn markdown(report: &Report) -> String {
             r.planned,
             r.force_closure,
             r.force_closure_single_view,
+            r.estimated_force_closure,
+            r.on_mirrored,
             r.relaxed,
             r.median_ms,
             r.required_force_closure
@@ -343,7 +348,7 @@ pub fn markdown(report: &Report) -> String {
     }
     let _ = writeln!(
         out,
-        "\nA single view shows one side: of a box at most three faces, meeting at a corner, no two of which face each other; of a pan its top or its bottom. Few grasps of the visible points are then force closure."
+        "\nA single view shows one side: of a box at most three faces, meeting at a corner, no two of which face each other; of a pan its top or its bottom. Few grasps of the visible points alone are force closure; mirrored through the center of mass, the box, cylinder, sphere, ellipsoid and torus are whole again, the mug, pan, bottle and hammer only roughly."
     );
     out
 }

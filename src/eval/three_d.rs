@@ -34,8 +34,14 @@ pub struct SolidResult {
     pub plans: usize,
     /// Plans that returned a grasp.
     pub planned: usize,
-    /// Plans whose first grasp is force closure.
+    /// Plans whose first grasp is force closure on the true object (contacts within
+    /// `TRUTH_TOLERANCE` of the whole noise-free surface, judged with its normals).
     pub force_closure: usize,
+    /// Plans whose first grasp the planner itself rated force closure (on its estimated
+    /// normals and, for a single view, its mirrored hidden side).
+    pub estimated_force_closure: usize,
+    /// Plans whose first grasp puts a contact on a mirrored (unseen) point.
+    pub on_mirrored: usize,
     /// Of those, on single-view (partial) clouds; half the plans are on such clouds.
     pub force_closure_single_view: usize,
     /// Plans with `require_force_closure` (step 3 keeps only force-closure sets) that
@@ -96,6 +102,8 @@ pub fn leave_one_solid_out(
                 plans: 0,
                 planned: 0,
                 force_closure: 0,
+                estimated_force_closure: 0,
+                on_mirrored: 0,
                 force_closure_single_view: 0,
                 required_force_closure: 0,
                 relaxed: 0,
@@ -116,20 +124,29 @@ pub fn leave_one_solid_out(
                 result.plans += 1;
                 result.planned += usize::from(!plan.grasps.is_empty());
                 result.relaxed += usize::from(plan.relaxed.is_some());
-                let closes = plan.grasps.first().is_some_and(|g| g.quality.force_closure);
+                let truly = |g: &crate::planning::Grasp| {
+                    let points: Vec<[f64; 3]> = g
+                        .contacts
+                        .iter()
+                        .map(|c| [c.point[0], c.point[1], c.point[2]])
+                        .collect();
+                    cloud.truth_force_closure(&points, PlannerSettings::default().mu)
+                };
+                let first = plan.grasps.first();
+                let closes = first.is_some_and(truly);
                 result.force_closure += usize::from(closes);
+                result.estimated_force_closure +=
+                    usize::from(first.is_some_and(|g| g.quality.force_closure));
+                result.on_mirrored +=
+                    usize::from(first.is_some_and(|g| g.contacts.iter().any(|c| !c.observed)));
                 result.force_closure_single_view += usize::from(closes && view.is_some());
                 let required = PlannerSettings {
                     require_force_closure: true,
                     ..PlannerSettings::default()
                 };
                 let with_closure = planner.plan(&cloud.input, &required)?;
-                result.required_force_closure += usize::from(
-                    with_closure
-                        .grasps
-                        .first()
-                        .is_some_and(|g| g.quality.force_closure),
-                );
+                result.required_force_closure +=
+                    usize::from(with_closure.grasps.first().is_some_and(truly));
                 done += 1;
                 progress("3D leave one object out", done, units);
             }

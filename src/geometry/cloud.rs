@@ -34,6 +34,10 @@ pub struct CloudInput {
     pub center_of_mass: Option<[f64; 3]>,
 }
 
+/// A cloud whose outward unit normals average to at least this length is one-sided (a
+/// single view; see [`CloudSurface::is_one_sided`]).
+pub const ONE_SIDED_MEAN_NORMAL: f64 = 0.3;
+
 /// Fewest distinct points a cloud must have.
 pub const MIN_CLOUD_POINTS: usize = 10;
 /// Neighbours of the PCA normal estimate (the point itself included).
@@ -56,6 +60,9 @@ pub struct CloudSurface {
     source: Vec<usize>,
     /// For each caller's point, the surface point it went into.
     of_source: Vec<usize>,
+    /// Points `0..observed` are the caller's (thinned); the rest are the hidden side,
+    /// mirrored (see [`CloudSurface::new`]).
+    observed: usize,
     tree: Arc<ImmutableKdTree<f64, 3>>,
     /// Every point's neighbours within the first radius [`CloudSurface::near_point`] was
     /// asked for, built on that first call.
@@ -108,12 +115,22 @@ fn finite(field: &str, i: Option<usize>, p: &[f64; 3], bound: bool) -> Result<()
 impl CloudSurface {
     /// Validates `object` and builds its surface.
     ///
+    /// With `complete`, a one-sided cloud (a single view: the mean of its outward unit
+    /// normals is at least [`ONE_SIDED_MEAN_NORMAL`] long) whose caller gave the center of
+    /// mass gets its hidden side by symmetry, as in Bohg et al., "Mind the gap" (ICRA 2011),
+    /// here about the center: each point p with normal n adds 2c − p with normal −n, unless a
+    /// seen point lies within two point spacings of it. The box, cylinder, sphere, ellipsoid
+    /// and torus are exactly symmetric so; for others the mirrored side is a guess, and the
+    /// plan marks the contacts it puts there (`observed: false`). Without the center the
+    /// points' centroid would lie in front of the hidden side, so nothing is mirrored.
+    ///
     /// # Errors
     /// [`GeometryError`] naming the field (`points[3][1]`, `normals[7]`, `center_of_mass[0]`).
     pub fn new(
         object: &CloudInput,
         sampling: &Sampling,
         settings: &FeatureSettings,
+        complete: bool,
     ) -> Result<Self, GeometryError> {
         settings
             .check()
@@ -228,14 +245,19 @@ impl CloudSurface {
             means: Vec::new(),
             source,
             of_source,
+            observed: 0,
             tree,
             near: OnceLock::new(),
         };
+        surface.observed = surface.points.len();
         let base = match normals0 {
             Some(n) => n,
             None => surface.pca_normals(),
         };
         surface.normals.push(base);
+        if complete && object.center_of_mass.is_some() {
+            surface.mirror_hidden_side()?;
+        }
         let l = surface.length_scale();
         for f in settings.scales.clone() {
             let (means, smoothed) = surface.ball_means(f * l);
@@ -253,6 +275,78 @@ impl CloudSurface {
     /// Whether there are no points (never true for a valid surface).
     pub fn is_empty(&self) -> bool {
         self.points.is_empty()
+    }
+
+    /// Points the caller's cloud gave (after thinning): `0..observed_len()`; the others
+    /// were mirrored onto the hidden side.
+    pub fn observed_len(&self) -> usize {
+        self.observed
+    }
+
+    /// Whether point `i` was seen rather than mirrored.
+    pub fn is_observed(&self, i: usize) -> bool {
+        i < self.observed
+    }
+
+    /// Whether the seen points lie on one side: the mean of their outward unit normals is
+    /// at least [`ONE_SIDED_MEAN_NORMAL`] long (a closed surface sampled evenly gives 0, a
+    /// hemisphere 0.5, a box seen across a corner about 0.58).
+    pub fn is_one_sided(&self) -> bool {
+        let seen = &self.normals[0][..self.observed];
+        let mean = seen.iter().copied().sum::<Vec3>() / seen.len().max(1) as f64;
+        mean.length() >= ONE_SIDED_MEAN_NORMAL
+    }
+
+    /// Adds the hidden side of a one-sided cloud by symmetry about the center of mass (see
+    /// [`CloudSurface::new`]); a cloud that is not one-sided is left alone.
+    fn mirror_hidden_side(&mut self) -> Result<(), GeometryError> {
+        if !self.is_one_sided() {
+            return Ok(());
+        }
+        let c = self.center_of_mass;
+        let z = self.points.len();
+        // The median distance to the nearest other point, over at most 512 points.
+        let step = (z / 512).max(1);
+        let mut gaps: Vec<f64> = (0..z)
+            .step_by(step)
+            .filter_map(|i| {
+                let near = self.nearest(self.points[i], 2);
+                near.into_iter()
+                    .find(|&j| j != i)
+                    .map(|j| (self.points[j] - self.points[i]).length())
+            })
+            .collect();
+        gaps.sort_by(f64::total_cmp);
+        let spacing = gaps.get(gaps.len() / 2).copied().unwrap_or(0.0);
+        let clear = 2.0 * spacing;
+        let mut added = 0;
+        for i in 0..z {
+            let q = 2.0 * c - self.points[i];
+            let free = self.nearest(q, 1).first().is_none_or(|&j| {
+                (self.points[j] - q).length() > clear
+            });
+            if free {
+                self.points.push(q);
+                let n = -self.normals[0][i];
+                self.normals[0].push(n);
+                self.source.push(self.source[i]);
+                added += 1;
+            }
+        }
+        if added == 0 {
+            return Ok(());
+        }
+        self.radius = self
+            .points
+            .iter()
+            .map(|p| (*p - c).length())
+            .fold(0.0, f64::max);
+        let coords: Vec<[f64; 3]> = self.points.iter().map(|p| [p.x, p.y, p.z]).collect();
+        self.tree = Arc::new(
+            ImmutableKdTree::new_from_slice(&coords)
+                .map_err(|e| invalid("points", format!("cannot index the cloud: {e:?}")))?,
+        );
+        Ok(())
     }
 
     /// The points.
@@ -377,18 +471,22 @@ impl CloudSurface {
     }
 
     /// Normals by PCA of the nearest neighbours (the eigenvector of the smallest eigenvalue of
-    /// their covariance), oriented away from the center of mass.
+    /// their covariance), oriented consistently along the surface (see [`orient`]).
     fn pca_normals(&self) -> Vec<Vec3> {
         use rayon::prelude::*;
-        self.points
+        let (mut normals, near): (Vec<Vec3>, Vec<Vec<u32>>) = self
+            .points
             .par_iter()
             .map(|&p| {
                 let near = self.nearest(p, NORMAL_NEIGHBOURS);
                 let n = smallest_eigenvector(near.iter().map(|&j| self.points[j]));
                 let away = p - self.center_of_mass;
-                if n.dot(away) < 0.0 { -n } else { n }
+                let n = if n.dot(away) < 0.0 { -n } else { n };
+                (n, near.into_iter().map(|j| j as u32).collect())
             })
-            .collect()
+            .unzip();
+        orient(&self.points, &mut normals, &near, self.center_of_mass);
+        normals
     }
 
     /// Per point, the mean of the ball of radius `h` and its mean normal (renormalised; the
@@ -552,6 +650,75 @@ impl CloudSurface {
             mu,
         );
         super::wrench::force_closure(&w)
+    }
+}
+
+/// Orients unoriented normals consistently along the surface, as Hoppe et al. do
+/// ("Surface reconstruction from unorganized points", SIGGRAPH 1992): from the point farthest
+/// from the center of mass (whose outward normal points away from it on any shape), the
+/// orientation spreads to neighbours along a maximum spanning tree of |nᵢ · nⱼ|, so through
+/// smooth regions first. "Away from the center of mass" alone fails where the surface faces
+/// the center: a torus's inner ring, a mug's inside. Two neighbours are joined only on the
+/// same sheet, where the step between them lies within 60° of the tangent plane: across a
+/// thin wall (a pan's two faces a few millimetres apart) the step runs along the normal and
+/// would flip one side. A part the tree does not reach starts again from its own farthest
+/// point; every point keeps "away from the center" until reached.
+fn orient(points: &[Vec3], normals: &mut [Vec3], near: &[Vec<u32>], com: Vec3) {
+    use std::collections::BinaryHeap;
+    #[derive(PartialEq)]
+    struct Edge(f64, u32, u32);
+    impl Eq for Edge {}
+    impl PartialOrd for Edge {
+        fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+            Some(self.cmp(other))
+        }
+    }
+    impl Ord for Edge {
+        fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+            self.0.total_cmp(&other.0).then(other.2.cmp(&self.2))
+        }
+    }
+    let z = points.len();
+    let mut order: Vec<usize> = (0..z).collect();
+    order.sort_by(|&a, &b| {
+        (points[b] - com)
+            .length_squared()
+            .total_cmp(&(points[a] - com).length_squared())
+    });
+    let mut reached = vec![false; z];
+    let mut heap = BinaryHeap::new();
+    let push = |heap: &mut BinaryHeap<Edge>, reached: &[bool], normals: &[Vec3], i: usize| {
+        for &j in &near[i] {
+            let j = j as usize;
+            if reached[j] || j == i {
+                continue;
+            }
+            let step = points[j] - points[i];
+            let len = step.length();
+            // Off the tangent plane by more than 60°: across a wall, not along the surface.
+            if len == 0.0 || step.dot(normals[i]).abs() > 0.5 * len {
+                continue;
+            }
+            heap.push(Edge(normals[i].dot(normals[j]).abs(), i as u32, j as u32));
+        }
+    };
+    for &seed in &order {
+        if reached[seed] {
+            continue;
+        }
+        reached[seed] = true;
+        push(&mut heap, &reached, normals, seed);
+        while let Some(Edge(_, from, to)) = heap.pop() {
+            let (from, to) = (from as usize, to as usize);
+            if reached[to] {
+                continue;
+            }
+            reached[to] = true;
+            if normals[to].dot(normals[from]) < 0.0 {
+                normals[to] = -normals[to];
+            }
+            push(&mut heap, &reached, normals, to);
+        }
     }
 }
 
@@ -726,6 +893,7 @@ mod tests {
             },
             &Sampling::default(),
             &FeatureSettings::default(),
+            false,
         )
         .unwrap()
     }
@@ -752,7 +920,7 @@ mod tests {
         let mut rng = SplitMix64::new(1);
         let good = sphere(50, 0.05, [0.0; 3], 0.0, &mut rng);
         let build = |input: CloudInput| {
-            CloudSurface::new(&input, &Sampling::default(), &FeatureSettings::default())
+            CloudSurface::new(&input, &Sampling::default(), &FeatureSettings::default(), false)
                 .map(|_| ())
                 .map_err(|e| e.field().to_string())
         };
@@ -780,6 +948,96 @@ mod tests {
     }
 
     #[test]
+    fn normals_point_outward_where_the_surface_faces_the_center_of_mass() {
+        use crate::sim::{COMPOUNDS, sample_cloud};
+        let mut rng = SplitMix64::new(12);
+        // The torus's inner ring and the mug's inside face the center of mass; the pan is a
+        // thin wall whose two faces are millimetres apart.
+        for solid in [COMPOUNDS[0], COMPOUNDS[1], COMPOUNDS[2]] {
+            let cloud = sample_cloud(solid, 5000, 0.0002, None, &mut rng);
+            let s = CloudSurface::new(
+                &cloud.input,
+                &Sampling::default(),
+                &FeatureSettings::default(),
+                false,
+            )
+            .unwrap();
+            let agree = (0..s.len())
+                .filter(|&i| {
+                    let truth = vec3(&cloud.normals[s.source_index(i)]);
+                    s.normal(i).dot(truth) > 0.0
+                })
+                .count();
+            assert!(
+                agree * 100 >= s.len() * 97,
+                "{}: {agree} of {} normals outward",
+                solid.name(),
+                s.len()
+            );
+        }
+    }
+
+    #[test]
+    fn a_single_view_gets_its_hidden_side_mirrored_through_the_center() {
+        let mut rng = SplitMix64::new(8);
+        let c = [0.1, -0.2, 0.3];
+        // The half of a sphere a camera on +y sees.
+        let seen: Vec<[f64; 3]> = sphere(3000, 0.04, c, 0.0002, &mut rng)
+            .into_iter()
+            .filter(|p| p[1] > c[1])
+            .collect();
+        let build = |com: Option<[f64; 3]>, complete: bool| {
+            CloudSurface::new(
+                &CloudInput {
+                    points: seen.clone(),
+                    normals: None,
+                    center_of_mass: com,
+                },
+                &Sampling::default(),
+                &FeatureSettings::default(),
+                complete,
+            )
+            .unwrap()
+        };
+        let s = build(Some(c), true);
+        assert!(s.is_one_sided());
+        assert_eq!(s.observed_len(), seen.len());
+        let added = s.len() - s.observed_len();
+        assert!(added > seen.len() * 9 / 10, "{added} of {} mirrored", seen.len());
+        let centre = vec3(&c);
+        for i in s.observed_len()..s.len() {
+            let p = s.points[i];
+            assert!(!s.is_observed(i));
+            assert!(p.y < centre.y + 0.002, "a mirrored point on the seen side");
+            assert!(((p - centre).length() - 0.04).abs() < 0.002);
+            let out = (p - centre).normalize();
+            assert!(s.normal(i).dot(out) > 0.95, "mirrored normal not outward");
+            assert!(s.source_index(i) < seen.len());
+        }
+        // Whole, the sphere is no longer one-sided; R is the sphere's.
+        let mean = s.normals[0].iter().copied().sum::<Vec3>() / s.len() as f64;
+        assert!(mean.length() < 0.1, "{mean}");
+        assert!((s.radius() - 0.04).abs() < 0.002);
+        // Without the center, or without completion, nothing is added.
+        assert_eq!(build(None, true).len(), seen.len());
+        assert_eq!(build(Some(c), false).len(), seen.len());
+        // A whole sphere is not one-sided and gets nothing.
+        let whole = CloudSurface::new(
+            &CloudInput {
+                points: sphere(3000, 0.04, c, 0.0002, &mut rng),
+                normals: None,
+                center_of_mass: Some(c),
+            },
+            &Sampling::default(),
+            &FeatureSettings::default(),
+            true,
+        )
+        .unwrap();
+        assert!(!whole.is_one_sided());
+        assert_eq!(whole.len(), whole.observed_len());
+    }
+
+    #[test]
     fn a_dense_cloud_is_downsampled_with_maps_both_ways() {
         let mut rng = SplitMix64::new(2);
         let pts = sphere(20_000, 0.05, [0.0; 3], 0.0, &mut rng);
@@ -791,6 +1049,7 @@ mod tests {
             },
             &Sampling::Count(2000),
             &FeatureSettings::default(),
+            false,
         )
         .unwrap();
         assert!(s.len() <= 2000 && s.len() > 1000, "{} points", s.len());
@@ -891,6 +1150,7 @@ mod tests {
             },
             &Sampling::default(),
             &FeatureSettings::default(),
+            false,
         )
         .unwrap();
         assert_eq!(given.normal(5), Vec3::X);

@@ -141,9 +141,42 @@ impl Surface {
         sampling: &Sampling,
         features: &FeatureSettings,
     ) -> Result<Self, GeometryError> {
+        Self::from_input_completed(object, sampling, features, false)
+    }
+
+    /// [`Surface::from_input`], and with `complete` a one-sided cloud gets its hidden side
+    /// by symmetry about its center of mass (see [`CloudSurface::new`]). A contour is
+    /// closed already.
+    ///
+    /// # Errors
+    /// [`GeometryError`] naming the field.
+    pub fn from_input_completed<'a>(
+        object: impl Into<ObjectRef<'a>>,
+        sampling: &Sampling,
+        features: &FeatureSettings,
+        complete: bool,
+    ) -> Result<Self, GeometryError> {
         match object.into() {
             ObjectRef::Contour(o) => ContourSurface::new(o, sampling, features).map(Self::Contour),
-            ObjectRef::Cloud(o) => CloudSurface::new(o, sampling, features).map(Self::Cloud),
+            ObjectRef::Cloud(o) => {
+                CloudSurface::new(o, sampling, features, complete).map(Self::Cloud)
+            }
+        }
+    }
+
+    /// Whether point `i` was seen rather than mirrored onto a cloud's hidden side.
+    pub fn is_observed(&self, i: usize) -> bool {
+        match self {
+            Self::Contour(_) => true,
+            Self::Cloud(c) => c.is_observed(i),
+        }
+    }
+
+    /// Points mirrored onto a cloud's hidden side (0 for a contour).
+    pub fn mirrored_len(&self) -> usize {
+        match self {
+            Self::Contour(_) => 0,
+            Self::Cloud(c) => c.len() - c.observed_len(),
         }
     }
 

@@ -44,6 +44,15 @@ pub struct PlannerSettings {
     pub point_threshold: f64,
     /// Drop sets that are not force closure before ranking.
     pub require_force_closure: bool,
+    /// Step 4 takes the ranked sets that are force closure (by the surface's normals) before
+    /// those that are not, among the nearest it ranks (16 per grasp asked): beyond the paper,
+    /// which ranks by the nearest good example alone. Cheaper than `require_force_closure`,
+    /// which tests every admitted set, and it still answers when none is.
+    pub prefer_force_closure: bool,
+    /// A one-sided cloud (a single view) with a given `center_of_mass` gets its hidden side
+    /// by symmetry about that center before planning; contacts on it say `observed: false`
+    /// and `stages.mirrored_points` counts the points added. See `CloudSurface::new`.
+    pub mirror_hidden_side: bool,
     /// Most sets step 2 may enumerate; past it the plan stops enumerating and says so.
     pub max_sets: u64,
     /// Two returned grasps must differ by more than this many contact-patch radii on some
@@ -74,6 +83,8 @@ impl Default for PlannerSettings {
             point_filter: true,
             point_threshold: 0.3,
             require_force_closure: false,
+            prefer_force_closure: true,
+            mirror_hidden_side: true,
             max_sets: 5_000_000,
             diversity: 2.0,
             relax: true,
@@ -193,6 +204,15 @@ pub struct Contact {
     pub point: Vec<f64>,
     /// Outward unit normal.
     pub normal: Vec<f64>,
+    /// False for a contact on a one-sided cloud's mirrored hidden side: a point the sensor
+    /// did not see, assumed by symmetry (`mirror_hidden_side`); `input_index` is then the
+    /// seen point it mirrors.
+    #[serde(default = "yes")]
+    pub observed: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// Why a grasp was chosen.
@@ -246,6 +266,10 @@ pub struct StageCounts {
     pub reachable_sets: usize,
     /// Reachable sets the set tree admitted.
     pub admitted_sets: usize,
+    /// Of the z points, those mirrored onto a one-sided cloud's hidden side
+    /// (`mirror_hidden_side`).
+    #[serde(default)]
+    pub mirrored_points: usize,
     /// C(z, n).
     pub brute_force_sets: f64,
     /// C(z′, n).
@@ -562,14 +586,28 @@ impl<'a> Planner<'a> {
     /// [`PlanError::Object`] for an invalid object, or one of the other dimension than the
     /// hand's (named `contour` or `points`, whichever was sent).
     pub fn surface<'o>(&self, object: impl Into<ObjectRef<'o>>) -> Result<Surface, PlanError> {
+        self.surface_with(object, PlannerSettings::default().mirror_hidden_side)
+    }
+
+    /// [`Planner::surface`], mirroring a one-sided cloud's hidden side or not
+    /// ([`PlannerSettings::mirror_hidden_side`]).
+    ///
+    /// # Errors
+    /// As [`Planner::surface`].
+    pub fn surface_with<'o>(
+        &self,
+        object: impl Into<ObjectRef<'o>>,
+        mirror_hidden_side: bool,
+    ) -> Result<Surface, PlanError> {
         let object = object.into();
         if let Some(e) = crate::hands::dims_mismatch(self.hand, object) {
             return Err(PlanError::Object(e));
         }
-        Ok(Surface::from_input(
+        Ok(Surface::from_input_completed(
             object,
             &self.model.sampling,
             &self.model.features,
+            mirror_hidden_side,
         )?)
     }
 
@@ -586,7 +624,7 @@ impl<'a> Planner<'a> {
         // Checked here too so that invalid settings cost no surface.
         settings.check()?;
         let t0 = Instant::now();
-        let surface = self.surface(object)?;
+        let surface = self.surface_with(object, settings.mirror_hidden_side)?;
         let surface_us = micros(t0);
         let mut plan = self.plan_surface_from(&surface, settings, t0)?;
         plan.timings_us.surface = surface_us;
@@ -676,6 +714,7 @@ impl<'a> Planner<'a> {
             candidate_sets: 0,
             reachable_sets: 0,
             admitted_sets: 0,
+            mirrored_points: surface.mirrored_len(),
             brute_force_sets: binomial(z, n),
             filtered_sets: 0.0,
             reduction: None,
@@ -1088,7 +1127,25 @@ impl<'a> Planner<'a> {
         let min_separation = settings.diversity * self.hand.contact_patch_radius();
         let mut grasps: Vec<Grasp> = Vec::new();
         let mut taken: Vec<&[usize]> = Vec::new();
-        for cand in &selection.ranked {
+        // With `prefer_force_closure`, the force-closure sets among the first ones ranked go
+        // first, each part in rank order (`require_force_closure` kept only those already).
+        let mut order: Vec<&RankedSet> = selection.ranked.iter().collect();
+        if settings.prefer_force_closure && !settings.require_force_closure {
+            let window = (CANDIDATES_PER_GRASP * settings.top_k).min(order.len());
+            let (head, _) = order.split_at_mut(window);
+            let closes: Vec<bool> = head
+                .iter()
+                .map(|c| surface.force_closure(&sets[c.set * n..(c.set + 1) * n], settings.mu))
+                .collect();
+            let mut flagged: Vec<(bool, &RankedSet)> =
+                closes.into_iter().zip(head.iter().copied()).collect();
+            // Stable: within each part the rank order stays.
+            flagged.sort_by_key(|&(closes, _)| !closes);
+            for (slot, (_, c)) in head.iter_mut().zip(flagged) {
+                *slot = c;
+            }
+        }
+        for cand in order {
             let contacts = &sets[cand.set * n..(cand.set + 1) * n];
             if grasps.len() >= settings.top_k {
                 break;
@@ -1124,6 +1181,7 @@ impl<'a> Planner<'a> {
                     input_index: surface.source_index(i),
                     point: surface.point(i),
                     normal: surface.normal(i),
+                    observed: surface.is_observed(i),
                 })
                 .collect();
             grasps.push(Grasp {

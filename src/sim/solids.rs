@@ -200,6 +200,66 @@ pub struct SampledCloud {
     pub input: CloudInput,
     /// The exact outward normal at each point, before noise.
     pub normals: Vec<[f64; 3]>,
+    /// The pose the solid was placed at: rotation, then this offset.
+    pub rotation: nalgebra::UnitQuaternion<f64>,
+    /// The offset of the pose.
+    pub offset: Vec3,
+}
+
+/// A contact counts as on the true surface within this distance of it (metres): the sensor
+/// noise is 0.5 mm, and a finger closing on a point a few millimetres off the surface still
+/// meets it with the normal there.
+pub const TRUTH_TOLERANCE: f64 = 0.003;
+/// Points of the noise-free whole surface a grasp is judged on.
+const TRUTH_POINTS: usize = 40_000;
+
+impl SampledCloud {
+    /// Whether contacts (points in the cloud's frame) make a force-closure grasp of the true
+    /// object at friction `mu`: each must be within [`TRUTH_TOLERANCE`] of the whole,
+    /// noise-free surface (so a contact mirrored onto a hidden side that is not there fails),
+    /// and the grasp is judged with the true normals there and the true center of mass.
+    pub fn truth_force_closure(&self, contacts: &[[f64; 3]], mu: f64) -> bool {
+        let mut rng = SplitMix64::new(0x7472_7574_68);
+        let parts = match self.solid {
+            Solid::Compound { kind, scale } => Some(kind.parts(scale)),
+            _ => None,
+        };
+        let place = |v: Vec3| {
+            let r = self.rotation * nalgebra::Vector3::new(v.x, v.y, v.z);
+            Vec3::new(r.x, r.y, r.z)
+        };
+        let truth: Vec<(Vec3, Vec3)> = (0..TRUTH_POINTS)
+            .map(|_| {
+                let (p, n) = match &parts {
+                    Some(parts) => compound::sample(parts, &mut rng),
+                    None => self.solid.sample(&mut rng),
+                };
+                (place(p) + self.offset, place(n))
+            })
+            .collect();
+        let mut on_surface = Vec::with_capacity(contacts.len());
+        for c in contacts {
+            let c = Vec3::from_array(*c);
+            let Some(&(p, n)) = truth
+                .iter()
+                .min_by(|a, b| (a.0 - c).length_squared().total_cmp(&(b.0 - c).length_squared()))
+            else {
+                return false;
+            };
+            if (p - c).length() > TRUTH_TOLERANCE {
+                return false;
+            }
+            // Inward, as the wrench code takes it.
+            on_surface.push((c, -n));
+        }
+        let com = place(self.solid.center_of_mass()) + self.offset;
+        let radius = truth
+            .iter()
+            .map(|(p, _)| (*p - com).length())
+            .fold(0.0, f64::max);
+        let w = crate::geometry::quality::wrenches_3d(&on_surface, com, radius, mu);
+        crate::geometry::wrench::force_closure(&w)
+    }
 }
 
 /// `n` points of `solid`, turned by a random rotation and moved by a random offset, with
@@ -262,6 +322,8 @@ pub fn sample_cloud(
             }),
         },
         normals,
+        rotation: rot,
+        offset,
     }
 }
 

@@ -37,8 +37,9 @@ pub struct ObjectDto {
     /// 3D: points `[[x, y, z], …]` on the object's surface, metres (at least 10 distinct).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub points: Option<Vec<[f64; 3]>>,
-    /// 3D: outward normals, one per point; estimated by PCA of the nearest neighbours,
-    /// oriented away from the center of mass, when absent.
+    /// 3D: outward normals, one per point; when absent, estimated by PCA of the nearest
+    /// neighbours and oriented consistently along the surface from its point farthest from
+    /// the center of mass.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub normals: Option<Vec<[f64; 3]>>,
     /// Center of mass (2 or 3 numbers, as the object); the area centroid of a contour or the

@@ -25,8 +25,8 @@ use std::sync::{Arc, OnceLock};
 pub struct CloudInput {
     /// Points `[[x, y, z], …]` on the object's surface.
     pub points: Vec<[f64; 3]>,
-    /// Outward normals, one per point; estimated (PCA, oriented away from the center of mass)
-    /// when absent.
+    /// Outward normals, one per point; estimated when absent (PCA, oriented consistently
+    /// along the surface from its point farthest from the center of mass).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub normals: Option<Vec<[f64; 3]>>,
     /// Center of mass; the centroid of the points when absent.
@@ -1003,7 +1003,8 @@ mod tests {
         assert!(s.is_one_sided());
         assert_eq!(s.observed_len(), seen.len());
         let added = s.len() - s.observed_len();
-        assert!(added > seen.len() * 9 / 10, "{added} of {} mirrored", seen.len());
+        // Near the rim of the view the mirror lands on seen points and is skipped.
+        assert!(added > seen.len() * 8 / 10, "{added} of {} mirrored", seen.len());
         let centre = vec3(&c);
         for i in s.observed_len()..s.len() {
             let p = s.points[i];

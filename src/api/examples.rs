@@ -210,8 +210,7 @@ pub(crate) async fn load_hand(
         .await?
         .ok_or_else(|| ApiError::not_found(format!("no hand named '{name}'")))?;
     let hand = state
-        .registry
-        .build(&row.plugin, &row.params)
+        .hand_of(&row)
         .map_err(|e| ApiError::internal(format!("stored hand '{name}' no longer builds: {e}")))?;
     Ok((row, hand))
 }

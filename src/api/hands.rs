@@ -67,6 +67,13 @@ pub struct HandDto {
     pub fingers: usize,
     /// Validated parameters, defaults filled in.
     pub params: serde_json::Value,
+    /// What the plugin made of the parameters, when they do not say it all: for a `urdf`
+    /// hand its robot name, palm link, fingers (tip link and the movable joints from the
+    /// palm), every joint (motion, limits — `null` for none —, the joint it mimics, its
+    /// distance to the fingertip), the independent joints, the opening range and span in
+    /// metres, the IK tolerance.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parsed: Option<serde_json::Value>,
     /// When it was registered (UTC).
     pub created_at: String,
 }
@@ -107,18 +114,16 @@ fn hand_error(e: HandError) -> ApiError {
 }
 
 fn to_dto(state: &AppState, row: HandRow) -> Result<HandDto, ApiError> {
-    let hand = state
-        .registry
-        .build(&row.plugin, &row.params)
-        .map_err(|e| {
-            ApiError::internal(format!("stored hand '{}' no longer builds: {e}", row.name))
-        })?;
+    let hand = state.hand_of(&row).map_err(|e| {
+        ApiError::internal(format!("stored hand '{}' no longer builds: {e}", row.name))
+    })?;
     Ok(HandDto {
         name: row.name,
         plugin: row.plugin,
         dims: hand.dims(),
         fingers: hand.fingers(),
         params: hand.params(),
+        parsed: hand.describe(),
         created_at: row.created_at,
     })
 }

@@ -40,7 +40,13 @@ pub struct AppState {
     /// The active model of each (hand id, task). A new model replaces the `Arc` in one write:
     /// plans in flight keep the one they took, none sees a half-loaded model.
     pub models: Arc<ModelCache>,
+    /// Built hands by id, with the parameters they were built from: a URDF hand parses its
+    /// description once per process, not once per request.
+    pub hands: Arc<HandCache>,
 }
+
+/// Built hands by id: `(plugin, params, hand)`.
+pub type HandCache = RwLock<HashMap<i64, (String, serde_json::Value, Arc<dyn crate::hands::Hand>)>>;
 
 /// Active models by (hand id, task).
 pub type ModelCache = RwLock<HashMap<(i64, String), Arc<ActiveModel>>>;
@@ -55,6 +61,29 @@ pub struct ActiveModel {
 }
 
 impl AppState {
+    /// The hand of a stored row, built once and kept while its plugin and parameters stay
+    /// the same (a hand deleted and registered again under a reused id is rebuilt).
+    ///
+    /// # Errors
+    /// The plugin's error when the stored parameters no longer build.
+    pub fn hand_of(
+        &self,
+        row: &crate::storage::hands::HandRow,
+    ) -> Result<Arc<dyn crate::hands::Hand>, crate::hands::HandError> {
+        if let Ok(cache) = self.hands.read()
+            && let Some((plugin, params, hand)) = cache.get(&row.id)
+            && *plugin == row.plugin
+            && *params == row.params
+        {
+            return Ok(hand.clone());
+        }
+        let hand = self.registry.build(&row.plugin, &row.params)?;
+        if let Ok(mut cache) = self.hands.write() {
+            cache.insert(row.id, (row.plugin.clone(), row.params.clone(), hand.clone()));
+        }
+        Ok(hand)
+    }
+
     /// The active model of (hand, task), if any.
     pub fn model(&self, hand_id: i64, task: &str) -> Option<Arc<ActiveModel>> {
         self.models
@@ -75,6 +104,9 @@ impl AppState {
     pub fn forget_hand(&self, hand_id: i64) {
         if let Ok(mut m) = self.models.write() {
             m.retain(|(h, _), _| *h != hand_id);
+        }
+        if let Ok(mut h) = self.hands.write() {
+            h.remove(&hand_id);
         }
     }
 }
@@ -256,6 +288,7 @@ impl Application {
             registry: Arc::new(Registry::default()),
             settings: Arc::new(settings),
             models: Arc::default(),
+            hands: Arc::default(),
         };
         // A restarted server answers with the models it had.
         let mut conn = state.pool.acquire().await?;

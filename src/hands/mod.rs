@@ -7,6 +7,7 @@ pub mod parallel_jaw;
 pub mod planar_fingers;
 pub mod scara;
 pub mod three_finger;
+pub mod urdf;
 
 use crate::geometry::{GeometryError, ObjectRef, Surface};
 use serde::{Deserialize, Serialize};
@@ -17,6 +18,7 @@ pub use parallel_jaw::{ParallelJaw, ParallelJawParams, ParallelJawPlugin};
 pub use planar_fingers::{PlanarFingers, PlanarFingersParams, PlanarFingersPlugin};
 pub use scara::{Scara, ScaraParams, ScaraPlugin};
 pub use three_finger::{ThreeFinger, ThreeFingerParams, ThreeFingerPlugin};
+pub use urdf::{UrdfHand, UrdfParams, UrdfPlugin};
 
 /// Dimensions a plugin works in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, utoipa::ToSchema)]
@@ -118,6 +120,11 @@ pub trait Hand: Send + Sync + std::fmt::Debug {
     fn configurations(&self, surface: &Surface, contacts: &[usize]) -> Vec<Configuration>;
     /// The joints configurations set, with their distance to the fingertip.
     fn joints(&self) -> Vec<JointInfo>;
+    /// What the plugin made of its parameters, for `GET /v1/hands/{name}` (a URDF hand:
+    /// its fingers, joints with limits, opening range); `None` when the parameters say it all.
+    fn describe(&self) -> Option<serde_json::Value> {
+        None
+    }
 }
 
 /// A kind of hand, registered by name.
@@ -156,6 +163,7 @@ impl Default for Registry {
         r.register(Arc::new(ScaraPlugin));
         r.register(Arc::new(PlanarFingersPlugin));
         r.register(Arc::new(ThreeFingerPlugin));
+        r.register(Arc::new(UrdfPlugin));
         r
     }
 }

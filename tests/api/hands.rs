@@ -190,3 +190,87 @@ async fn a_restarted_server_has_the_same_hands() {
     let got: serde_json::Value = second.get("/v1/hands/kept").await.json().await.unwrap();
     assert_eq!(got["plugin"], "parallel_jaw");
 }
+
+/// The Franka hand's registration, as in the README's curl example.
+fn franka(urdf: &str) -> serde_json::Value {
+    json!({"name": "panda", "plugin": "urdf", "params": {
+        "urdf": urdf,
+        "palm_link": "panda_hand",
+        "fingers": [
+            {"tip_link": "panda_leftfinger", "contact": [0.0, 0.0, 0.05], "normal": [0.0, -1.0, 0.0]},
+            {"tip_link": "panda_rightfinger", "contact": [0.0, 0.0, 0.05], "normal": [0.0, 1.0, 0.0]}
+        ]
+    }})
+}
+
+fn franka_file() -> String {
+    std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/hands/franka_hand.urdf"),
+    )
+    .unwrap()
+}
+
+#[tokio::test]
+async fn a_urdf_hand_registers_and_shows_what_was_parsed() {
+    let app = spawn_app().await;
+    let r = app.post_json("/v1/hands", &franka(&franka_file())).await;
+    assert_eq!(r.status().as_u16(), 201);
+    let hand: serde_json::Value = app.get("/v1/hands/panda").await.json().await.unwrap();
+    assert_eq!(hand["plugin"], "urdf");
+    assert_eq!(hand["dims"], "3d");
+    assert_eq!(hand["fingers"], 2);
+    assert_eq!(hand["params"]["ik_tolerance"], 0.002);
+    let parsed = &hand["parsed"];
+    assert_eq!(parsed["palm_link"], "panda_hand");
+    assert_eq!(parsed["independent_joints"], json!(["panda_finger_joint1"]));
+    assert_eq!(
+        parsed["fingers"][1]["joints"],
+        json!(["panda_finger_joint2"])
+    );
+    let joint2 = parsed["joints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|j| j["name"] == "panda_finger_joint2")
+        .unwrap();
+    assert_eq!(joint2["motion"], "prismatic");
+    assert_eq!(joint2["limits"], json!([0.0, 0.04]));
+    assert_eq!(joint2["mimics"], "panda_finger_joint1");
+    let max = parsed["opening"]["max"].as_f64().unwrap();
+    assert!((max - 0.08).abs() < 1e-3, "{max}");
+    // /v1/plugins lists it with its schema.
+    let plugins: serde_json::Value = app.get("/v1/plugins").await.json().await.unwrap();
+    let urdf = plugins
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == "urdf")
+        .unwrap();
+    assert_eq!(
+        urdf["params"]["required"],
+        json!(["urdf", "palm_link", "fingers"])
+    );
+}
+
+#[tokio::test]
+async fn a_malformed_urdf_is_a_422_naming_the_joint_and_writes_nothing() {
+    let app = spawn_app().await;
+    let text = franka_file().replacen(
+        "lower=\"0.0\" upper=\"0.04\"",
+        "lower=\"0.04\" upper=\"0.0\"",
+        1,
+    );
+    let before = app.rows().await;
+    let p = problem(app.post_json("/v1/hands", &franka(&text)).await, 422).await;
+    assert_eq!(
+        p["errors"][0]["field"],
+        "params.urdf.joints.panda_finger_joint1.limit"
+    );
+    let p = problem(app.post_json("/v1/hands", &franka("<robot")).await, 422).await;
+    assert_eq!(p["errors"][0]["field"], "params.urdf");
+    let mut missing = franka(&franka_file());
+    missing["params"]["fingers"][1]["tip_link"] = json!("panda_thumb");
+    let p = problem(app.post_json("/v1/hands", &missing).await, 422).await;
+    assert_eq!(p["errors"][0]["field"], "params.fingers[1].tip_link");
+    assert_eq!(app.rows().await, before);
+}

@@ -1,0 +1,258 @@
+//! The `urdf` plugin on the real hand descriptions (`tests/data/hands/`, copied from the
+//! project's shared data with their README and licences): parsed joints and limits, the
+//! grippers' opening against the README's figures, every malformed case named, and a plan
+//! for each hand whose joint values are within limits and whose forward kinematics puts
+//! each contact point on its contact.
+
+#[path = "common/hands.rs"]
+mod hands;
+
+use grasp_synth::hands::urdf::Motion;
+use grasp_synth::hands::{Hand, HandError, UrdfHand};
+use grasp_synth::planning::{Planner, PlannerSettings};
+use grasp_synth::rng::SplitMix64;
+use grasp_synth::sim::{Solid, sample_cloud, scripted_examples_3d};
+use grasp_synth::training::{TrainingSettings, train};
+use hands::{hand_file, real_hands};
+use nalgebra::{Point3, UnitQuaternion, Vector3};
+
+fn build(file: &str) -> UrdfHand {
+    let h = real_hands().into_iter().find(|h| h.file == file).unwrap();
+    UrdfHand::new(h.params()).unwrap()
+}
+
+fn limits(hand: &UrdfHand, joint: &str) -> ([f64; 2], Motion, Option<String>) {
+    let j = hand
+        .joint_models()
+        .iter()
+        .find(|j| j.name == joint)
+        .unwrap_or_else(|| panic!("no joint {joint}"));
+    (j.limits, j.motion, j.mimics.clone())
+}
+
+#[test]
+fn the_parsed_joints_and_limits_match_the_files() {
+    // As the hands' README lists them.
+    let franka = build("franka_hand.urdf");
+    assert_eq!(
+        limits(&franka, "panda_finger_joint1"),
+        ([0.0, 0.04], Motion::Prismatic, None)
+    );
+    assert_eq!(
+        limits(&franka, "panda_finger_joint2"),
+        (
+            [0.0, 0.04],
+            Motion::Prismatic,
+            Some("panda_finger_joint1".into())
+        )
+    );
+    assert_eq!(franka.independent_joints(), ["panda_finger_joint1"]);
+
+    let robotiq = build("robotiq_2f85.urdf");
+    assert_eq!(robotiq.independent_joints(), ["finger_joint"]);
+    assert_eq!(limits(&robotiq, "finger_joint").0, [0.0, 0.8]);
+    assert_eq!(limits(&robotiq, "right_outer_knuckle_joint").0, [0.0, 0.81]);
+    assert_eq!(limits(&robotiq, "left_inner_finger_joint").0, [0.0, 0.8757]);
+    // The inner fingers mimic with multiplier −1: at finger_joint = 0.5 they are at −0.5,
+    // outside their own limit, as in the file.
+    let values = robotiq.joint_values(&[0.5]);
+    assert!((values["left_inner_finger_joint"] + 0.5).abs() < 1e-12);
+    assert!((values["right_outer_knuckle_joint"] - 0.5).abs() < 1e-12);
+
+    let wsg = build("schunk_wsg50.urdf");
+    assert_eq!(
+        wsg.independent_joints(),
+        ["gripper_left_hinge_joint", "gripper_right_hinge_joint"]
+    );
+    assert_eq!(limits(&wsg, "gripper_left_hinge_joint").0, [-0.01, 0.05]);
+
+    let barrett = build("barrett_bh282.urdf");
+    assert_eq!(
+        barrett.independent_joints(),
+        ["bh_j11_joint", "bh_j12_joint", "bh_j22_joint", "bh_j32_joint"]
+    );
+    assert_eq!(limits(&barrett, "bh_j11_joint").0, [0.0, 3.1416]);
+    assert_eq!(limits(&barrett, "bh_j12_joint").0, [0.0, 2.44]);
+    assert_eq!(limits(&barrett, "bh_j13_joint").0, [0.0, 0.84]);
+    assert_eq!(
+        limits(&barrett, "bh_j21_joint").2.as_deref(),
+        Some("bh_j11_joint")
+    );
+    // Distal = proximal × 0.3442622950819672, no offset.
+    let v = barrett.joint_values(&[0.3, 2.0, 1.0, 0.5]);
+    assert!((v["bh_j13_joint"] - 2.0 * 0.3442622950819672).abs() < 1e-12);
+    assert!((v["bh_j21_joint"] - 0.3).abs() < 1e-12);
+
+    let allegro = build("allegro_hand_right.urdf");
+    assert_eq!(allegro.independent_joints().len(), 16);
+    assert_eq!(limits(&allegro, "joint_12.0").0, [0.263, 1.396]);
+    assert_eq!(limits(&allegro, "joint_0.0").0, [-0.47, 0.47]);
+    assert_eq!(limits(&allegro, "joint_15.0").0, [-0.162, 1.719]);
+
+    let leap = build("leap_hand_right.urdf");
+    // Numeric names, not in chain order: "1" precedes "0".
+    assert_eq!(&leap.independent_joints()[..4], ["1", "0", "2", "3"]);
+    assert_eq!(limits(&leap, "1").0, [-0.314, 2.23]);
+    assert_eq!(limits(&leap, "13").0, [-0.47, 2.443]);
+}
+
+#[test]
+fn the_grippers_open_as_wide_as_their_files_say() {
+    // The hands' README: Franka 80.0 (finger frames), Robotiq 86.0 (the pads' inner faces,
+    // which is where the contacts are), WSG 50 130.0 (jaw frames at the −0.01 limit).
+    for (file, mm) in [
+        ("franka_hand.urdf", 80.0),
+        ("robotiq_2f85.urdf", 86.0),
+        ("schunk_wsg50.urdf", 130.0),
+    ] {
+        let opening = build(file).opening();
+        assert!(
+            (opening[1] * 1e3 - mm).abs() <= 1.0,
+            "{file}: {:.1} mm, the README says {mm}",
+            opening[1] * 1e3
+        );
+    }
+}
+
+/// The error's field, or a panic when the hand was built.
+fn rejected(params: grasp_synth::hands::UrdfParams) -> (String, String) {
+    match UrdfHand::new(params) {
+        Ok(_) => panic!("accepted"),
+        Err(HandError::InvalidParam { field, reason }) => (field, reason),
+        Err(e) => panic!("{e}"),
+    }
+}
+
+#[test]
+fn each_malformed_description_is_rejected_naming_the_link_or_joint() {
+    let hands = real_hands();
+    let franka = &hands[0];
+    let text = hand_file(franka.file);
+    let edit = |from: &str, to: &str| {
+        assert!(text.contains(from), "{from}");
+        text.replacen(from, to, 1)
+    };
+    let cases: Vec<(&str, String, &str)> = vec![
+        ("not XML", text[..text.len() / 2].to_string(), "urdf"),
+        (
+            "not URDF",
+            "<sdf version=\"1.6\"><model name=\"x\"/></sdf>".into(),
+            "urdf",
+        ),
+        (
+            "a missing link",
+            edit("<child link=\"panda_leftfinger\"/>", "<child link=\"panda_leftfingr\"/>"),
+            "urdf.joints.panda_finger_joint1.child",
+        ),
+        (
+            "a limit with lower above upper",
+            edit(
+                "lower=\"0.0\" upper=\"0.04\"",
+                "lower=\"0.04\" upper=\"0.0\"",
+            ),
+            "urdf.joints.panda_finger_joint1.limit",
+        ),
+        (
+            "no movable joint",
+            text.replace("type=\"prismatic\"", "type=\"fixed\""),
+            "fingers[0].tip_link",
+        ),
+        (
+            "a cycle",
+            edit(
+                "</robot>",
+                "<joint name=\"loop\" type=\"fixed\"><parent link=\"panda_leftfinger\"/><child link=\"panda_hand\"/></joint></robot>",
+            ),
+            "urdf.links.panda_hand",
+        ),
+    ];
+    for (case, urdf, field) in cases {
+        let (got, reason) = rejected(franka.params_with(urdf));
+        assert_eq!(got, field, "{case}: {reason}");
+        eprintln!("{case}: {got}: {reason}");
+    }
+    // A fingertip whose chain does not reach the palm: the palm is one finger's link.
+    let mut p = franka.params();
+    p.palm_link = "panda_rightfinger".into();
+    let (field, reason) = rejected(p);
+    assert_eq!(field, "fingers[0].tip_link", "{reason}");
+    assert!(reason.contains("panda_rightfinger"), "{reason}");
+    // A palm link that is not there.
+    let mut p = franka.params();
+    p.palm_link = "hand".into();
+    assert_eq!(rejected(p).0, "palm_link");
+}
+
+#[test]
+fn each_real_hand_plans_joint_values_within_limits_that_reach_the_contacts() {
+    for (k, real) in real_hands().into_iter().enumerate() {
+        let hand = UrdfHand::new(real.params()).unwrap();
+        let n = hand.fingers();
+        // Two fingers grasp a box; hands grasp a ball their fingers can close round.
+        let solid = match n {
+            2 => Solid::Cuboid {
+                size: [0.04, 0.05, 0.06],
+            },
+            3 => Solid::Sphere { r: 0.07 },
+            _ => Solid::Sphere { r: 0.05 },
+        };
+        let t = std::time::Instant::now();
+        let examples = scripted_examples_3d(&hand, &[solid], 4, 1200, 30 + k as u64);
+        assert!(
+            !examples.is_empty(),
+            "{}: the scripted operator found no grasp",
+            real.file
+        );
+        let model = train(&hand, "default", &examples, &TrainingSettings::default()).unwrap();
+        let planner = Planner::new(&model, &hand).unwrap();
+        let mut rng = SplitMix64::new(40 + k as u64);
+        let cloud = sample_cloud(solid.random_like(&mut rng), 1200, 0.0005, None, &mut rng);
+        let plan = planner
+            .plan(&cloud.input, &PlannerSettings::default())
+            .unwrap();
+        let grasp = plan.grasps.first().unwrap_or_else(|| {
+            panic!("{}: no grasp ({:?})", real.file, plan.reason)
+        });
+        eprintln!(
+            "{}: {} examples, plan z′ {} reachable {} in {:?} total",
+            real.file,
+            examples.len(),
+            plan.stages.valid_points,
+            plan.stages.reachable_sets,
+            t.elapsed()
+        );
+        let c = &grasp.configuration;
+        for j in hand.joint_models() {
+            let v = c.joints[&j.name];
+            if j.mimics.is_none() {
+                assert!(
+                    v >= j.limits[0] - 1e-9 && v <= j.limits[1] + 1e-9,
+                    "{}: {} = {v} outside {:?}",
+                    real.file,
+                    j.name,
+                    j.limits
+                );
+            }
+        }
+        let [w, x, y, z] = [
+            c.pose.rotation[0],
+            c.pose.rotation[1],
+            c.pose.rotation[2],
+            c.pose.rotation[3],
+        ];
+        let rot = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
+        let at = Vector3::new(c.pose.position[0], c.pose.position[1], c.pose.position[2]);
+        for (f, contact) in grasp.contacts.iter().enumerate() {
+            let local = Point3::from(hand.contact_point(f, &c.joints));
+            let world = rot * local + at;
+            let target = Point3::new(contact.point[0], contact.point[1], contact.point[2]);
+            let off = (world - target).norm();
+            assert!(
+                off <= 0.002,
+                "{}: finger {f} is {:.2} mm off its contact",
+                real.file,
+                off * 1e3
+            );
+        }
+    }
+}

@@ -256,3 +256,66 @@ fn each_real_hand_plans_joint_values_within_limits_that_reach_the_contacts() {
         }
     }
 }
+
+#[test]
+fn a_urdf_gripper_plans_on_a_contour_with_its_palm_above_the_plane() {
+    use grasp_synth::sim::{Shape, ShapeKind};
+    let franka = &real_hands()[0];
+    let mut params = franka.params();
+    params.dims = grasp_synth::hands::Dims::Two;
+    let hand = UrdfHand::new(params).unwrap();
+    // The first reachable force-closure pair of random ones on each of a few contours.
+    use grasp_synth::geometry::{FeatureSettings, ObjectInput, Sampling, Surface};
+    use grasp_synth::training::{Label, TrainingExample};
+    let mut rng = SplitMix64::new(3);
+    let mut examples = Vec::new();
+    for kind in [ShapeKind::Rectangle, ShapeKind::Circle, ShapeKind::Ellipse].repeat(3) {
+        let shape = Shape::random(kind, &mut rng, 120);
+        let object = ObjectInput {
+            contour: shape.contour,
+            center_of_mass: None,
+        };
+        let surface =
+            Surface::from_input(&object, &Sampling::default(), &FeatureSettings::default())
+                .unwrap();
+        let found = (0..400).find_map(|_| {
+            let set = [rng.below(surface.len()), rng.below(surface.len())];
+            (set[0] != set[1]
+                && hand.reachable(&surface, &set)
+                && surface.force_closure(&set, 0.5))
+            .then_some(set)
+        });
+        if let Some(set) = found {
+            examples.push(TrainingExample {
+                id: examples.len() as i64 + 1,
+                object: object.into(),
+                contacts: set.iter().map(|&i| surface.source_index(i)).collect(),
+                joints: None,
+                label: Label::Good,
+                task: "default".into(),
+            });
+        }
+    }
+    assert!(examples.len() >= 5, "{} examples", examples.len());
+    let model = train(&hand, "default", &examples, &TrainingSettings::default()).unwrap();
+    let planner = Planner::new(&model, &hand).unwrap();
+    let shape = Shape::new(ShapeKind::Hexagon, 0.05, 0.8, 0.5, [0.1, -0.2], 300);
+    let object = ObjectInput {
+        contour: shape.contour,
+        center_of_mass: None,
+    };
+    let plan = planner.plan(&object, &PlannerSettings::default()).unwrap();
+    let grasp = plan.grasps.first().expect("a grasp on the hexagon");
+    let c = &grasp.configuration;
+    // The palm is above the plane, the contacts in it (z = 0) where forward kinematics puts
+    // the fingers.
+    assert!(c.pose.position[2] > 0.0, "palm at {:?}", c.pose.position);
+    let q = &c.pose.rotation;
+    let rot = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]));
+    let at = Vector3::new(c.pose.position[0], c.pose.position[1], c.pose.position[2]);
+    for (f, contact) in grasp.contacts.iter().enumerate() {
+        let world = rot * Point3::from(hand.contact_point(f, &c.joints)) + at;
+        let target = Point3::new(contact.point[0], contact.point[1], 0.0);
+        assert!((world - target).norm() <= 0.002, "finger {f}: {world} vs {target}");
+    }
+}

@@ -120,6 +120,11 @@ pub trait Hand: Send + Sync + std::fmt::Debug {
     fn configurations(&self, surface: &Surface, contacts: &[usize]) -> Vec<Configuration>;
     /// The joints configurations set, with their distance to the fingertip.
     fn joints(&self) -> Vec<JointInfo>;
+    /// The hand's own factor on a joint's weight in step 4 (its parameters' `joint_weights`;
+    /// 1 by default), on top of a request's.
+    fn joint_weight(&self, _joint: &str) -> f64 {
+        1.0
+    }
     /// What the plugin made of its parameters, for `GET /v1/hands/{name}` (a URDF hand:
     /// its fingers, joints with limits, opening range); `None` when the parameters say it all.
     fn describe(&self) -> Option<serde_json::Value> {

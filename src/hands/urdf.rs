@@ -543,6 +543,17 @@ impl UrdfHand {
             opening: [0.0, 0.0],
             span: 0.0,
         };
+        if let Some(name) = hand
+            .params
+            .joint_weights
+            .keys()
+            .find(|n| !hand.joints.iter().any(|j| &j.name == *n))
+        {
+            return Err(bad(
+                format!("joint_weights.{name}"),
+                "no movable joint of that name on a finger's chain",
+            ));
+        }
         hand.measure();
         Ok(hand)
     }
@@ -1034,7 +1045,12 @@ fn fit(
         v.column_mut(2).neg_mut();
         r = v * u.transpose();
     }
-    let rot = UnitQuaternion::from_matrix(&r);
+    if !r.iter().all(|v| v.is_finite()) {
+        return Isometry3::translation(cd.x - cs.x, cd.y - cs.y, cd.z - cs.z);
+    }
+    // Orthonormal from the SVD already (`from_matrix` would iterate, and never stop on a
+    // degenerate one).
+    let rot = UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(r));
     let t = cd - rot * cs;
     Isometry3::from_parts(Translation3::from(t), rot)
 }
@@ -1104,10 +1120,13 @@ impl Hand for UrdfHand {
                     Motion::Prismatic => JointKind::Prismatic,
                     _ => JointKind::Revolute,
                 },
-                distance_to_fingertip: j.distance_to_fingertip
-                    / self.params.joint_weights.get(&j.name).copied().unwrap_or(1.0).max(1e-9),
+                distance_to_fingertip: j.distance_to_fingertip,
             })
             .collect()
+    }
+
+    fn joint_weight(&self, joint: &str) -> f64 {
+        self.params.joint_weights.get(joint).copied().unwrap_or(1.0)
     }
 
     fn describe(&self) -> Option<serde_json::Value> {

@@ -1228,7 +1228,8 @@ impl<'a> Planner<'a> {
                         d = d.rem_euclid(std::f64::consts::TAU);
                         d = d.min(std::f64::consts::TAU - d);
                     }
-                    let factor = factors.get(&j.name).copied().unwrap_or(1.0);
+                    let factor = factors.get(&j.name).copied().unwrap_or(1.0)
+                        * self.hand.joint_weight(&j.name);
                     Some(factor * d * d / (1.0 + j.distance_to_fingertip / span))
                 })
                 .sum()

@@ -33,3 +33,39 @@ async fn the_readme_walkthrough_works_as_written() {
     );
     assert!(stdout.contains("\"model_version\":1"), "{stdout}");
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_readme_urdf_walkthrough_works_as_written() {
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let block = readme
+        .split("<!-- urdf-walkthrough -->")
+        .nth(1)
+        .and_then(|rest| rest.split("<!-- /urdf-walkthrough -->").next())
+        .expect("the README has a URDF walk-through block");
+    let script = block.replace("```sh", "").replace("```", "");
+    let app = spawn_app().await;
+    let address = app.address.trim_start_matches("http://").to_string();
+    let script = format!(
+        "set -euo pipefail\n{}",
+        script.replace("localhost:8080", &address)
+    );
+    let output = tokio::process::Command::new("bash")
+        .arg("-c")
+        .arg(&script)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .await
+        .expect("bash runs (curl and jq are installed: .ci/run installs them)");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        output.status.success(),
+        "the walk-through failed:\n{stdout}\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert!(
+        stdout.contains("\"independent_joints\":[\"panda_finger_joint1\"]"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("\"max\":0.08"), "{stdout}");
+}

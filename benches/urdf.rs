@@ -32,9 +32,12 @@ fn benches(c: &mut Criterion) {
         };
         let mut rng = SplitMix64::new(9);
         let cloud = sample_cloud(solid, 1500, 0.0005, None, &mut rng);
-        let surface =
-            Surface::from_input(&cloud.input, &Sampling::default(), &FeatureSettings::default())
-                .expect("valid cloud");
+        let surface = Surface::from_input(
+            &cloud.input,
+            &Sampling::default(),
+            &FeatureSettings::default(),
+        )
+        .expect("valid cloud");
         let within_span = |set: &[usize]| {
             set.iter().enumerate().all(|(a, &i)| {
                 set[a + 1..]

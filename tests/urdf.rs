@@ -69,9 +69,18 @@ fn the_parsed_joints_and_limits_match_the_files() {
     let barrett = build("barrett_bh282.urdf");
     assert_eq!(
         barrett.independent_joints(),
-        ["bh_j11_joint", "bh_j12_joint", "bh_j22_joint", "bh_j32_joint"]
+        [
+            "bh_j11_joint",
+            "bh_j12_joint",
+            "bh_j22_joint",
+            "bh_j32_joint"
+        ]
     );
-    assert_eq!(limits(&barrett, "bh_j11_joint").0, [0.0, 3.1416]);
+    // The file writes 3.1416, not π.
+    assert_eq!(
+        limits(&barrett, "bh_j11_joint").0,
+        [0.0, 31_416.0 / 10_000.0]
+    );
     assert_eq!(limits(&barrett, "bh_j12_joint").0, [0.0, 2.44]);
     assert_eq!(limits(&barrett, "bh_j13_joint").0, [0.0, 0.84]);
     assert_eq!(
@@ -141,7 +150,10 @@ fn each_malformed_description_is_rejected_naming_the_link_or_joint() {
         ),
         (
             "a missing link",
-            edit("<child link=\"panda_leftfinger\"/>", "<child link=\"panda_leftfingr\"/>"),
+            edit(
+                "<child link=\"panda_leftfinger\"/>",
+                "<child link=\"panda_leftfingr\"/>",
+            ),
             "urdf.joints.panda_finger_joint1.child",
         ),
         (
@@ -177,6 +189,20 @@ fn each_malformed_description_is_rejected_naming_the_link_or_joint() {
     let (field, reason) = rejected(p);
     assert_eq!(field, "fingers[0].tip_link", "{reason}");
     assert!(reason.contains("panda_rightfinger"), "{reason}");
+    // URDF 1.2 leaves omitted limits infinite: a chain joint needs finite ones.
+    let no_limits = text
+        .replacen("<robot ", "<robot version=\"1.2\" ", 1)
+        .replacen("lower=\"0.0\" upper=\"0.04\"", "", 1);
+    let (field, reason) = rejected(franka.params_with(no_limits));
+    assert_eq!(field, "urdf.joints.panda_finger_joint1.limit", "{reason}");
+    // An unknown parameter is named as itself.
+    use grasp_synth::hands::HandPlugin;
+    let mut json = serde_json::to_value(franka.params()).unwrap();
+    json["fingertips"] = serde_json::json!(2);
+    match grasp_synth::hands::UrdfPlugin.build(&json) {
+        Err(HandError::InvalidParam { field, .. }) => assert_eq!(field, "fingertips"),
+        other => panic!("{other:?}"),
+    }
     // A palm link that is not there.
     let mut p = franka.params();
     p.palm_link = "hand".into();
@@ -210,9 +236,10 @@ fn each_real_hand_plans_joint_values_within_limits_that_reach_the_contacts() {
         let plan = planner
             .plan(&cloud.input, &PlannerSettings::default())
             .unwrap();
-        let grasp = plan.grasps.first().unwrap_or_else(|| {
-            panic!("{}: no grasp ({:?})", real.file, plan.reason)
-        });
+        let grasp = plan
+            .grasps
+            .first()
+            .unwrap_or_else(|| panic!("{}: no grasp ({:?})", real.file, plan.reason));
         eprintln!(
             "{}: {} examples, plan z′ {} reachable {} in {:?} total",
             real.file,
@@ -280,10 +307,8 @@ fn a_urdf_gripper_plans_on_a_contour_with_its_palm_above_the_plane() {
                 .unwrap();
         let found = (0..400).find_map(|_| {
             let set = [rng.below(surface.len()), rng.below(surface.len())];
-            (set[0] != set[1]
-                && hand.reachable(&surface, &set)
-                && surface.force_closure(&set, 0.5))
-            .then_some(set)
+            (set[0] != set[1] && hand.reachable(&surface, &set) && surface.force_closure(&set, 0.5))
+                .then_some(set)
         });
         if let Some(set) = found {
             examples.push(TrainingExample {
@@ -316,6 +341,38 @@ fn a_urdf_gripper_plans_on_a_contour_with_its_palm_above_the_plane() {
     for (f, contact) in grasp.contacts.iter().enumerate() {
         let world = rot * Point3::from(hand.contact_point(f, &c.joints)) + at;
         let target = Point3::new(contact.point[0], contact.point[1], 0.0);
-        assert!((world - target).norm() <= 0.002, "finger {f}: {world} vs {target}");
+        assert!(
+            (world - target).norm() <= 0.002,
+            "finger {f}: {world} vs {target}"
+        );
     }
+}
+
+#[test]
+fn forward_kinematics_matches_the_figures_computed_from_the_files() {
+    use std::collections::BTreeMap;
+    // The hands' README (computed there with yourdfpy, cross-checked by numpy).
+    let at = |hand: &UrdfHand, f: usize, joints: &BTreeMap<String, f64>, local: [f64; 3]| {
+        let (o, r) = hand.tip_pose(f, joints);
+        let v = Vector3::from(o)
+            + nalgebra::Matrix3::from_row_slice(&r.concat()) * Vector3::from(local);
+        Point3::from(v)
+    };
+    // Barrett, fingers straight, spread 0: F3–F1 tips 336.1 mm apart (the tip is the centre
+    // of the distal box face farthest from the distal joint).
+    let barrett = build("barrett_bh282.urdf");
+    let tip = [-0.019111 - 0.057184 / 2.0, 0.015394, 0.0006];
+    let zero = BTreeMap::new();
+    let d = (at(&barrett, 0, &zero, tip) - at(&barrett, 2, &zero, tip)).norm();
+    assert!((d * 1e3 - 336.1).abs() < 0.5, "{:.1} mm", d * 1e3);
+    // Allegro, every joint at its upper limit: thumb and index tips (the tip links'
+    // origins) 82.4 mm apart.
+    let allegro = build("allegro_hand_right.urdf");
+    let upper: BTreeMap<String, f64> = allegro
+        .joint_models()
+        .iter()
+        .map(|j| (j.name.clone(), j.limits[1]))
+        .collect();
+    let d = (at(&allegro, 0, &upper, [0.0; 3]) - at(&allegro, 3, &upper, [0.0; 3])).norm();
+    assert!((d * 1e3 - 82.4).abs() < 0.5, "{:.1} mm", d * 1e3);
 }

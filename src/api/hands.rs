@@ -169,6 +169,7 @@ async fn create_hand(
     let mut tx = storage::begin_write(&state.pool).await?;
     let row = storage::hands::insert(&mut tx, &body.name, &body.plugin, &hand.params()).await?;
     tx.commit().await.map_err(ApiError::internal)?;
+    state.remember_hand(&row, hand);
     Ok((StatusCode::CREATED, axum::Json(to_dto(&state, row)?)))
 }
 

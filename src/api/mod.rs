@@ -79,7 +79,10 @@ impl AppState {
         }
         let hand = self.registry.build(&row.plugin, &row.params)?;
         if let Ok(mut cache) = self.hands.write() {
-            cache.insert(row.id, (row.plugin.clone(), row.params.clone(), hand.clone()));
+            cache.insert(
+                row.id,
+                (row.plugin.clone(), row.params.clone(), hand.clone()),
+            );
         }
         Ok(hand)
     }
@@ -91,6 +94,18 @@ impl AppState {
             .ok()?
             .get(&(hand_id, task.to_string()))
             .cloned()
+    }
+
+    /// Keeps a hand just built from `row` (at registration), so that the next request does
+    /// not build it again.
+    pub fn remember_hand(
+        &self,
+        row: &crate::storage::hands::HandRow,
+        hand: Arc<dyn crate::hands::Hand>,
+    ) {
+        if let Ok(mut cache) = self.hands.write() {
+            cache.insert(row.id, (row.plugin.clone(), row.params.clone(), hand));
+        }
     }
 
     /// Makes `model` the active one of (hand, task).

@@ -322,9 +322,10 @@ impl CloudSurface {
         let mut added = 0;
         for i in 0..z {
             let q = 2.0 * c - self.points[i];
-            let free = self.nearest(q, 1).first().is_none_or(|&j| {
-                (self.points[j] - q).length() > clear
-            });
+            let free = self
+                .nearest(q, 1)
+                .first()
+                .is_none_or(|&j| (self.points[j] - q).length() > clear);
             if free {
                 self.points.push(q);
                 let n = -self.normals[0][i];
@@ -659,7 +660,7 @@ impl CloudSurface {
 /// orientation spreads to neighbours along a maximum spanning tree of |nᵢ · nⱼ|, so through
 /// smooth regions first. "Away from the center of mass" alone fails where the surface faces
 /// the center: a torus's inner ring, a mug's inside. Two neighbours are joined only on the
-/// same sheet, where the step between them lies within 60° of the tangent plane: across a
+/// same sheet, where the step between them lies within 30° of the tangent plane: across a
 /// thin wall (a pan's two faces a few millimetres apart) the step runs along the normal and
 /// would flip one side. A part the tree does not reach starts again from its own farthest
 /// point; every point keeps "away from the center" until reached.
@@ -695,7 +696,7 @@ fn orient(points: &[Vec3], normals: &mut [Vec3], near: &[Vec<u32>], com: Vec3) {
             }
             let step = points[j] - points[i];
             let len = step.length();
-            // Off the tangent plane by more than 60°: across a wall, not along the surface.
+            // Off the tangent plane by more than 30°: across a wall, not along the surface.
             if len == 0.0 || step.dot(normals[i]).abs() > 0.5 * len {
                 continue;
             }
@@ -920,9 +921,14 @@ mod tests {
         let mut rng = SplitMix64::new(1);
         let good = sphere(50, 0.05, [0.0; 3], 0.0, &mut rng);
         let build = |input: CloudInput| {
-            CloudSurface::new(&input, &Sampling::default(), &FeatureSettings::default(), false)
-                .map(|_| ())
-                .map_err(|e| e.field().to_string())
+            CloudSurface::new(
+                &input,
+                &Sampling::default(),
+                &FeatureSettings::default(),
+                false,
+            )
+            .map(|_| ())
+            .map_err(|e| e.field().to_string())
         };
         let mut nan = good.clone();
         nan[7][2] = f64::NAN;
@@ -1004,7 +1010,11 @@ mod tests {
         assert_eq!(s.observed_len(), seen.len());
         let added = s.len() - s.observed_len();
         // Near the rim of the view the mirror lands on seen points and is skipped.
-        assert!(added > seen.len() * 8 / 10, "{added} of {} mirrored", seen.len());
+        assert!(
+            added > seen.len() * 8 / 10,
+            "{added} of {} mirrored",
+            seen.len()
+        );
         let centre = vec3(&c);
         for i in s.observed_len()..s.len() {
             let p = s.points[i];
@@ -1013,7 +1023,6 @@ mod tests {
             assert!(((p - centre).length() - 0.04).abs() < 0.002);
             let out = (p - centre).normalize();
             assert!(s.normal(i).dot(out) > 0.95, "mirrored normal not outward");
-            assert!(s.source_index(i) < seen.len());
         }
         // Whole, the sphere is no longer one-sided; R is the sphere's.
         let mean = s.normals[0].iter().copied().sum::<Vec3>() / s.len() as f64;

@@ -77,9 +77,11 @@ pub struct JointInfo {
 /// Where the hand (palm / grasp frame) is.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Pose {
-    /// 2D: `[x, y]`; 3D: `[x, y, z]`, metres.
+    /// 2D: `[x, y]`; 3D (and a 2D `urdf` hand, whose palm is above the plane): `[x, y, z]`,
+    /// metres.
     pub position: Vec<f64>,
-    /// 2D: `[θ]`, the closing direction in radians; 3D: a unit quaternion `[w, x, y, z]`.
+    /// 2D: `[θ]`, the closing direction in radians; 3D (and a 2D `urdf` hand): a unit
+    /// quaternion `[w, x, y, z]`.
     pub rotation: Vec<f64>,
 }
 

@@ -25,7 +25,9 @@ use super::{
     Configuration, Dims, Hand, HandError, HandPlugin, JointInfo, JointKind, Pose, schema_object,
 };
 use crate::geometry::Surface;
-use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{
+    DMatrix, DVector, Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3,
+};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
 use std::sync::Arc;
@@ -36,6 +38,15 @@ pub const PAD_CONE: f64 = 45.0 * std::f64::consts::PI / 180.0;
 pub const DEFAULT_IK_TOLERANCE: f64 = 0.002;
 /// Largest URDF text accepted, bytes.
 pub const MAX_URDF_BYTES: usize = 1 << 20;
+/// Most links (and joints) a description may have.
+pub const MAX_LINKS: usize = 1000;
+/// Most independent joints (the IK's unknowns besides the palm pose) a hand may have.
+pub const MAX_INDEPENDENT_JOINTS: usize = 32;
+/// Most movable joints on one finger's chain.
+pub const MAX_CHAIN_JOINTS: usize = 16;
+/// Largest |limit| of a revolute (radians) or prismatic (metres) joint on a chain, and
+/// largest |multiplier| and |offset| of a mimic.
+pub const MAX_LIMIT: f64 = 100.0;
 /// Damped least-squares iterations per seed.
 const IK_ITERATIONS: usize = 60;
 /// Weight of a pad's normal error (radians) against a contact's distance (metres): one
@@ -43,6 +54,9 @@ const IK_ITERATIONS: usize = 60;
 const NORMAL_WEIGHT: f64 = 0.02;
 /// Turns about the line between two fingers' contacts a two-finger seed tries.
 const LINE_TURNS: usize = 4;
+
+/// A contact the IK aims a finger at: the point and the surface's inward normal there.
+type Target = (Point3<f64>, Vector3<f64>);
 
 /// One finger as the parameters give it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -163,8 +177,8 @@ pub struct UrdfHand {
     /// Independent joints: index into `joints`.
     independent: Vec<usize>,
     chains: Vec<Chain>,
-    /// `[narrowest, widest]` distance between two fingers' contact points over the joint
-    /// ranges.
+    /// Over the joint ranges, the least and the most of the widest distance between two
+    /// fingers' contact points (for two fingers: the closed and the open gripper).
     opening: [f64; 2],
     span: f64,
 }
@@ -196,10 +210,7 @@ fn check_xml(text: &str) -> Result<(), HandError> {
             Err(e) => {
                 return Err(bad(
                     "urdf",
-                    format!(
-                        "not XML: {e} (at byte {})",
-                        reader.error_position()
-                    ),
+                    format!("not XML: {e} (at byte {})", reader.error_position()),
                 ));
             }
             Ok(Event::Eof) if depth > 0 => {
@@ -255,9 +266,6 @@ impl UrdfHand {
                 ),
             ));
         }
-        check_xml(&params.urdf)?;
-        let robot = urdf_rs::read_from_string(&params.urdf)
-            .map_err(|e| bad("urdf", format!("not URDF: {e}")))?;
         if !(params.ik_tolerance.is_finite()
             && params.ik_tolerance > 0.0
             && params.ik_tolerance <= 0.05)
@@ -281,6 +289,19 @@ impl UrdfHand {
                 ));
             }
         }
+        check_xml(&params.urdf)?;
+        let robot = urdf_rs::read_from_string(&params.urdf)
+            .map_err(|e| bad("urdf", format!("not URDF: {e}")))?;
+        if robot.links.len() > MAX_LINKS || robot.joints.len() > MAX_LINKS {
+            return Err(bad(
+                "urdf",
+                format!(
+                    "{} links and {} joints: at most {MAX_LINKS} of each",
+                    robot.links.len(),
+                    robot.joints.len()
+                ),
+            ));
+        }
         let links: HashMap<&str, usize> = robot
             .links
             .iter()
@@ -295,10 +316,7 @@ impl UrdfHand {
                 .find(|l| !seen.insert(l.name.as_str()))
                 .map(|l| l.name.clone())
                 .unwrap_or_default();
-            return Err(bad(
-                format!("urdf.links.{dup}"),
-                "two links have this name",
-            ));
+            return Err(bad(format!("urdf.links.{dup}"), "two links have this name"));
         }
         // Each link's parent joint; joints name declared links.
         let mut parent_joint: HashMap<&str, usize> = HashMap::new();
@@ -340,29 +358,6 @@ impl UrdfHand {
                         format!("lower {lo} is above upper {hi}"),
                     ));
                 }
-            }
-            let a = Vector3::from(j.axis.xyz.0);
-            if !(a.iter().all(|v| v.is_finite()) && a.norm() > 1e-9) {
-                return Err(bad(format!("{field}.axis"), "the axis has no direction"));
-            }
-            for v in j.origin.xyz.0.iter().chain(j.origin.rpy.0.iter()) {
-                if !v.is_finite() {
-                    return Err(bad(format!("{field}.origin"), "not a finite number"));
-                }
-            }
-            if matches!(
-                j.joint_type,
-                urdf_rs::JointType::Floating
-                    | urdf_rs::JointType::Planar
-                    | urdf_rs::JointType::Spherical
-            ) {
-                return Err(bad(
-                    field,
-                    format!(
-                        "{:?} joints are not supported (revolute, continuous, prismatic, fixed)",
-                        j.joint_type
-                    ),
-                ));
             }
         }
         // A cycle: following parents from some link never reaches a root.
@@ -430,7 +425,70 @@ impl UrdfHand {
                 at = robot.joints[k].parent.link.as_str();
             }
             path.reverse();
-            if !path.iter().any(|&k| robot.joints[k].joint_type != urdf_rs::JointType::Fixed) {
+            for &k in &path {
+                let j = &robot.joints[k];
+                let jf = format!("urdf.joints.{}", j.name);
+                if matches!(
+                    j.joint_type,
+                    urdf_rs::JointType::Floating
+                        | urdf_rs::JointType::Planar
+                        | urdf_rs::JointType::Spherical
+                ) {
+                    return Err(bad(
+                        jf,
+                        format!(
+                            "{:?} joints are not supported on a finger's chain (revolute, \
+                             continuous, prismatic, fixed)",
+                            j.joint_type
+                        ),
+                    ));
+                }
+                for v in j.origin.xyz.0.iter().chain(j.origin.rpy.0.iter()) {
+                    if !(v.is_finite() && v.abs() <= MAX_LIMIT) {
+                        return Err(bad(
+                            format!("{jf}.origin"),
+                            format!("must be finite numbers within ±{MAX_LIMIT}"),
+                        ));
+                    }
+                }
+                if j.joint_type == urdf_rs::JointType::Fixed {
+                    continue;
+                }
+                let a = Vector3::from(j.axis.xyz.0);
+                if !(a.iter().all(|v| v.is_finite()) && a.norm() > 1e-9) {
+                    return Err(bad(format!("{jf}.axis"), "the axis has no direction"));
+                }
+                if j.joint_type != urdf_rs::JointType::Continuous {
+                    let (lo, hi) = (j.limit.lower, j.limit.upper);
+                    if !(lo.is_finite()
+                        && hi.is_finite()
+                        && lo.abs() <= MAX_LIMIT
+                        && hi.abs() <= MAX_LIMIT)
+                    {
+                        return Err(bad(
+                            format!("{jf}.limit"),
+                            format!(
+                                "a revolute or prismatic joint needs finite limits within \
+                                 ±{MAX_LIMIT}, got [{lo}, {hi}]"
+                            ),
+                        ));
+                    }
+                }
+            }
+            let movable = path
+                .iter()
+                .filter(|&&k| robot.joints[k].joint_type != urdf_rs::JointType::Fixed)
+                .count();
+            if movable > MAX_CHAIN_JOINTS {
+                return Err(bad(
+                    format!("{field}.tip_link"),
+                    format!("{movable} movable joints on its chain: at most {MAX_CHAIN_JOINTS}"),
+                ));
+            }
+            if !path
+                .iter()
+                .any(|&k| robot.joints[k].joint_type != urdf_rs::JointType::Fixed)
+            {
                 return Err(bad(
                     format!("{field}.tip_link"),
                     format!(
@@ -460,16 +518,24 @@ impl UrdfHand {
                 let (mut master, mut mult, mut off) = (k, 1.0, 0.0);
                 let mut hops = 0;
                 while let Some(m) = &robot.joints[master].mimic {
-                    let field = format!("urdf.joints.{}.mimic", robot.joints[master].name);
+                    let at = master;
+                    let field = || format!("urdf.joints.{}.mimic", robot.joints[at].name);
                     let Some(&next) = by_name.get(m.joint.as_str()) else {
-                        return Err(bad(field, format!("joint '{}' is not declared", m.joint)));
+                        return Err(bad(field(), format!("joint '{}' is not declared", m.joint)));
                     };
                     if robot.joints[next].joint_type == urdf_rs::JointType::Fixed {
-                        return Err(bad(field, format!("joint '{}' is fixed", m.joint)));
+                        return Err(bad(field(), format!("joint '{}' is fixed", m.joint)));
                     }
                     let (a, b) = (m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0));
-                    if !(a.is_finite() && b.is_finite()) {
-                        return Err(bad(field, "multiplier and offset must be finite"));
+                    if !(a.is_finite()
+                        && b.is_finite()
+                        && a.abs() <= MAX_LIMIT
+                        && b.abs() <= MAX_LIMIT)
+                    {
+                        return Err(bad(
+                            field(),
+                            format!("multiplier and offset must be finite, within ±{MAX_LIMIT}"),
+                        ));
                     }
                     // value(master) = a · value(next) + b
                     off += mult * b;
@@ -477,7 +543,10 @@ impl UrdfHand {
                     master = next;
                     hops += 1;
                     if hops > robot.joints.len() {
-                        return Err(bad(field, "mimic joints that mimic each other in a cycle"));
+                        return Err(bad(
+                            field(),
+                            "mimic joints that mimic each other in a cycle",
+                        ));
                     }
                 }
                 let ind = *independent_of.entry(master).or_insert_with(|| {
@@ -494,7 +563,41 @@ impl UrdfHand {
                     }
                 };
                 index_of.insert(k, joints.len());
-                joints.push(joint_model(j, source, (master != k).then(|| robot.joints[master].name.clone())));
+                joints.push(joint_model(
+                    j,
+                    source,
+                    (master != k).then(|| robot.joints[master].name.clone()),
+                ));
+            }
+        }
+        if independent.len() > MAX_INDEPENDENT_JOINTS {
+            return Err(bad(
+                "fingers",
+                format!(
+                    "the fingers' chains have {} independent joints: at most {MAX_INDEPENDENT_JOINTS}",
+                    independent.len()
+                ),
+            ));
+        }
+        for &k in &independent {
+            let j = &robot.joints[k];
+            let (lo, hi) = (j.limit.lower, j.limit.upper);
+            if j.joint_type != urdf_rs::JointType::Continuous
+                && !(lo.is_finite()
+                    && hi.is_finite()
+                    && lo.abs() <= MAX_LIMIT
+                    && hi.abs() <= MAX_LIMIT)
+            {
+                return Err(bad(
+                    format!("urdf.joints.{}.limit", j.name),
+                    format!("a joint others mimic needs finite limits within ±{MAX_LIMIT}"),
+                ));
+            }
+            if Vector3::from(j.axis.xyz.0).norm() <= 1e-9 {
+                return Err(bad(
+                    format!("urdf.joints.{}.axis", j.name),
+                    "the axis has no direction",
+                ));
             }
         }
         // An independent master off every chain (a mimic's master elsewhere in the tree)
@@ -555,6 +658,16 @@ impl UrdfHand {
             ));
         }
         hand.measure();
+        if !(hand.opening[1].is_finite() && hand.opening[1] > 0.0) {
+            return Err(bad(
+                "fingers",
+                format!(
+                    "the fingers' contact points never move apart (widest {} m): check the \
+                     tip links and contacts",
+                    hand.opening[1]
+                ),
+            ));
+        }
         Ok(hand)
     }
 
@@ -564,9 +677,7 @@ impl UrdfHand {
     fn measure(&mut self) {
         let dofs = self.independent.len();
         let mut rng = crate::rng::SplitMix64::new(0x6f70_656e);
-        let mut samples: Vec<Vec<f64>> = (0..=8)
-            .map(|k| vec![k as f64 / 8.0; dofs])
-            .collect();
+        let mut samples: Vec<Vec<f64>> = (0..=8).map(|k| vec![k as f64 / 8.0; dofs]).collect();
         for _ in 0..2000 {
             samples.push((0..dofs).map(|_| rng.next_f64()).collect());
         }
@@ -641,10 +752,9 @@ impl UrdfHand {
         let v = self.value(j, q);
         let axis = self.joints[j].axis;
         match self.joints[j].motion {
-            Motion::Prismatic => Isometry3::from_parts(
-                Translation3::from(axis * v),
-                UnitQuaternion::identity(),
-            ),
+            Motion::Prismatic => {
+                Isometry3::from_parts(Translation3::from(axis * v), UnitQuaternion::identity())
+            }
             _ => Isometry3::from_parts(
                 Translation3::identity(),
                 UnitQuaternion::from_scaled_axis(axis * v),
@@ -674,7 +784,7 @@ impl UrdfHand {
         &self,
         palm: &Isometry3<f64>,
         q: &[f64],
-        targets: &[(Point3<f64>, Vector3<f64>)],
+        targets: &[Target],
         out: &mut DVector<f64>,
     ) {
         for (f, (c, inward)) in targets.iter().enumerate() {
@@ -696,12 +806,7 @@ impl UrdfHand {
     }
 
     /// Whether a solution meets the tolerance and the pad cone.
-    fn accepts(
-        &self,
-        palm: &Isometry3<f64>,
-        q: &[f64],
-        targets: &[(Point3<f64>, Vector3<f64>)],
-    ) -> bool {
+    fn accepts(&self, palm: &Isometry3<f64>, q: &[f64], targets: &[Target]) -> bool {
         let cone = PAD_CONE.cos();
         targets.iter().enumerate().all(|(f, (c, inward))| {
             let (p, m) = self.finger_frame(f, q, palm);
@@ -712,7 +817,7 @@ impl UrdfHand {
     /// Seeds: palm poses fitted to the contacts at a few joint vectors.
     fn seeds(
         &self,
-        targets: &[(Point3<f64>, Vector3<f64>)],
+        targets: &[Target],
         above: Option<Vector3<f64>>,
     ) -> Vec<(Isometry3<f64>, Vec<f64>)> {
         let dofs = self.independent.len();
@@ -737,13 +842,21 @@ impl UrdfHand {
                             Translation3::from(mid.coords),
                             UnitQuaternion::identity(),
                         );
-                        Some(about * Isometry3::from_parts(Translation3::identity(), r) * about.inverse() * base)
+                        Some(
+                            about
+                                * Isometry3::from_parts(Translation3::identity(), r)
+                                * about.inverse()
+                                * base,
+                        )
                     })
                     .collect();
                 if let Some(up) = above {
                     // The palm highest first (2D: above the plane).
                     turns.sort_by(|a, b| {
-                        b.translation.vector.dot(&up).total_cmp(&a.translation.vector.dot(&up))
+                        b.translation
+                            .vector
+                            .dot(&up)
+                            .total_cmp(&a.translation.vector.dot(&up))
                     });
                 }
                 out.extend(turns.into_iter().map(|t| (t, q.clone())));
@@ -759,7 +872,7 @@ impl UrdfHand {
         &self,
         mut palm: Isometry3<f64>,
         mut q: Vec<f64>,
-        targets: &[(Point3<f64>, Vector3<f64>)],
+        targets: &[Target],
     ) -> Option<(Isometry3<f64>, Vec<f64>)> {
         let dofs = self.independent.len();
         let unknowns = 6 + dofs;
@@ -818,7 +931,13 @@ impl UrdfHand {
     }
 
     /// The palm and joints moved along unknown `u` by `h`.
-    fn step(&self, palm: &Isometry3<f64>, q: &[f64], u: usize, h: f64) -> (Isometry3<f64>, Vec<f64>) {
+    fn step(
+        &self,
+        palm: &Isometry3<f64>,
+        q: &[f64],
+        u: usize,
+        h: f64,
+    ) -> (Isometry3<f64>, Vec<f64>) {
         let mut dx = DVector::zeros(6 + q.len());
         dx[u] = h;
         self.apply(palm, q, &dx)
@@ -826,7 +945,12 @@ impl UrdfHand {
 
     /// Applies an update: translation, a world-frame rotation about the palm's origin, joint
     /// changes clamped to the limits.
-    fn apply(&self, palm: &Isometry3<f64>, q: &[f64], dx: &DVector<f64>) -> (Isometry3<f64>, Vec<f64>) {
+    fn apply(
+        &self,
+        palm: &Isometry3<f64>,
+        q: &[f64],
+        dx: &DVector<f64>,
+    ) -> (Isometry3<f64>, Vec<f64>) {
         let t = Vector3::new(dx[0], dx[1], dx[2]);
         let w = Vector3::new(dx[3], dx[4], dx[5]);
         let rot = UnitQuaternion::from_scaled_axis(w);
@@ -855,7 +979,7 @@ impl UrdfHand {
         &self,
         surface: &Surface,
         contacts: &[usize],
-    ) -> Option<(Vec<(Point3<f64>, Vector3<f64>)>, Option<Vector3<f64>>)> {
+    ) -> Option<(Vec<Target>, Option<Vector3<f64>>)> {
         if contacts.len() != self.chains.len() {
             return None;
         }
@@ -863,9 +987,14 @@ impl UrdfHand {
             2 => Vector3::new(v[0], v[1], 0.0),
             _ => Vector3::new(v[0], v[1], v[2]),
         };
-        let targets: Vec<(Point3<f64>, Vector3<f64>)> = contacts
+        let targets: Vec<Target> = contacts
             .iter()
-            .map(|&i| (Point3::from(lift(surface.point(i))), -lift(surface.normal(i))))
+            .map(|&i| {
+                (
+                    Point3::from(lift(surface.point(i))),
+                    -lift(surface.normal(i)),
+                )
+            })
             .collect();
         let above = (surface.dims() == 2).then(Vector3::z);
         Some((targets, above))
@@ -873,7 +1002,7 @@ impl UrdfHand {
 
     /// Whether a solution leaves the palm outside the object: for a contour above its plane;
     /// for a cloud at least as far from the center of mass as the nearest contact.
-    fn palm_clear(&self, surface: &Surface, palm: &Isometry3<f64>, targets: &[(Point3<f64>, Vector3<f64>)]) -> bool {
+    fn palm_clear(&self, surface: &Surface, palm: &Isometry3<f64>, targets: &[Target]) -> bool {
         let o = palm.translation.vector;
         if surface.dims() == 2 {
             return o.z > 0.0;
@@ -887,14 +1016,21 @@ impl UrdfHand {
         (o - com).norm() >= nearest
     }
 
-    fn within_span(&self, targets: &[(Point3<f64>, Vector3<f64>)]) -> bool {
+    fn within_span(&self, targets: &[Target]) -> bool {
         targets.iter().enumerate().all(|(a, (pa, _))| {
-            targets[a + 1..].iter().all(|(pb, _)| (pa - pb).norm() <= self.span)
+            targets[a + 1..]
+                .iter()
+                .all(|(pb, _)| (pa - pb).norm() <= self.span)
         })
     }
 
     /// Solutions from every seed (stopping at the first with `first`).
-    fn solutions(&self, surface: &Surface, contacts: &[usize], first: bool) -> Vec<(Isometry3<f64>, Vec<f64>)> {
+    fn solutions(
+        &self,
+        surface: &Surface,
+        contacts: &[usize],
+        first: bool,
+    ) -> Vec<(Isometry3<f64>, Vec<f64>)> {
         let Some((targets, above)) = self.targets(surface, contacts) else {
             return Vec::new();
         };
@@ -984,8 +1120,8 @@ impl UrdfHand {
             .collect()
     }
 
-    /// `[narrowest, widest]` distance between two fingers' contact points over the joint
-    /// ranges, metres.
+    /// Over the joint ranges, the least and the most of the widest distance between two
+    /// fingers' contact points, metres (for two fingers: closed and open).
     pub fn opening(&self) -> [f64; 2] {
         self.opening
     }
@@ -1015,10 +1151,7 @@ fn joint_model(j: &urdf_rs::Joint, source: Source, mimics: Option<String>) -> Jo
 /// The rigid motion that best takes the `local` contact points (and, a little, their pad
 /// normals) onto the targets (points and inward normals): Kabsch on the points and on
 /// points a short way along the normals.
-fn fit(
-    local: &[(Point3<f64>, Vector3<f64>)],
-    targets: &[(Point3<f64>, Vector3<f64>)],
-) -> Isometry3<f64> {
+fn fit(local: &[(Point3<f64>, Vector3<f64>)], targets: &[Target]) -> Isometry3<f64> {
     let lever = 0.02;
     let src: Vec<Vector3<f64>> = local
         .iter()
@@ -1095,14 +1228,10 @@ impl Hand for UrdfHand {
             .map(|(palm, q)| {
                 let t = palm.translation.vector;
                 let r = palm.rotation;
-                let position = if self.params.dims == Dims::Two {
-                    vec![t.x, t.y, t.z]
-                } else {
-                    vec![t.x, t.y, t.z]
-                };
+                // In 2D too: the palm is above the plane, its pose is 3D.
                 Configuration {
                     pose: Pose {
-                        position,
+                        position: vec![t.x, t.y, t.z],
                         rotation: vec![r.w, r.i, r.j, r.k],
                     },
                     joints: self.joint_values(&q),
@@ -1193,10 +1322,14 @@ impl HandPlugin for UrdfPlugin {
     fn build(&self, params: &serde_json::Value) -> Result<Arc<dyn Hand>, HandError> {
         let parsed: UrdfParams = serde_json::from_value(params.clone()).map_err(|e| {
             let msg = e.to_string();
-            let field = ["urdf", "palm_link", "fingers", "joint_weights", "ik_tolerance", "dims"]
-                .into_iter()
-                .find(|f| msg.contains(&format!("`{f}`")))
-                .unwrap_or("");
+            // serde names the field first: "unknown field `x`, expected …", "missing field
+            // `urdf`", "invalid type … for `dims`" (a finger's own fields come inside).
+            let field = msg
+                .split('`')
+                .nth(1)
+                .filter(|f| !f.is_empty() && f.len() <= 64)
+                .unwrap_or("")
+                .to_string();
             bad(field, msg)
         })?;
         Ok(Arc::new(UrdfHand::new(parsed)?))

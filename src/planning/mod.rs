@@ -198,7 +198,8 @@ pub enum PlanError {
 pub struct Contact {
     /// Index of the point on the resampled surface the planner worked on.
     pub index: usize,
-    /// Index of the nearest point of the object as given.
+    /// Index of the nearest point of the object as given; for a contact on a mirrored
+    /// hidden side (`observed: false`), of the seen point it mirrors, on the other side.
     pub input_index: usize,
     /// Coordinates.
     pub point: Vec<f64>,

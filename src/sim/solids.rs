@@ -219,7 +219,7 @@ impl SampledCloud {
     /// noise-free surface (so a contact mirrored onto a hidden side that is not there fails),
     /// and the grasp is judged with the true normals there and the true center of mass.
     pub fn truth_force_closure(&self, contacts: &[[f64; 3]], mu: f64) -> bool {
-        let mut rng = SplitMix64::new(0x7472_7574_68);
+        let mut rng = SplitMix64::new(0x0074_7275_7468);
         let parts = match self.solid {
             Solid::Compound { kind, scale } => Some(kind.parts(scale)),
             _ => None,
@@ -240,10 +240,11 @@ impl SampledCloud {
         let mut on_surface = Vec::with_capacity(contacts.len());
         for c in contacts {
             let c = Vec3::from_array(*c);
-            let Some(&(p, n)) = truth
-                .iter()
-                .min_by(|a, b| (a.0 - c).length_squared().total_cmp(&(b.0 - c).length_squared()))
-            else {
+            let Some(&(p, n)) = truth.iter().min_by(|a, b| {
+                (a.0 - c)
+                    .length_squared()
+                    .total_cmp(&(b.0 - c).length_squared())
+            }) else {
                 return false;
             };
             if (p - c).length() > TRUTH_TOLERANCE {

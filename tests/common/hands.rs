@@ -41,8 +41,16 @@ pub fn real_hands() -> Vec<RealHand> {
             file: "robotiq_2f85.urdf",
             palm: "robotiq_arg2f_base_link",
             fingers: vec![
-                ("left_inner_finger_pad", [0.0, -0.003175, 0.0], [0.0, -1.0, 0.0]),
-                ("right_inner_finger_pad", [0.0, -0.003175, 0.0], [0.0, -1.0, 0.0]),
+                (
+                    "left_inner_finger_pad",
+                    [0.0, -0.003175, 0.0],
+                    [0.0, -1.0, 0.0],
+                ),
+                (
+                    "right_inner_finger_pad",
+                    [0.0, -0.003175, 0.0],
+                    [0.0, -1.0, 0.0],
+                ),
             ],
         },
         RealHand {
@@ -79,7 +87,11 @@ pub fn real_hands() -> Vec<RealHand> {
                 ("fingertip", leap.0, leap.1),
                 ("fingertip_2", leap.0, leap.1),
                 ("fingertip_3", leap.0, leap.1),
-                ("thumb_fingertip", [-0.0111, -0.0263, -0.0143], [-1.0, 0.0, 0.0]),
+                (
+                    "thumb_fingertip",
+                    [-0.0111, -0.0263, -0.0143],
+                    [-1.0, 0.0, 0.0],
+                ),
             ],
         },
     ]

@@ -10,7 +10,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use grasp_synth::geometry::{FeatureSettings, Sampling, Surface};
 use grasp_synth::hands::{Hand, UrdfHand};
 use grasp_synth::rng::SplitMix64;
-use grasp_synth::sim::{Solid, sample_cloud};
+use grasp_synth::sim::sample_cloud;
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -23,13 +23,7 @@ fn benches(c: &mut Criterion) {
     for real in hands::real_hands() {
         let hand = UrdfHand::new(real.params()).expect("the real hands build");
         let n = hand.fingers();
-        let solid = match n {
-            2 => Solid::Cuboid {
-                size: [0.04, 0.05, 0.06],
-            },
-            3 => Solid::Sphere { r: 0.07 },
-            _ => Solid::Sphere { r: 0.05 },
-        };
+        let solid = hands::object_for(n);
         let mut rng = SplitMix64::new(9);
         let cloud = sample_cloud(solid, 1500, 0.0005, None, &mut rng);
         let surface = Surface::from_input(

@@ -11,7 +11,7 @@ use grasp_synth::hands::urdf::Motion;
 use grasp_synth::hands::{Hand, HandError, UrdfHand};
 use grasp_synth::planning::{Planner, PlannerSettings};
 use grasp_synth::rng::SplitMix64;
-use grasp_synth::sim::{Solid, sample_cloud, scripted_examples_3d};
+use grasp_synth::sim::{sample_cloud, scripted_examples_3d};
 use grasp_synth::training::{TrainingSettings, train};
 use hands::{hand_file, real_hands};
 use nalgebra::{Point3, UnitQuaternion, Vector3};
@@ -214,14 +214,7 @@ fn each_real_hand_plans_joint_values_within_limits_that_reach_the_contacts() {
     for (k, real) in real_hands().into_iter().enumerate() {
         let hand = UrdfHand::new(real.params()).unwrap();
         let n = hand.fingers();
-        // Two fingers grasp a box; hands grasp a ball their fingers can close round.
-        let solid = match n {
-            2 => Solid::Cuboid {
-                size: [0.04, 0.05, 0.06],
-            },
-            3 => Solid::Sphere { r: 0.07 },
-            _ => Solid::Sphere { r: 0.05 },
-        };
+        let solid = hands::object_for(n);
         let t = std::time::Instant::now();
         let examples = scripted_examples_3d(&hand, &[solid], 4, 1200, 30 + k as u64);
         assert!(

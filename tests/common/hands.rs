@@ -97,6 +97,19 @@ pub fn real_hands() -> Vec<RealHand> {
     ]
 }
 
+/// The object a hand of `fingers` fingers is tested and benchmarked on: two fingers grasp
+/// a box; hands grasp a ball their fingers can close round.
+pub fn object_for(fingers: usize) -> grasp_synth::sim::Solid {
+    use grasp_synth::sim::Solid;
+    match fingers {
+        2 => Solid::Cuboid {
+            size: [0.04, 0.05, 0.06],
+        },
+        3 => Solid::Sphere { r: 0.07 },
+        _ => Solid::Sphere { r: 0.05 },
+    }
+}
+
 /// The text of a hand file.
 pub fn hand_file(file: &str) -> String {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -124,13 +124,15 @@ pub fn leave_one_solid_out(
                 result.plans += 1;
                 result.planned += usize::from(!plan.grasps.is_empty());
                 result.relaxed += usize::from(plan.relaxed.is_some());
+                // Built once: both plans of this cloud are judged on it.
+                let truth = cloud.truth();
                 let truly = |g: &crate::planning::Grasp| {
                     let points: Vec<[f64; 3]> = g
                         .contacts
                         .iter()
                         .map(|c| [c.point[0], c.point[1], c.point[2]])
                         .collect();
-                    cloud.truth_force_closure(&points, PlannerSettings::default().mu)
+                    truth.force_closure(&points, PlannerSettings::default().mu)
                 };
                 let first = plan.grasps.first();
                 let closes = first.is_some_and(truly);

@@ -211,36 +211,27 @@ pub struct SampledCloud {
 /// meets it with the normal there.
 pub const TRUTH_TOLERANCE: f64 = 0.003;
 /// Points of the noise-free whole surface a grasp is judged on.
-const TRUTH_POINTS: usize = 40_000;
+pub const TRUTH_POINTS: usize = 40_000;
 
-impl SampledCloud {
+/// The whole, noise-free surface of a sampled cloud's object, placed as the cloud is:
+/// [`TRUTH_POINTS`] points with their outward normals, the center of mass and R.
+#[derive(Debug, Clone)]
+pub struct TrueSurface {
+    points: Vec<(Vec3, Vec3)>,
+    com: Vec3,
+    radius: f64,
+}
+
+impl TrueSurface {
     /// Whether contacts (points in the cloud's frame) make a force-closure grasp of the true
-    /// object at friction `mu`: each must be within [`TRUTH_TOLERANCE`] of the whole,
-    /// noise-free surface (so a contact mirrored onto a hidden side that is not there fails),
-    /// and the grasp is judged with the true normals there and the true center of mass.
-    pub fn truth_force_closure(&self, contacts: &[[f64; 3]], mu: f64) -> bool {
-        let mut rng = SplitMix64::new(0x0074_7275_7468);
-        let parts = match self.solid {
-            Solid::Compound { kind, scale } => Some(kind.parts(scale)),
-            _ => None,
-        };
-        let place = |v: Vec3| {
-            let r = self.rotation * nalgebra::Vector3::new(v.x, v.y, v.z);
-            Vec3::new(r.x, r.y, r.z)
-        };
-        let truth: Vec<(Vec3, Vec3)> = (0..TRUTH_POINTS)
-            .map(|_| {
-                let (p, n) = match &parts {
-                    Some(parts) => compound::sample(parts, &mut rng),
-                    None => self.solid.sample(&mut rng),
-                };
-                (place(p) + self.offset, place(n))
-            })
-            .collect();
+    /// object at friction `mu`: each must be within [`TRUTH_TOLERANCE`] of the surface (so a
+    /// contact mirrored onto a hidden side that is not there fails), and the grasp is judged
+    /// with the true normals there and the true center of mass.
+    pub fn force_closure(&self, contacts: &[[f64; 3]], mu: f64) -> bool {
         let mut on_surface = Vec::with_capacity(contacts.len());
         for c in contacts {
             let c = Vec3::from_array(*c);
-            let Some(&(p, n)) = truth.iter().min_by(|a, b| {
+            let Some(&(p, n)) = self.points.iter().min_by(|a, b| {
                 (a.0 - c)
                     .length_squared()
                     .total_cmp(&(b.0 - c).length_squared())
@@ -253,13 +244,48 @@ impl SampledCloud {
             // Inward, as the wrench code takes it.
             on_surface.push((c, -n));
         }
+        let w = crate::geometry::quality::wrenches_3d(&on_surface, self.com, self.radius, mu);
+        crate::geometry::wrench::force_closure(&w)
+    }
+}
+
+impl SampledCloud {
+    /// The object's true surface, to judge several grasps of this cloud by (the same
+    /// seeded samples every call).
+    pub fn truth(&self) -> TrueSurface {
+        let mut rng = SplitMix64::new(0x0074_7275_7468);
+        let parts = match self.solid {
+            Solid::Compound { kind, scale } => Some(kind.parts(scale)),
+            _ => None,
+        };
+        let place = |v: Vec3| {
+            let r = self.rotation * nalgebra::Vector3::new(v.x, v.y, v.z);
+            Vec3::new(r.x, r.y, r.z)
+        };
+        let points: Vec<(Vec3, Vec3)> = (0..TRUTH_POINTS)
+            .map(|_| {
+                let (p, n) = match &parts {
+                    Some(parts) => compound::sample(parts, &mut rng),
+                    None => self.solid.sample(&mut rng),
+                };
+                (place(p) + self.offset, place(n))
+            })
+            .collect();
         let com = place(self.solid.center_of_mass()) + self.offset;
-        let radius = truth
+        let radius = points
             .iter()
             .map(|(p, _)| (*p - com).length())
             .fold(0.0, f64::max);
-        let w = crate::geometry::quality::wrenches_3d(&on_surface, com, radius, mu);
-        crate::geometry::wrench::force_closure(&w)
+        TrueSurface {
+            points,
+            com,
+            radius,
+        }
+    }
+
+    /// [`TrueSurface::force_closure`] of this cloud's truth, for a single grasp.
+    pub fn truth_force_closure(&self, contacts: &[[f64; 3]], mu: f64) -> bool {
+        self.truth().force_closure(contacts, mu)
     }
 }
 

@@ -43,8 +43,10 @@ pub struct GraspRequest {
     /// Drop sets that are not force closure (default false).
     #[serde(default)]
     pub require_force_closure: bool,
-    /// Step 4 returns the force-closure sets among the nearest ranked before the others
-    /// (default true; false ranks by the nearest good example alone, as the paper does).
+    /// Step 4 returns the force-closure sets among the nearest ranked before the others,
+    /// those that stay force closure when each friction cone is narrowed by the spread of
+    /// the normals around its contact first of all (default true; false ranks by the nearest
+    /// good example alone, as the paper does).
     #[serde(default = "default_true")]
     #[schema(default = true)]
     pub prefer_force_closure: bool,

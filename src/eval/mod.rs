@@ -676,7 +676,7 @@ fn figure(
     // The panels show the pass the grasp came from.
     let relaxed = plan.relaxed.is_some();
     let filtered = if relaxed {
-        planner.most_probable_points(&surface, planner.relaxed_count(surface.len(), &settings))
+        planner.relaxed_point_filter(&surface, &settings)
     } else {
         planner.point_filter(&surface, true, settings.point_threshold)
     };

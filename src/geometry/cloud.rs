@@ -473,21 +473,70 @@ impl CloudSurface {
 
     /// Normals by PCA of the nearest neighbours (the eigenvector of the smallest eigenvalue of
     /// their covariance), oriented consistently along the surface (see [`orient`]).
+    ///
+    /// Near an edge a point's own neighbourhood spans two faces and its PCA normal averages
+    /// them (45° off on a box's edge). A point whose surface variation is above
+    /// [`SHIFT_VARIATION`] takes instead the normal of a shifted neighbourhood, as
+    /// sharp-feature normal estimators do: among its neighbours and theirs, the one whose own
+    /// neighbourhood is flattest, if at most half as curved as its own and its plane passes
+    /// through the point (within 3 × that plane's RMS residual). Beside an edge that is the
+    /// normal of the face the point lies on. On a 5,000-point box ×1.8 (seed 3 of
+    /// `examples/normals.rs`) it leaves 57 of 2,037 normals more than 20° off, from 363.
     fn pca_normals(&self) -> Vec<Vec3> {
         use rayon::prelude::*;
-        let (mut normals, near): (Vec<Vec3>, Vec<Vec<u32>>) = self
+        let (fits, near): (Vec<PlaneFit>, Vec<Vec<u32>>) = self
             .points
             .par_iter()
             .map(|&p| {
                 let near = self.nearest(p, NORMAL_NEIGHBOURS);
-                let n = smallest_eigenvector(near.iter().map(|&j| self.points[j]));
-                let away = p - self.center_of_mass;
-                let n = if n.dot(away) < 0.0 { -n } else { n };
-                (n, near.into_iter().map(|j| j as u32).collect())
+                let fit = plane_fit(near.iter().map(|&j| self.points[j]));
+                (fit, near.into_iter().map(|j| j as u32).collect())
             })
             .unzip();
+        // Oriented on the smooth PCA field: across a sharp edge the shifted normals turn by
+        // 90°, and a sign carried over 90° is a coin flip (a pan's 1.2 cm handle lost a
+        // tenth of its normals so).
+        let mut normals: Vec<Vec3> = fits
+            .iter()
+            .zip(&self.points)
+            .map(|(f, &p)| {
+                if f.normal.dot(p - self.center_of_mass) < 0.0 {
+                    -f.normal
+                } else {
+                    f.normal
+                }
+            })
+            .collect();
         orient(&self.points, &mut normals, &near, self.center_of_mass);
         normals
+            .par_iter()
+            .enumerate()
+            .map(|(i, &smooth)| {
+                let p = self.points[i];
+                let own = &fits[i];
+                if own.variation <= SHIFT_VARIATION {
+                    // Smooth here: the point's own neighbourhood is the best.
+                    return smooth;
+                }
+                let mut best = own;
+                for &j in &near[i] {
+                    for &k in &near[j as usize] {
+                        let f = &fits[k as usize];
+                        if f.variation < best.variation
+                            && f.variation <= 0.5 * own.variation
+                            && f.normal.dot(p - f.mean).abs() <= 3.0 * f.rms
+                        {
+                            best = f;
+                        }
+                    }
+                }
+                if best.normal.dot(smooth) < 0.0 {
+                    -best.normal
+                } else {
+                    best.normal
+                }
+            })
+            .collect()
     }
 
     /// Per point, the mean of the ball of radius `h` and its mean normal (renormalised; the
@@ -652,6 +701,35 @@ impl CloudSurface {
         );
         super::wrench::force_closure(&w)
     }
+
+    /// Radians the normals of point `i`'s [`NORMAL_NEIGHBOURS`] nearest points turn away from
+    /// its own, at most: how far its normal is to be trusted. Near 0 on a face, tens of
+    /// degrees at an edge, where PCA averages the two faces and the true normal is either.
+    pub fn normal_spread(&self, i: usize) -> f64 {
+        let n = self.normals[0][i];
+        self.nearest(self.points[i], NORMAL_NEIGHBOURS)
+            .into_iter()
+            .map(|j| n.dot(self.normals[0][j]).clamp(-1.0, 1.0).acos())
+            .fold(0.0, f64::max)
+    }
+
+    /// Whether a contact set stays force closure when each contact's friction cone is
+    /// narrowed by its [`CloudSurface::normal_spread`]: half-angle `atan μ − spread`, no
+    /// friction when that is ≤ 0. A set on faces passes as [`CloudSurface::force_closure`]
+    /// does; a set relying on an edge's averaged normal fails.
+    pub fn robust_force_closure(&self, contacts: &[usize], mu: f64) -> bool {
+        let narrowed: Vec<f64> = contacts
+            .iter()
+            .map(|&i| (mu.atan() - self.normal_spread(i)).max(0.0).tan())
+            .collect();
+        let w = super::quality::wrenches_3d_each(
+            &self.contacts(contacts),
+            self.center_of_mass,
+            self.radius,
+            |k| narrowed[k],
+        );
+        super::wrench::force_closure(&w)
+    }
 }
 
 /// Orients unoriented normals consistently along the surface, as Hoppe et al. do
@@ -731,8 +809,24 @@ pub(crate) fn angle3(a: Vec3, b: Vec3) -> f64 {
     a.cross(b).length().atan2(a.dot(b))
 }
 
-/// The unit eigenvector of the smallest eigenvalue of the points' covariance.
-fn smallest_eigenvector(points: impl Iterator<Item = Vec3>) -> Vec3 {
+/// Surface variation above which a point's normal is taken from a shifted neighbourhood
+/// (see `pca_normals`): at 0.5 mm noise and 16 neighbours a sphere of radius 3 cm stays
+/// below it, points within a neighbourhood of a box's edge are above.
+const SHIFT_VARIATION: f64 = 0.04;
+
+/// A least-squares plane through points.
+struct PlaneFit {
+    /// Unit normal (unoriented): the eigenvector of the covariance's smallest eigenvalue.
+    normal: Vec3,
+    /// The points' mean, on the plane.
+    mean: Vec3,
+    /// Surface variation λ_min / (λ₁ + λ₂ + λ₃): 0 on a plane, up to 1/3.
+    variation: f64,
+    /// RMS distance of the points from the plane, √(λ_min / count).
+    rms: f64,
+}
+
+fn plane_fit(points: impl Iterator<Item = Vec3>) -> PlaneFit {
     let pts: Vec<Vec3> = points.collect();
     let mean = pts.iter().copied().sum::<Vec3>() / pts.len().max(1) as f64;
     let mut cov = nalgebra::Matrix3::<f64>::zeros();
@@ -744,8 +838,16 @@ fn smallest_eigenvector(points: impl Iterator<Item = Vec3>) -> Vec3 {
     let eig = nalgebra::SymmetricEigen::new(cov);
     let k = eig.eigenvalues.imin();
     let v = eig.eigenvectors.column(k);
-    Vec3::new(v[0], v[1], v[2]).normalize_or_zero()
+    let smallest = eig.eigenvalues[k].max(0.0);
+    let total = eig.eigenvalues.iter().map(|l| l.max(0.0)).sum::<f64>();
+    PlaneFit {
+        normal: Vec3::new(v[0], v[1], v[2]).normalize_or_zero(),
+        mean,
+        variation: if total > 0.0 { smallest / total } else { 0.0 },
+        rms: (smallest / pts.len().max(1) as f64).sqrt(),
+    }
 }
+
 
 /// The finest voxel size (to within 1 %) whose grid leaves at most `cap` occupied voxels:
 /// bracketed by 1.5× steps from an estimate, then bisected on a log scale.
@@ -897,6 +999,84 @@ mod tests {
             false,
         )
         .unwrap()
+    }
+
+    /// A box ×1.8 as the three-finger hand sees it, 5,000 points, 0.5 mm noise.
+    fn sampled_box(seed: u64) -> (crate::sim::SampledCloud, CloudSurface) {
+        let mut rng = SplitMix64::new(seed);
+        let solid = crate::sim::Solid::Cuboid {
+            size: [0.09, 0.072, 0.108],
+        };
+        let cloud = crate::sim::sample_cloud(solid, 5000, 0.0005, None, &mut rng);
+        let s = CloudSurface::new(
+            &cloud.input,
+            &Sampling::default(),
+            &FeatureSettings::default(),
+            false,
+        )
+        .unwrap();
+        (cloud, s)
+    }
+
+    #[test]
+    fn normals_beside_a_box_edge_are_the_face_normals() {
+        // Plain PCA over 16 neighbours leaves about 18 % of these normals more than 20° off
+        // (a band along every edge, 45° off on it); the shifted neighbourhoods under 3 %.
+        for seed in [3, 4] {
+            let (cloud, s) = sampled_box(seed);
+            let off = (0..s.len())
+                .filter(|&i| {
+                    let truth = vec3(&cloud.normals[s.source_index(i)]);
+                    angle3(s.normal(i), truth) > 20f64.to_radians()
+                })
+                .count();
+            assert!(
+                off * 100 < s.len() * 6,
+                "{off} of {} normals more than 20° off",
+                s.len()
+            );
+        }
+    }
+
+    #[test]
+    fn robust_force_closure_refuses_what_rests_on_an_edge() {
+        let (cloud, s) = sampled_box(5);
+        let place = |v: [f64; 3]| {
+            let r = cloud.rotation * nalgebra::Vector3::new(v[0], v[1], v[2]);
+            Vec3::new(r.x, r.y, r.z) + cloud.offset
+        };
+        let nearest = |v: [f64; 3]| {
+            let q = place(v);
+            (0..s.len())
+                .min_by(|&a, &b| {
+                    (s.points[a] - q)
+                        .length_squared()
+                        .total_cmp(&(s.points[b] - q).length_squared())
+                })
+                .unwrap()
+        };
+        // A thumb on the middle of the +x face, two fingers on the −x face.
+        let faces = [
+            nearest([0.045, 0.0, 0.0]),
+            nearest([-0.045, 0.02, 0.0]),
+            nearest([-0.045, -0.02, 0.0]),
+        ];
+        assert!(s.force_closure(&faces, 0.5));
+        assert!(s.robust_force_closure(&faces, 0.5));
+        for &i in &faces {
+            assert!(s.normal_spread(i) < 0.2, "{}", s.normal_spread(i));
+        }
+        // The same hand on three edges: the +x face's edge with +y, the −x face's edges
+        // with +z and −z.
+        let edges = [
+            nearest([0.045, 0.036, 0.0]),
+            nearest([-0.045, 0.0, 0.054]),
+            nearest([-0.045, 0.0, -0.054]),
+        ];
+        for &i in &edges {
+            assert!(s.normal_spread(i) > 0.6, "{}", s.normal_spread(i));
+        }
+        assert!(!s.robust_force_closure(&edges, 0.5));
     }
 
     #[test]

@@ -33,10 +33,22 @@ pub const CONE_EDGES: usize = 8;
 
 /// Primitive 6-D wrenches of soft contacts given as (point, inward unit normal).
 pub fn wrenches_3d(contacts: &[(Vec3, Vec3)], com: Vec3, radius: f64, mu: f64) -> Vec<[f64; 6]> {
+    wrenches_3d_each(contacts, com, radius, |_| mu)
+}
+
+/// [`wrenches_3d`] with a friction coefficient per contact (`mu(k)` for contact `k`); a
+/// contact of friction 0 pushes along its normal only.
+pub fn wrenches_3d_each(
+    contacts: &[(Vec3, Vec3)],
+    com: Vec3,
+    radius: f64,
+    mu: impl Fn(usize) -> f64,
+) -> Vec<[f64; 6]> {
     let r = if radius > 0.0 { radius } else { 1.0 };
-    let gamma = 2.0 / 3.0 * mu * PAD_RADIUS;
     let mut out = Vec::with_capacity(CONE_EDGES * contacts.len());
-    for &(p, n) in contacts {
+    for (k, &(p, n)) in contacts.iter().enumerate() {
+        let mu = mu(k);
+        let gamma = 2.0 / 3.0 * mu * PAD_RADIUS;
         let n = n.normalize_or_zero();
         let helper = if n.x.abs() < 0.9 { Vec3::X } else { Vec3::Y };
         let t = n.cross(helper).normalize_or_zero();

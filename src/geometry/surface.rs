@@ -342,6 +342,16 @@ impl Surface {
         }
     }
 
+    /// Force closure that does not rest on a doubtful normal: in 3D,
+    /// [`CloudSurface::robust_force_closure`] (each friction cone narrowed by the spread of
+    /// the normals around its contact); a contour's tangent normals are taken as they are.
+    pub fn robust_force_closure(&self, contacts: &[usize], mu: f64) -> bool {
+        match self {
+            Self::Contour(c) => c.quality(contacts, mu).force_closure,
+            Self::Cloud(c) => c.robust_force_closure(contacts, mu),
+        }
+    }
+
     /// Points within `radius` metres (2D: along the contour; 3D: Euclidean) of point `i`, `i` included.
     pub fn neighbourhood(&self, i: usize, radius: f64) -> Vec<usize> {
         match self {

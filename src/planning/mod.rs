@@ -46,8 +46,12 @@ pub struct PlannerSettings {
     pub require_force_closure: bool,
     /// Step 4 takes the ranked sets that are force closure (by the surface's normals) before
     /// those that are not, among the nearest it ranks (16 per grasp asked): beyond the paper,
-    /// which ranks by the nearest good example alone. Cheaper than `require_force_closure`,
-    /// which tests every admitted set, and it still answers when none is.
+    /// which ranks by the nearest good example alone. First of all go the sets that stay
+    /// force closure with each friction cone narrowed by the spread of the normals around its
+    /// contact (`CloudSurface::robust_force_closure`; in 2D the same as force closure), so
+    /// that a grasp on faces beats one resting on an edge. Cheaper than
+    /// `require_force_closure`, which tests every admitted set, and it still answers when
+    /// none is.
     pub prefer_force_closure: bool,
     /// A one-sided cloud (a single view) with a given `center_of_mass` gets its hidden side
     /// by symmetry about that center before planning; contacts on it say `observed: false`
@@ -60,9 +64,10 @@ pub struct PlannerSettings {
     pub diversity: f64,
     /// When the strict pass finds no grasp because step 1 kept too few points, no set of
     /// valid points is reachable, or the set tree admitted no reachable set: plan again with
-    /// step 1 keeping its `relaxed_fraction` most probable points and step 3 ranking every
-    /// reachable set by its nearest good example (the tree's admission skipped). The plan
-    /// says so in `relaxed`.
+    /// step 1 keeping its `relaxed_fraction` most probable points (when the hand's candidate
+    /// budget allows fewer, that many spread over the object: the most probable of each
+    /// cell of a grid) and step 3 ranking every reachable set by its nearest good example
+    /// (the tree's admission skipped). The plan says so in `relaxed`.
     pub relax: bool,
     /// Share of the points the relaxed step 1 keeps (at least n).
     pub relaxed_fraction: f64,
@@ -224,7 +229,8 @@ pub struct Explanation {
     pub point_rules: Vec<DecisionPath>,
     /// For each contact, the probability of "valid" the point tree gave it (the strict step
     /// 1 keeps points at or above `point_threshold`; the relaxed one its most probable
-    /// `relaxed_fraction` of the points, whatever their probability).
+    /// `relaxed_fraction` of the points, whatever their probability, or as many as the
+    /// hand's budget allows, spread over the object).
     pub point_probabilities: Vec<f64>,
     /// The set-tree rule that classified the set (in a relaxed plan the tree is not
     /// consulted, and this path may end in a "bad" leaf).
@@ -278,8 +284,9 @@ pub struct StageCounts {
     /// r = C(z, n) / C(z′, n); absent when z′ < n.
     pub reduction: Option<f64>,
     /// Whether step 1 admitted more points than leave the hand's candidate budget
-    /// (`Hand::candidate_budget`) of sets, so that only the most probable of them were kept
-    /// (`valid_points` counts those).
+    /// (`Hand::candidate_budget`) of sets, so that only that many of them were kept, spread
+    /// over the object (the most probable of each cell of a grid; `valid_points` counts
+    /// those).
     #[serde(default)]
     pub capped: bool,
     /// Whether step 2 stopped at `max_sets`.
@@ -673,8 +680,12 @@ impl<'a> Planner<'a> {
             && settings.point_filter
             && strict.reason.as_ref().is_some_and(|r| match r.stage {
                 Stage::PointFilter => true,
+                // A capped strict step 1 kept its most probable points in one place or
+                // another; the relaxed one spreads its points over the object.
                 Stage::SetEnumeration => {
-                    strict.stages.truncated || strict.stages.valid_points < relaxed_points
+                    strict.stages.truncated
+                        || strict.stages.capped
+                        || strict.stages.valid_points < relaxed_points
                 }
                 Stage::SetSelection => strict.stages.admitted_sets == 0,
                 Stage::HandConfiguration => false,
@@ -696,8 +707,8 @@ impl<'a> Planner<'a> {
         Ok(plan)
     }
 
-    /// The four steps once: strict, or relaxed (step 1 keeps the most probable points, step 3
-    /// skips the tree).
+    /// The four steps once: strict, or relaxed (step 1 keeps the most probable points, spread
+    /// over the object when the hand's budget cuts them; step 3 skips the tree).
     fn stages(
         &self,
         surface: &Surface,
@@ -741,7 +752,7 @@ impl<'a> Planner<'a> {
 
         let t = Instant::now();
         let mut filtered = if relaxed {
-            self.most_probable_points(surface, self.relaxed_count(z, settings))
+            self.relaxed_point_filter(surface, settings)
         } else {
             self.point_filter(surface, settings.point_filter, settings.point_threshold)
         };
@@ -749,9 +760,8 @@ impl<'a> Planner<'a> {
             && settings.point_filter
             && binomial(filtered.valid.len(), n) > self.hand.candidate_budget()
         {
-            // The most probable points of all are among those step 1 admitted.
             let count = within_budget(filtered.valid.len(), n, self.hand.candidate_budget());
-            filtered = self.most_probable(std::mem::take(&mut filtered.features), count);
+            filtered.valid = self.spread(surface, &filtered, count);
             stages.capped = true;
         }
         timings.point_filter = micros(t);
@@ -983,10 +993,40 @@ impl<'a> Planner<'a> {
     /// least n.
     pub fn relaxed_count(&self, z: usize, settings: &PlannerSettings) -> usize {
         let n = self.hand.fingers();
-        let count = ((settings.relaxed_fraction * z as f64).ceil() as usize).min(z);
-        within_budget(count, n, self.hand.candidate_budget() / 4.0)
-            .max(n)
-            .min(z)
+        within_budget(
+            self.relaxed_wanted(z, settings),
+            n,
+            self.hand.candidate_budget() / 4.0,
+        )
+        .max(n)
+        .min(z)
+    }
+
+    /// Step 1 of the relaxed pass: [`Planner::relaxed_count`] points, the most probable
+    /// ones, or when the hand's budget cuts `relaxed_fraction` of them, that many spread over
+    /// the object (see [`PlannerSettings::relax`]).
+    pub fn relaxed_point_filter(
+        &self,
+        surface: &Surface,
+        settings: &PlannerSettings,
+    ) -> PointFilterOutput {
+        let z = surface.len();
+        let count = self.relaxed_count(z, settings);
+        if count < self.relaxed_wanted(z, settings) {
+            let all = PointFilterOutput {
+                features: surface.local_features(),
+                valid: (0..z).collect(),
+            };
+            let valid = self.spread(surface, &all, count);
+            PointFilterOutput { valid, ..all }
+        } else {
+            self.most_probable_points(surface, count)
+        }
+    }
+
+    /// `relaxed_fraction` of `z` points, before the hand's budget.
+    fn relaxed_wanted(&self, z: usize, settings: &PlannerSettings) -> usize {
+        ((settings.relaxed_fraction * z as f64).ceil() as usize).min(z)
     }
 
     /// Step 1 of the relaxed pass: the `count` points of highest "valid" probability,
@@ -1024,6 +1064,73 @@ impl<'a> Planner<'a> {
             }
         };
         PointFilterOutput { features, valid }
+    }
+
+    /// `count` of step 1's admitted points, spread over the object, for when all of them
+    /// would make more sets than the hand's budget: the admitted points are binned in cubic
+    /// cells (squares in 2D), the largest cells that still leave `count` occupied, each
+    /// cell keeps its most probable point, and the `count` most probable of those are kept,
+    /// ascending. Keeping the most probable points regardless of place can leave them all in
+    /// one patch of the object (one leaf of the point tree), where no set is reachable.
+    fn spread(&self, surface: &Surface, filtered: &PointFilterOutput, count: usize) -> Vec<usize> {
+        let width = self.model.features.local_names().len();
+        let tree = &self.model.point_tree;
+        let mut order: Vec<(f64, usize, [f64; 3])> = filtered
+            .valid
+            .iter()
+            .map(|&i| {
+                let row = &filtered.features[i * width..(i + 1) * width];
+                let p = surface.point(i);
+                (
+                    tree.class_probability(row, 1),
+                    i,
+                    [p[0], p[1], p.get(2).copied().unwrap_or(0.0)],
+                )
+            })
+            .collect();
+        if count >= order.len() {
+            return filtered.valid.clone();
+        }
+        // Most probable first; ties by index, so the choice is deterministic.
+        order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for (_, _, p) in &order {
+            for d in 0..3 {
+                lo[d] = lo[d].min(p[d]);
+                hi[d] = hi[d].max(p[d]);
+            }
+        }
+        let diagonal = (0..3).map(|d| (hi[d] - lo[d]).powi(2)).sum::<f64>().sqrt();
+        // The representatives (most probable point per cell) at cell size h, in `order`'s order.
+        let representatives = |h: f64| -> Vec<usize> {
+            let mut seen = std::collections::HashSet::new();
+            order
+                .iter()
+                .filter(|(_, _, p)| {
+                    let cell = [0, 1, 2].map(|d| ((p[d] - lo[d]) / h).floor() as i64);
+                    seen.insert(cell)
+                })
+                .map(|&(_, i, _)| i)
+                .collect()
+        };
+        // Bisect for the largest cells that leave at least `count` occupied; at size 0 every
+        // point is its own cell.
+        let (mut small, mut large) = (0.0, diagonal.max(f64::MIN_POSITIVE));
+        let mut best: Option<Vec<usize>> = None;
+        for _ in 0..24 {
+            let h = 0.5 * (small + large);
+            let reps = representatives(h);
+            if reps.len() >= count {
+                small = h;
+                best = Some(reps);
+            } else {
+                large = h;
+            }
+        }
+        let mut kept = best.unwrap_or_else(|| order.iter().map(|&(_, i, _)| i).collect());
+        kept.truncate(count);
+        kept.sort_unstable();
+        kept
     }
 
     /// Step 3 with or without the set tree's admission (without: every set is admitted).
@@ -1134,14 +1241,25 @@ impl<'a> Planner<'a> {
         if settings.prefer_force_closure && !settings.require_force_closure {
             let window = (CANDIDATES_PER_GRASP * settings.top_k).min(order.len());
             let (head, _) = order.split_at_mut(window);
-            let closes: Vec<bool> = head
+            // 0: force closure even with each cone narrowed by the normals' spread around
+            // its contact; 1: force closure; 2: neither.
+            let tier: Vec<u8> = head
                 .iter()
-                .map(|c| surface.force_closure(&sets[c.set * n..(c.set + 1) * n], settings.mu))
+                .map(|c| {
+                    let set = &sets[c.set * n..(c.set + 1) * n];
+                    if !surface.force_closure(set, settings.mu) {
+                        2
+                    } else if surface.robust_force_closure(set, settings.mu) {
+                        0
+                    } else {
+                        1
+                    }
+                })
                 .collect();
-            let mut flagged: Vec<(bool, &RankedSet)> =
-                closes.into_iter().zip(head.iter().copied()).collect();
+            let mut flagged: Vec<(u8, &RankedSet)> =
+                tier.into_iter().zip(head.iter().copied()).collect();
             // Stable: within each part the rank order stays.
-            flagged.sort_by_key(|&(closes, _)| !closes);
+            flagged.sort_by_key(|&(tier, _)| tier);
             for (slot, (_, c)) in head.iter_mut().zip(flagged) {
                 *slot = c;
             }

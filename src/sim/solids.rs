@@ -231,11 +231,7 @@ impl TrueSurface {
         let mut on_surface = Vec::with_capacity(contacts.len());
         for c in contacts {
             let c = Vec3::from_array(*c);
-            let Some(&(p, n)) = self.points.iter().min_by(|a, b| {
-                (a.0 - c)
-                    .length_squared()
-                    .total_cmp(&(b.0 - c).length_squared())
-            }) else {
+            let Some((p, n)) = self.nearest(c) else {
                 return false;
             };
             if (p - c).length() > TRUTH_TOLERANCE {
@@ -246,6 +242,18 @@ impl TrueSurface {
         }
         let w = crate::geometry::quality::wrenches_3d(&on_surface, self.com, self.radius, mu);
         crate::geometry::wrench::force_closure(&w)
+    }
+
+    /// The sample of the true surface nearest to `c`, with its outward normal.
+    pub fn nearest(&self, c: Vec3) -> Option<(Vec3, Vec3)> {
+        self.points
+            .iter()
+            .min_by(|a, b| {
+                (a.0 - c)
+                    .length_squared()
+                    .total_cmp(&(b.0 - c).length_squared())
+            })
+            .copied()
     }
 }
 
@@ -356,16 +364,22 @@ pub fn sample_cloud(
 
 /// The best of `tries` random reachable force-closure contact sets (as many contacts as the
 /// hand has fingers) on a cloud, by ε at friction `mu`: contacts as indices into the cloud's
-/// points.
+/// points. The operator knows the object: reach, force closure and ε are judged with the
+/// cloud's true normals, not estimated ones (which average two faces at an edge and make
+/// an edge grasp look better than it is).
 pub fn scripted_grasp_3d(
     hand: &dyn Hand,
-    cloud: &CloudInput,
+    cloud: &SampledCloud,
     mu: f64,
     tries: usize,
     rng: &mut SplitMix64,
 ) -> Option<Vec<usize>> {
+    let known = CloudInput {
+        normals: Some(cloud.normals.clone()),
+        ..cloud.input.clone()
+    };
     let surface =
-        Surface::from_input(cloud, &Sampling::default(), &FeatureSettings::default()).ok()?;
+        Surface::from_input(&known, &Sampling::default(), &FeatureSettings::default()).ok()?;
     let (z, n) = (surface.len(), hand.fingers());
     let mut best: Option<(f64, Vec<usize>)> = None;
     for _ in 0..tries {
@@ -401,7 +415,7 @@ pub fn scripted_examples_3d(
         for _ in 0..per_solid {
             let variant = solid.random_like(&mut rng);
             let cloud = sample_cloud(variant, points, 0.0005, None, &mut rng);
-            if let Some(contacts) = scripted_grasp_3d(hand, &cloud.input, 0.5, 1000, &mut rng) {
+            if let Some(contacts) = scripted_grasp_3d(hand, &cloud, 0.5, 1000, &mut rng) {
                 out.push(TrainingExample {
                     id: out.len() as i64 + 1,
                     object: Object::Cloud(cloud.input),

@@ -119,7 +119,9 @@ impl CloudSurface {
     /// normals is at least [`ONE_SIDED_MEAN_NORMAL`] long) whose caller gave the center of
     /// mass gets its hidden side by symmetry, as in Bohg et al., "Mind the gap" (ICRA 2011),
     /// here about the center: each point p with normal n adds 2c − p with normal −n, unless a
-    /// seen point lies within two point spacings of it. The box, cylinder, sphere, ellipsoid
+    /// seen point lies within two point spacings of it or the camera would have seen it
+    /// (outside the silhouette or in front of the seen points, see
+    /// `CloudSurface::camera_test`). The box, cylinder, sphere, ellipsoid
     /// and torus are exactly symmetric so; for others the mirrored side is a guess, and the
     /// plan marks the contacts it puts there (`observed: false`). Without the center the
     /// points' centroid would lie in front of the hidden side, so nothing is mirrored.
@@ -319,20 +321,24 @@ impl CloudSurface {
         gaps.sort_by(f64::total_cmp);
         let spacing = gaps.get(gaps.len() / 2).copied().unwrap_or(0.0);
         let clear = 2.0 * spacing;
-        let mut added = 0;
-        for i in 0..z {
-            let q = 2.0 * c - self.points[i];
-            let free = self
-                .nearest(q, 1)
-                .first()
-                .is_none_or(|&j| (self.points[j] - q).length() > clear);
-            if free {
-                self.points.push(q);
-                let n = -self.normals[0][i];
-                self.normals[0].push(n);
-                self.source.push(self.source[i]);
-                added += 1;
-            }
+        let seen_by_camera = self.camera_test(clear);
+        let hidden: Vec<(usize, Vec3)> = (0..z)
+            .filter_map(|i| {
+                let q = 2.0 * c - self.points[i];
+                let free = self
+                    .nearest(q, 1)
+                    .first()
+                    .is_none_or(|&j| (self.points[j] - q).length() > clear);
+                (free && !seen_by_camera(q)).then_some((i, q))
+            })
+            .collect();
+        drop(seen_by_camera);
+        let added = hidden.len();
+        for (i, q) in hidden {
+            self.points.push(q);
+            let n = -self.normals[0][i];
+            self.normals[0].push(n);
+            self.source.push(self.source[i]);
         }
         if added == 0 {
             return Ok(());
@@ -348,6 +354,37 @@ impl CloudSurface {
                 .map_err(|e| invalid("points", format!("cannot index the cloud: {e:?}")))?,
         );
         Ok(())
+    }
+
+    /// For a one-sided cloud: whether the camera would have seen a point, had the object
+    /// had one there. The camera looks along −v (v: the mean of the seen normals). It would
+    /// have seen a point that no seen point lies within `clear` of across the view (outside
+    /// the silhouette), or that lies in front of the seen points there by more than `clear`
+    /// — the free-space test Bohg et al. score a symmetry with.
+    fn camera_test(&self, clear: f64) -> impl Fn(Vec3) -> bool + '_ {
+        let z = self.observed;
+        let seen = &self.points[..z];
+        let view = (self.normals[0][..z].iter().copied().sum::<Vec3>()).normalize_or_zero();
+        let helper = if view.x.abs() < 0.9 { Vec3::X } else { Vec3::Y };
+        let a = view.cross(helper).normalize_or_zero();
+        let b = view.cross(a);
+        let flat: Vec<[f64; 2]> = seen.iter().map(|p| [p.dot(a), p.dot(b)]).collect();
+        let tree = ImmutableKdTree::<f64, 2>::new_from_slice(&flat).ok();
+        move |q: Vec3| {
+            let Some(tree) = &tree else {
+                return false;
+            };
+            let front = tree
+                .query(&[q.dot(a), q.dot(b)])
+                .within::<SquaredEuclidean<f64>>(clear * clear)
+                .unsorted()
+                .execute()
+                .into_iter()
+                .map(|r| seen[r.item as usize].dot(view))
+                .fold(f64::NEG_INFINITY, f64::max);
+            // No seen point there (−∞): outside the silhouette.
+            q.dot(view) > front + clear
+        }
     }
 
     /// The points.
@@ -848,7 +885,6 @@ fn plane_fit(points: impl Iterator<Item = Vec3>) -> PlaneFit {
     }
 }
 
-
 /// The finest voxel size (to within 1 %) whose grid leaves at most `cap` occupied voxels:
 /// bracketed by 1.5× steps from an estimate, then bisected on a log scale.
 fn voxel_for(points: &[Vec3], cap: usize) -> f64 {
@@ -1208,6 +1244,21 @@ mod tests {
         let mean = s.normals[0].iter().copied().sum::<Vec3>() / s.len() as f64;
         assert!(mean.length() < 0.1, "{mean}");
         assert!((s.radius() - 0.04).abs() < 0.002);
+        // A center of mass 1 cm off the sphere's center across the view (x) would put a
+        // strip of the mirror outside the silhouette the camera saw: that strip is dropped,
+        // the rest kept (checked to fail when every mirrored point is kept).
+        let off = build(Some([c[0] + 0.01, c[1], c[2]]), true);
+        let kept = off.len() - off.observed_len();
+        assert!(
+            kept > added / 2 && kept < added * 9 / 10,
+            "{kept} of {added}"
+        );
+        for i in off.observed_len()..off.len() {
+            let p = off.points[i] - centre;
+            let across = (p.x * p.x + p.z * p.z).sqrt();
+            // Within two point spacings (about 5 mm here) of the silhouette.
+            assert!(across < 0.047, "a mirrored point {across} m off the axis");
+        }
         // Without the center, or without completion, nothing is added.
         assert_eq!(build(None, true).len(), seen.len());
         assert_eq!(build(Some(c), false).len(), seen.len());

@@ -13,8 +13,8 @@ pub use library::{Category, LibraryObject, LibraryShape};
 pub use operator::{ScriptedOperator, SimulatedOperator};
 pub use shapes::{Shape, ShapeKind};
 pub use solids::{
-    COMPOUNDS, SOLIDS, SampledCloud, Solid, THREE_FINGER_SCALE, sample_cloud, scripted_examples_3d,
-    scripted_grasp_3d,
+    COMPOUNDS, SOLIDS, SampledCloud, Solid, THREE_FINGER_SCALE, TRUTH_TOLERANCE, TrueSurface,
+    sample_cloud, scripted_examples_3d, scripted_grasp_3d,
 };
 
 use crate::geometry::ObjectInput;

@@ -76,26 +76,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     let surf = planner.surface_with(&cloud.input, true)?;
                     let f = planner.point_filter(&surf, true, 0.3);
                     let com = cloud.input.center_of_mass.unwrap();
-                    let ds: Vec<f64> = f
-                        .valid
-                        .iter()
-                        .map(|&i| {
-                            let p = surf.point(i);
-                            ((p[0] - com[0]).powi(2)
-                                + (p[1] - com[1]).powi(2)
-                                + (p[2] - com[2]).powi(2))
-                            .sqrt()
-                        })
-                        .collect();
-                    let all: Vec<f64> = (0..surf.len())
-                        .map(|i| {
-                            let p = surf.point(i);
-                            ((p[0] - com[0]).powi(2)
-                                + (p[1] - com[1]).powi(2)
-                                + (p[2] - com[2]).powi(2))
-                            .sqrt()
-                        })
-                        .collect();
+                    let d_com = |i: usize| {
+                        let p = surf.point(i);
+                        ((p[0] - com[0]).powi(2)
+                            + (p[1] - com[1]).powi(2)
+                            + (p[2] - com[2]).powi(2))
+                        .sqrt()
+                    };
+                    let ds: Vec<f64> = f.valid.iter().map(|&i| d_com(i)).collect();
+                    let all: Vec<f64> = (0..surf.len()).map(d_com).collect();
                     let mm = |v: &[f64]| {
                         (
                             v.iter().cloned().fold(f64::INFINITY, f64::min),

@@ -1037,6 +1037,17 @@ mod tests {
         .unwrap()
     }
 
+    /// A sampled cloud's surface with estimated normals, not completed.
+    fn estimated(cloud: &crate::sim::SampledCloud) -> CloudSurface {
+        CloudSurface::new(
+            &cloud.input,
+            &Sampling::default(),
+            &FeatureSettings::default(),
+            false,
+        )
+        .unwrap()
+    }
+
     /// A box ×1.8 as the three-finger hand sees it, 5,000 points, 0.5 mm noise.
     fn sampled_box(seed: u64) -> (crate::sim::SampledCloud, CloudSurface) {
         let mut rng = SplitMix64::new(seed);
@@ -1044,13 +1055,7 @@ mod tests {
             size: [0.09, 0.072, 0.108],
         };
         let cloud = crate::sim::sample_cloud(solid, 5000, 0.0005, None, &mut rng);
-        let s = CloudSurface::new(
-            &cloud.input,
-            &Sampling::default(),
-            &FeatureSettings::default(),
-            false,
-        )
-        .unwrap();
+        let s = estimated(&cloud);
         (cloud, s)
     }
 
@@ -1177,13 +1182,7 @@ mod tests {
         // thin wall whose two faces are millimetres apart.
         for solid in [COMPOUNDS[0], COMPOUNDS[1], COMPOUNDS[2]] {
             let cloud = sample_cloud(solid, 5000, 0.0002, None, &mut rng);
-            let s = CloudSurface::new(
-                &cloud.input,
-                &Sampling::default(),
-                &FeatureSettings::default(),
-                false,
-            )
-            .unwrap();
+            let s = estimated(&cloud);
             let agree = (0..s.len())
                 .filter(|&i| {
                     let truth = vec3(&cloud.normals[s.source_index(i)]);

@@ -107,7 +107,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         t9.stages.reachable_sets
                     );
                     println!(
-                        "  {} p{p}: no grasp {:?} relaxed={:?}",
+                        "  {} p{p}: no grasp {:?} reason={:?}",
                         left_out.name(),
                         plan.stages,
                         plan.reason

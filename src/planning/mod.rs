@@ -671,20 +671,22 @@ impl<'a> Planner<'a> {
             .deadline_ms
             .map(|ms| start + std::time::Duration::from_millis(ms));
         let strict = self.stages(surface, settings, false, deadline);
-        // The relaxed step 1 keeps a subset of the strict one's points when the strict one
-        // kept more: if none of those sets was reachable (and max_sets did not cut step 2
-        // short), none of the relaxed ones is. Past the deadline a relaxed pass cannot help.
+        // Unless the hand's budget cuts it, the relaxed step 1 keeps the most probable
+        // points, a subset of the strict one's when the strict one kept more: if none of
+        // those sets was reachable (and max_sets did not cut step 2 short), none of the
+        // relaxed ones is. Cut by the budget, it spreads its points over the whole object
+        // instead, and may reach what the strict points did not. Past the deadline a
+        // relaxed pass cannot help.
         let relaxed_points = self.relaxed_count(surface.len(), settings);
+        let relaxed_spreads = relaxed_points < self.relaxed_wanted(surface.len(), settings);
         let relaxable = strict.grasps.is_empty()
             && settings.relax
             && settings.point_filter
             && strict.reason.as_ref().is_some_and(|r| match r.stage {
                 Stage::PointFilter => true,
-                // A capped strict step 1 kept its most probable points in one place or
-                // another; the relaxed one spreads its points over the object.
                 Stage::SetEnumeration => {
                     strict.stages.truncated
-                        || strict.stages.capped
+                        || relaxed_spreads
                         || strict.stages.valid_points < relaxed_points
                 }
                 Stage::SetSelection => strict.stages.admitted_sets == 0,
@@ -1249,7 +1251,9 @@ impl<'a> Planner<'a> {
                     let set = &sets[c.set * n..(c.set + 1) * n];
                     if !surface.force_closure(set, settings.mu) {
                         2
-                    } else if surface.robust_force_closure(set, settings.mu) {
+                    } else if matches!(surface, Surface::Contour(_))
+                        || surface.robust_force_closure(set, settings.mu)
+                    {
                         0
                     } else {
                         1

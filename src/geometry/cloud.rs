@@ -519,7 +519,7 @@ impl CloudSurface {
     /// neighbourhood is flattest, if at most half as curved as its own and its plane passes
     /// through the point (within 3 × that plane's RMS residual). Beside an edge that is the
     /// normal of the face the point lies on. On a 5,000-point box ×1.8 (seed 3 of
-    /// `examples/normals.rs`) it leaves 57 of 2,037 normals more than 20° off, from 363.
+    /// `examples/normals.rs`) it leaves 57 of 2,037 normals more than 20° off.
     fn pca_normals(&self) -> Vec<Vec3> {
         use rayon::prelude::*;
         let (fits, near): (Vec<PlaneFit>, Vec<Vec<u32>>) = self

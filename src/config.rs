@@ -19,9 +19,17 @@ pub struct Settings {
     /// Most points an object may have.
     #[arg(long, env = "GRASP_SYNTH_MAX_POINTS", default_value_t = 200_000)]
     pub max_points: usize,
+    /// Most bytes of stored examples one page of `GET …/examples` holds (at least one
+    /// example; `next_after` then points past the page's last).
+    #[arg(long, env = "GRASP_SYNTH_PAGE_BYTES", default_value_t = 8 * 1024 * 1024)]
+    pub page_bytes: usize,
     /// Time a request may take, seconds, before it is answered 503.
     #[arg(long, env = "GRASP_SYNTH_REQUEST_TIMEOUT", default_value_t = 30.0)]
     pub request_timeout: f64,
+    /// Time a client has to send a request's line and headers, seconds; a connection that
+    /// takes longer (or stays idle that long between requests) is closed.
+    #[arg(long, env = "GRASP_SYNTH_HEADER_READ_TIMEOUT", default_value_t = 10.0)]
+    pub header_read_timeout: f64,
     /// Before serving, store a demo hand (`demo-jaw`) with operator examples and a trained
     /// model, unless a hand of that name exists.
     #[arg(long, env = "GRASP_SYNTH_DEMO")]
@@ -36,7 +44,9 @@ impl Settings {
             database,
             body_limit: 16 * 1024 * 1024,
             max_points: 200_000,
+            page_bytes: 8 * 1024 * 1024,
             request_timeout: 30.0,
+            header_read_timeout: 10.0,
             demo: false,
         }
     }
@@ -44,5 +54,10 @@ impl Settings {
     /// The request timeout as a duration (at least 1 ms).
     pub fn timeout(&self) -> Duration {
         Duration::from_secs_f64(self.request_timeout.clamp(0.001, 86_400.0))
+    }
+
+    /// The header-read timeout as a duration (at least 1 ms).
+    pub fn header_timeout(&self) -> Duration {
+        Duration::from_secs_f64(self.header_read_timeout.clamp(0.001, 86_400.0))
     }
 }

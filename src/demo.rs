@@ -69,7 +69,7 @@ pub async fn seed(pool: &SqlitePool, seed: u64) -> Result<Option<DemoSummary>, D
     let row = storage::hands::insert(&mut tx, DEMO_HAND, hand.plugin(), &hand.params()).await?;
     let mut examples = Vec::with_capacity(shown.len());
     for (name, contour, contacts) in shown {
-        let object = serde_json::json!({"contour": contour, "name": name});
+        let object = serde_json::json!({"contour": contour, "name": name}).to_string();
         let new = NewExample {
             object: &object,
             contacts: &contacts,

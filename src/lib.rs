@@ -13,6 +13,7 @@
 pub struct ReadmeDoctests;
 
 pub mod api;
+pub mod cancel;
 pub mod config;
 pub mod demo;
 pub mod eval;

@@ -1,5 +1,6 @@
 //! Examples → point rows and set rows (DESIGN §1.3) → a serialisable model bundle.
 
+use crate::cancel::Cancel;
 use crate::geometry::{FeatureSettings, GeometryError, Object, Sampling, Surface};
 use crate::hands::Hand;
 use crate::learning::{Attribute, C45Params, Dataset, DecisionTree, KnnStore, LearningError};
@@ -149,6 +150,27 @@ pub struct ModelBundle {
     pub stats: TrainingStats,
 }
 
+impl ModelBundle {
+    /// A bundle as stored (JSON), if it parses and is of this server's [`BUNDLE_FORMAT`].
+    ///
+    /// # Errors
+    /// Why it cannot be used: not JSON of a bundle, or another format version.
+    pub fn from_stored(json: &str) -> Result<Self, String> {
+        #[derive(Deserialize)]
+        struct Format {
+            format: u32,
+        }
+        let Format { format } =
+            serde_json::from_str(json).map_err(|e| format!("no bundle format version: {e}"))?;
+        if format != BUNDLE_FORMAT {
+            return Err(format!(
+                "bundle format {format}, this server reads {BUNDLE_FORMAT}"
+            ));
+        }
+        serde_json::from_str(json).map_err(|e| format!("not a bundle of format {format}: {e}"))
+    }
+}
+
 /// Why a model could not be trained.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -186,6 +208,9 @@ pub enum TrainingError {
     /// The learner refused the rows (should not happen with valid examples).
     #[error("learning failed: {0}")]
     Learning(#[from] LearningError),
+    /// The request that asked for the training is gone (timed out, or the client left).
+    #[error("training cancelled")]
+    Cancelled,
 }
 
 /// Validates an example against `hand` and builds its surface and contact samples.
@@ -289,6 +314,28 @@ pub fn train(
     examples: &[TrainingExample],
     settings: &TrainingSettings,
 ) -> Result<ModelBundle, TrainingError> {
+    train_until(hand, task, examples, settings, &Cancel::never())
+}
+
+/// [`train`] that stops with [`TrainingError::Cancelled`] once `cancel` is raised: it looks
+/// before each example it prepares, each example it draws rows from, and each tree it grows.
+///
+/// # Errors
+/// As [`train`], and [`TrainingError::Cancelled`].
+pub fn train_until(
+    hand: &dyn Hand,
+    task: &str,
+    examples: &[TrainingExample],
+    settings: &TrainingSettings,
+    cancel: &Cancel,
+) -> Result<ModelBundle, TrainingError> {
+    let go_on = || {
+        if cancel.is_cancelled() {
+            Err(TrainingError::Cancelled)
+        } else {
+            Ok(())
+        }
+    };
     check_settings(settings)?;
     let mut rng = SplitMix64::new(settings.seed);
     let n = hand.fingers();
@@ -297,6 +344,7 @@ pub fn train(
         if ex.task != task {
             continue;
         }
+        go_on()?;
         let (surface, contacts) =
             prepare_example(hand, index, ex, &settings.sampling, &settings.features)?;
         prepared.push((ex, surface, contacts));
@@ -325,6 +373,7 @@ pub fn train(
     )?;
     let (mut point_pos, mut point_neg) = (0usize, 0usize);
     for &g in &good {
+        go_on()?;
         let (_, surface, contacts) = &prepared[g];
         let f = surface.local_features();
         let z = surface.len();
@@ -389,6 +438,7 @@ pub fn train(
     // of a patch are for step 1. They give the set tree the spread a single row cannot.
     let mut set_pos = good_vectors.len();
     for &g in &good {
+        go_on()?;
         let (_, surface, contacts) = &prepared[g];
         let patches: Vec<Vec<usize>> = contacts
             .iter()
@@ -430,6 +480,7 @@ pub fn train(
     if random_needed > 0 {
         let per_example = (2 * random_needed).div_ceil(good.len());
         for &g in &good {
+            go_on()?;
             let (_, surface, contacts) = &prepared[g];
             let mut got = 0;
             let mut tries = 0;
@@ -475,8 +526,11 @@ pub fn train(
     }
     set_neg += random_sets;
 
+    go_on()?;
     let point_tree = DecisionTree::fit(&settings.c45, &points)?;
+    go_on()?;
     let set_tree = DecisionTree::fit(&settings.c45, &sets)?;
+    go_on()?;
     let tree_stats = |t: &DecisionTree, d: &Dataset, pos: usize, neg: usize| TreeStats {
         rows_positive: pos,
         rows_negative: neg,

@@ -39,8 +39,9 @@ pub struct Problem {
     /// What went wrong in this request.
     pub detail: String,
     /// A stable machine-readable code: `validation_failed`, `malformed_json`,
-    /// `unsupported_media_type`, `body_too_large`, `not_found`, `conflict`,
-    /// `too_few_examples`, `no_model`, `unavailable`, `internal`.
+    /// `invalid_parameter`, `unsupported_media_type`, `body_too_large`, `uri_too_long`,
+    /// `headers_too_large`, `bad_request`, `not_found`, `method_not_allowed`, `timeout`,
+    /// `conflict`, `too_few_examples`, `no_model`, `unavailable`, `internal`.
     pub code: String,
     /// For validation errors: each field that failed, and why.
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -122,6 +123,75 @@ impl ApiError {
         self
     }
 
+    /// 400 `invalid_parameter`: a path or query parameter does not parse; `errors` names it.
+    pub fn bad_parameter(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        let (field, reason) = (field.into(), reason.into());
+        let mut e = Self::new(
+            StatusCode::BAD_REQUEST,
+            "invalid_parameter",
+            "A parameter is invalid",
+            format!("{field}: {reason}"),
+        );
+        e.errors.push(FieldError { field, reason });
+        e
+    }
+
+    /// An error response of `status` that our code did not make (a layer's or the HTTP
+    /// codec's rejection, with an empty or plain-text body), in our format.
+    pub fn for_status(status: StatusCode) -> Self {
+        let (code, title, detail): (&'static str, &'static str, &str) = match status.as_u16() {
+            400 => (
+                "bad_request",
+                "Bad request",
+                "the request could not be read",
+            ),
+            404 => ("not_found", "Not found", "no such route"),
+            405 => (
+                "method_not_allowed",
+                "Method not allowed",
+                "the route does not take this method (see the Allow header)",
+            ),
+            408 => (
+                "timeout",
+                "Request timeout",
+                "the request took too long to arrive",
+            ),
+            413 => (
+                "body_too_large",
+                "The body is too large",
+                "the request body is larger than the configured limit",
+            ),
+            414 => (
+                "uri_too_long",
+                "URI too long",
+                "the request's path and query are longer than the limit",
+            ),
+            431 => (
+                "headers_too_large",
+                "Request headers too large",
+                "the request's headers are larger than the limit",
+            ),
+            503 => (
+                "unavailable",
+                "Service unavailable",
+                "the request took longer than the configured timeout",
+            ),
+            s if s >= 500 => (
+                "internal",
+                "Internal error",
+                "the server failed; see its log",
+            ),
+            _ => ("bad_request", "Bad request", "the request was refused"),
+        };
+        Self::new(status, code, title, detail)
+    }
+
+    /// The same error with another `detail`.
+    pub fn with_detail(mut self, detail: impl Into<String>) -> Self {
+        self.detail = detail.into();
+        self
+    }
+
     /// 415 `unsupported_media_type`.
     pub fn media_type(detail: impl Into<String>) -> Self {
         Self::new(
@@ -197,8 +267,9 @@ impl ApiError {
     }
 }
 
-impl IntoResponse for ApiError {
-    fn into_response(self) -> Response {
+impl ApiError {
+    /// The problem+json body.
+    pub(crate) fn body(self) -> Vec<u8> {
         let body = Problem {
             kind: format!("/problems/{}", self.code),
             title: self.title.to_string(),
@@ -208,8 +279,14 @@ impl IntoResponse for ApiError {
             errors: self.errors,
             needed: self.needed,
         };
-        let bytes = serde_json::to_vec(&body).unwrap_or_default();
-        let mut response = (self.status, bytes).into_response();
+        serde_json::to_vec(&body).unwrap_or_default()
+    }
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        let status = self.status;
+        let mut response = (status, self.body()).into_response();
         response.headers_mut().insert(
             header::CONTENT_TYPE,
             HeaderValue::from_static("application/problem+json"),

@@ -2,13 +2,14 @@
 
 use super::AppState;
 use super::error::{ApiError, Problem};
-use super::extract::Json;
+use super::extract::{Json, Path, Query};
+use super::hands::HandPath;
 use crate::geometry::{CloudInput, FeatureSettings, Object, ObjectInput, Sampling};
 use crate::hands::Hand;
 use crate::storage::{self, HandRow, examples::ExampleRow, examples::NewExample};
 use crate::training::{Label, TrainingError, TrainingExample, prepare_example};
 use axum::body::Bytes;
-use axum::extract::{Path, Query, State};
+use axum::extract::State;
 use axum::http::StatusCode;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -146,7 +147,7 @@ pub struct ExampleDto {
     pub id: i64,
     /// The object as posted.
     #[schema(value_type = ObjectDto)]
-    pub object: serde_json::Value,
+    pub object: Box<serde_json::value::RawValue>,
     /// Contacts.
     pub contacts: Vec<usize>,
     /// Joints.
@@ -210,9 +211,36 @@ pub(crate) async fn load_hand(
         .await?
         .ok_or_else(|| ApiError::not_found(format!("no hand named '{name}'")))?;
     let hand = state
-        .hand_of(&row)
+        .hand_of_blocking(&row)
+        .await
         .map_err(|e| ApiError::internal(format!("stored hand '{name}' no longer builds: {e}")))?;
     Ok((row, hand))
+}
+
+/// Validates examples against the hand, off the async threads (a cloud's normals are
+/// estimated); the field names of the `i`-th get `prefix(i)`.
+async fn validate_all(
+    state: &AppState,
+    hand: Arc<dyn Hand>,
+    dtos: Arc<Vec<NewExampleDto>>,
+    prefix: fn(usize) -> String,
+) -> Result<(), ApiError> {
+    let state = state.clone();
+    let cancel = crate::cancel::Cancel::default();
+    let guard = cancel.on_drop();
+    let done = tokio::task::spawn_blocking(move || {
+        for (i, dto) in dtos.iter().enumerate() {
+            if cancel.is_cancelled() {
+                return Err(ApiError::unavailable("the request was cancelled"));
+            }
+            validate(&state, hand.as_ref(), &prefix(i), dto)?;
+        }
+        Ok(())
+    })
+    .await
+    .map_err(ApiError::internal)?;
+    guard.disarm();
+    done
 }
 
 /// Validates one example against the hand; field names get `prefix`.
@@ -250,15 +278,24 @@ fn validate(
     }
 }
 
+/// 404 for a request whose hand was deleted while it was being served.
+pub(crate) fn hand_gone() -> ApiError {
+    ApiError::not_found("the hand was deleted while the request was being served")
+}
+
 async fn store(
     state: &AppState,
     hand_id: i64,
     dtos: &[NewExampleDto],
 ) -> Result<Vec<ExampleRow>, ApiError> {
     let mut tx = storage::begin_write(&state.pool).await?;
+    // The hand was read before this transaction: a delete may have come in between.
+    if !storage::hands::exists(&mut tx, hand_id).await? {
+        return Err(hand_gone());
+    }
     let mut rows = Vec::with_capacity(dtos.len());
     for dto in dtos {
-        let object = serde_json::to_value(&dto.object).map_err(ApiError::internal)?;
+        let object = serde_json::to_string(&dto.object).map_err(ApiError::internal)?;
         let new = NewExample {
             object: &object,
             contacts: &dto.contacts,
@@ -284,12 +321,13 @@ async fn store(
     ))]
 async fn create_example(
     State(state): State<AppState>,
-    Path(name): Path<String>,
+    Path(HandPath { name }): Path<HandPath>,
     Json(dto): Json<NewExampleDto>,
 ) -> Result<(StatusCode, axum::Json<ExampleDto>), ApiError> {
     let (row, hand) = load_hand(&state, &name).await?;
-    validate(&state, hand.as_ref(), "", &dto)?;
-    let mut rows = store(&state, row.id, std::slice::from_ref(&dto)).await?;
+    let dtos = Arc::new(vec![dto]);
+    validate_all(&state, hand, dtos.clone(), |_| String::new()).await?;
+    let mut rows = store(&state, row.id, &dtos).await?;
     let stored = rows
         .pop()
         .ok_or_else(|| ApiError::internal("insert returned no row"))?;
@@ -339,7 +377,7 @@ fn parse_batch(body: &[u8]) -> Result<Vec<NewExampleDto>, ApiError> {
     ))]
 async fn create_batch(
     State(state): State<AppState>,
-    Path(name): Path<String>,
+    Path(HandPath { name }): Path<HandPath>,
     body: Bytes,
 ) -> Result<(StatusCode, axum::Json<BatchDto>), ApiError> {
     // The body is read first, as the JSON extractor of a single example does.
@@ -348,9 +386,8 @@ async fn create_batch(
         return Err(ApiError::validation("body", "the batch holds no example"));
     }
     let (row, hand) = load_hand(&state, &name).await?;
-    for (i, dto) in dtos.iter().enumerate() {
-        validate(&state, hand.as_ref(), &format!("[{i}]."), dto)?;
-    }
+    let dtos = Arc::new(dtos);
+    validate_all(&state, hand, dtos.clone(), |i| format!("[{i}].")).await?;
     let rows = store(&state, row.id, &dtos).await?;
     Ok((
         StatusCode::CREATED,
@@ -376,7 +413,9 @@ pub struct ListQuery {
 /// A page of examples.
 #[derive(Debug, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct ExamplePage {
-    /// The examples, by id.
+    /// The examples, by id: at most `limit`, and fewer when their stored size would pass
+    /// the server's page budget (`--page-bytes`, 8 MiB by default; a page holds at least
+    /// one): `next_after` then says where the rest begin.
     pub examples: Vec<ExampleDto>,
     /// Pass as `after` for the next page; absent on the last.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -393,7 +432,7 @@ pub struct ExamplePage {
     ))]
 async fn list_examples(
     State(state): State<AppState>,
-    Path(name): Path<String>,
+    Path(HandPath { name }): Path<HandPath>,
     Query(q): Query<ListQuery>,
 ) -> Result<axum::Json<ExamplePage>, ApiError> {
     let limit = q.limit.unwrap_or(100);
@@ -401,21 +440,19 @@ async fn list_examples(
         return Err(ApiError::validation("limit", "must be in 1..=1000"));
     }
     let (row, _) = load_hand(&state, &name).await?;
-    let mut conn = state.pool.acquire().await.map_err(ApiError::internal)?;
-    let rows = storage::examples::list(
-        &mut conn,
+    // One read transaction: the sizes and the rows come from the same snapshot.
+    let mut tx = state.pool.begin().await.map_err(ApiError::internal)?;
+    let (rows, more) = storage::examples::page(
+        &mut tx,
         row.id,
         q.task.as_deref(),
         q.after.unwrap_or(0),
-        limit + 1,
+        limit,
+        state.settings.page_bytes,
     )
     .await?;
-    let more = rows.len() as i64 > limit;
-    let examples: Vec<ExampleDto> = rows
-        .into_iter()
-        .take(limit as usize)
-        .map(Into::into)
-        .collect();
+    tx.commit().await.map_err(ApiError::internal)?;
+    let examples: Vec<ExampleDto> = rows.into_iter().map(Into::into).collect();
     let next_after = if more {
         examples.last().map(|e| e.id)
     } else {
@@ -427,6 +464,13 @@ async fn list_examples(
     }))
 }
 
+/// The path of one example.
+#[derive(Debug, Deserialize)]
+struct ExamplePath {
+    name: String,
+    id: i64,
+}
+
 /// One example.
 #[utoipa::path(get, path = "/v1/hands/{name}/examples/{id}", tag = "examples",
     params(("name" = String, Path, description = "Hand name"), ("id" = i64, Path, description = "Example id")),
@@ -436,7 +480,7 @@ async fn list_examples(
     ))]
 async fn get_example(
     State(state): State<AppState>,
-    Path((name, id)): Path<(String, i64)>,
+    Path(ExamplePath { name, id }): Path<ExamplePath>,
 ) -> Result<axum::Json<ExampleDto>, ApiError> {
     let (row, _) = load_hand(&state, &name).await?;
     let mut conn = state.pool.acquire().await.map_err(ApiError::internal)?;
@@ -455,7 +499,7 @@ async fn get_example(
     ))]
 async fn delete_example(
     State(state): State<AppState>,
-    Path((name, id)): Path<(String, i64)>,
+    Path(ExamplePath { name, id }): Path<ExamplePath>,
 ) -> Result<StatusCode, ApiError> {
     let (row, _) = load_hand(&state, &name).await?;
     let mut tx = storage::begin_write(&state.pool).await?;

@@ -2,8 +2,9 @@
 //! get the problem+json format and name the field.
 
 use super::error::ApiError;
-use axum::extract::rejection::JsonRejection;
-use axum::extract::{FromRequest, Request};
+use axum::extract::rejection::{JsonRejection, PathRejection, QueryRejection};
+use axum::extract::{FromRequest, FromRequestParts, Request};
+use axum::http::request::Parts;
 use serde::de::DeserializeOwned;
 
 /// `axum::Json` with problem+json rejections.
@@ -18,6 +19,87 @@ impl<T: DeserializeOwned, S: Send + Sync> FromRequest<S> for Json<T> {
             Ok(axum::Json(v)) => Ok(Self(v)),
             Err(rejection) => Err(rejection_to_error(&rejection)),
         }
+    }
+}
+
+/// `axum::extract::Path` with problem+json rejections (400 `invalid_parameter` naming the
+/// parameter). Deserialize path parameters into a struct, not a tuple, so that a value that
+/// does not parse is named by its key.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Path<T>(pub T);
+
+impl<T: DeserializeOwned + Send, S: Send + Sync> FromRequestParts<S> for Path<T> {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<Self, Self::Rejection> {
+        match axum::extract::Path::<T>::from_request_parts(parts, state).await {
+            Ok(axum::extract::Path(v)) => Ok(Self(v)),
+            Err(rejection) => Err(path_rejection(&rejection)),
+        }
+    }
+}
+
+/// `axum::extract::Query` with problem+json rejections (400 `invalid_parameter` naming the
+/// parameter).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Query<T>(pub T);
+
+impl<T: DeserializeOwned, S: Send + Sync> FromRequestParts<S> for Query<T> {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<Self, Self::Rejection> {
+        match axum::extract::Query::<T>::from_request_parts(parts, state).await {
+            Ok(axum::extract::Query(v)) => Ok(Self(v)),
+            Err(rejection) => Err(query_rejection(&rejection)),
+        }
+    }
+}
+
+fn path_rejection(rejection: &PathRejection) -> ApiError {
+    use axum::extract::path::ErrorKind;
+    let PathRejection::FailedToDeserializePathParams(e) = rejection else {
+        // A route without the parameters its handler reads: the server's fault.
+        return ApiError::internal(rejection.body_text());
+    };
+    let (field, reason) = match e.kind() {
+        ErrorKind::ParseErrorAtKey {
+            key,
+            value,
+            expected_type,
+        } => (key.clone(), not_a(value, expected_type)),
+        ErrorKind::ParseErrorAtIndex {
+            index,
+            value,
+            expected_type,
+        } => (format!("path[{index}]"), not_a(value, expected_type)),
+        ErrorKind::ParseError {
+            value,
+            expected_type,
+        } => ("path".into(), not_a(value, expected_type)),
+        ErrorKind::InvalidUtf8InPathParam { key } => (key.clone(), "is not UTF-8".into()),
+        ErrorKind::DeserializeError { key, message, .. } => (key.clone(), message.clone()),
+        other => ("path".into(), other.to_string()),
+    };
+    ApiError::bad_parameter(field, reason)
+}
+
+/// What a value that did not parse as `expected` was, in words (`i64` → an integer).
+fn not_a(value: &str, expected: &str) -> String {
+    let kind = match expected {
+        "i64" | "i32" | "u64" | "u32" | "usize" => "an integer in range",
+        "f64" | "f32" => "a number",
+        "bool" => "true or false",
+        other => other,
+    };
+    let shown: String = value.chars().take(40).collect();
+    format!("'{shown}' is not {kind}")
+}
+
+fn query_rejection(rejection: &QueryRejection) -> ApiError {
+    let text = rejection.body_text();
+    match path_and_reason(&text, "query string: ") {
+        (Some(field), reason) => ApiError::bad_parameter(field, reason),
+        (None, reason) => ApiError::bad_parameter("query", reason),
     }
 }
 

@@ -3,9 +3,10 @@
 use super::AppState;
 use super::error::{ApiError, Problem};
 use super::examples::{ObjectDto, check_points, check_task, load_hand, object_of};
-use super::extract::Json;
+use super::extract::{Json, Path};
+use super::hands::HandPath;
 use crate::planning::{Plan, PlanError, Planner, PlannerSettings};
-use axum::extract::{Path, State};
+use axum::extract::State;
 use serde::{Deserialize, Serialize};
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
@@ -97,9 +98,10 @@ pub struct GraspResponse {
     ))]
 async fn plan_grasps(
     State(state): State<AppState>,
-    Path(name): Path<String>,
+    Path(HandPath { name }): Path<HandPath>,
     Json(body): Json<GraspRequest>,
 ) -> Result<axum::Json<GraspResponse>, ApiError> {
+    let started = std::time::Instant::now();
     check_task("task", &body.task)?;
     check_points(&state, "object", &body.object)?;
     let object = object_of(&body.object, "object")?;
@@ -125,8 +127,15 @@ async fn plan_grasps(
     })?;
     let span = tracing::Span::current();
     let version = model.version;
+    // Step 2 stops by the request's timeout at the latest: past it the client has its 503
+    // and nobody reads the plan.
+    let timeout = state.settings.timeout();
     let plan = tokio::task::spawn_blocking(move || {
         let _enter = span.enter();
+        let mut settings = settings;
+        let left = timeout.saturating_sub(started.elapsed()).as_millis();
+        let left = u64::try_from(left).unwrap_or(u64::MAX).clamp(1, 600_000);
+        settings.deadline_ms = Some(settings.deadline_ms.map_or(left, |d| d.min(left)));
         let planner = Planner::new(&model.bundle, hand.as_ref())?;
         planner.plan(&object, &settings)
     })

@@ -2,10 +2,10 @@
 
 use super::AppState;
 use super::error::{ApiError, Problem};
-use super::extract::Json;
+use super::extract::{Json, Path};
 use crate::hands::{Dims, HandError};
 use crate::storage::{self, HandRow};
-use axum::extract::{Path, State};
+use axum::extract::State;
 use axum::http::StatusCode;
 use serde::{Deserialize, Serialize};
 use utoipa_axum::router::OpenApiRouter;
@@ -17,6 +17,12 @@ pub fn routes() -> OpenApiRouter<AppState> {
         .routes(routes!(list_plugins))
         .routes(routes!(list_hands, create_hand))
         .routes(routes!(get_hand, delete_hand))
+}
+
+/// The path of a hand's routes.
+#[derive(Debug, Deserialize)]
+pub(crate) struct HandPath {
+    pub name: String,
 }
 
 /// A kinematics plugin.
@@ -78,9 +84,16 @@ pub struct HandDto {
     pub created_at: String,
 }
 
-/// Checks a name (of a hand, a task): 1 to 64 of `A–Z a–z 0–9 . _ -`; the error names
-/// `field`.
+/// Checks a name (of a hand, a task): 1 to 64 of `A–Z a–z 0–9 . _ -`, not dots alone (`.`
+/// and `..` are path segments that clients and proxies rewrite: `/v1/hands/..` is not that
+/// hand's URL); the error names `field`.
 pub(crate) fn check_identifier(field: &str, value: &str) -> Result<(), ApiError> {
+    if !value.is_empty() && value.chars().all(|c| c == '.') {
+        return Err(ApiError::validation(
+            field,
+            "must not be made of dots alone ('.' and '..' are path segments)",
+        ));
+    }
     let ok = !value.is_empty()
         && value.len() <= 64
         && value
@@ -113,8 +126,8 @@ fn hand_error(e: HandError) -> ApiError {
     }
 }
 
-fn to_dto(state: &AppState, row: HandRow) -> Result<HandDto, ApiError> {
-    let hand = state.hand_of(&row).map_err(|e| {
+async fn to_dto(state: &AppState, row: HandRow) -> Result<HandDto, ApiError> {
+    let hand = state.hand_of_blocking(&row).await.map_err(|e| {
         ApiError::internal(format!("stored hand '{}' no longer builds: {e}", row.name))
     })?;
     Ok(HandDto {
@@ -162,15 +175,19 @@ async fn create_hand(
     Json(body): Json<CreateHand>,
 ) -> Result<(StatusCode, axum::Json<HandDto>), ApiError> {
     check_identifier("name", &body.name)?;
-    let hand = state
-        .registry
-        .build(&body.plugin, &body.params)
+    // Building parses and checks the parameters (a URDF description): CPU work, off the
+    // async threads.
+    let registry = state.registry.clone();
+    let (plugin, params) = (body.plugin.clone(), body.params);
+    let hand = tokio::task::spawn_blocking(move || registry.build(&plugin, &params))
+        .await
+        .map_err(ApiError::internal)?
         .map_err(hand_error)?;
     let mut tx = storage::begin_write(&state.pool).await?;
     let row = storage::hands::insert(&mut tx, &body.name, &body.plugin, &hand.params()).await?;
     tx.commit().await.map_err(ApiError::internal)?;
     state.remember_hand(&row, hand);
-    Ok((StatusCode::CREATED, axum::Json(to_dto(&state, row)?)))
+    Ok((StatusCode::CREATED, axum::Json(to_dto(&state, row).await?)))
 }
 
 /// Every registered hand, by name.
@@ -179,10 +196,10 @@ async fn create_hand(
 async fn list_hands(State(state): State<AppState>) -> Result<axum::Json<Vec<HandDto>>, ApiError> {
     let mut conn = state.pool.acquire().await.map_err(ApiError::internal)?;
     let rows = storage::hands::list(&mut conn).await?;
-    let dtos = rows
-        .into_iter()
-        .map(|r| to_dto(&state, r))
-        .collect::<Result<_, _>>()?;
+    let mut dtos = Vec::with_capacity(rows.len());
+    for row in rows {
+        dtos.push(to_dto(&state, row).await?);
+    }
     Ok(axum::Json(dtos))
 }
 
@@ -195,11 +212,11 @@ async fn list_hands(State(state): State<AppState>) -> Result<axum::Json<Vec<Hand
     ))]
 async fn get_hand(
     State(state): State<AppState>,
-    Path(name): Path<String>,
+    Path(HandPath { name }): Path<HandPath>,
 ) -> Result<axum::Json<HandDto>, ApiError> {
     let mut conn = state.pool.acquire().await.map_err(ApiError::internal)?;
     match storage::hands::get(&mut conn, &name).await? {
-        Some(row) => Ok(axum::Json(to_dto(&state, row)?)),
+        Some(row) => Ok(axum::Json(to_dto(&state, row).await?)),
         None => Err(ApiError::not_found(format!("no hand named '{name}'"))),
     }
 }
@@ -213,7 +230,7 @@ async fn get_hand(
     ))]
 async fn delete_hand(
     State(state): State<AppState>,
-    Path(name): Path<String>,
+    Path(HandPath { name }): Path<HandPath>,
 ) -> Result<StatusCode, ApiError> {
     let mut tx = storage::begin_write(&state.pool).await?;
     let hand_id = storage::hands::get(&mut tx, &name).await?.map(|h| h.id);

@@ -7,6 +7,7 @@ pub mod extract;
 pub mod grasps;
 pub mod hands;
 pub mod models;
+pub mod server;
 
 use crate::config::Settings;
 use crate::hands::Registry;
@@ -85,6 +86,33 @@ impl AppState {
             );
         }
         Ok(hand)
+    }
+
+    /// [`AppState::hand_of`] that builds off the async threads (a URDF hand parses its
+    /// description) when the hand is not cached yet.
+    ///
+    /// # Errors
+    /// As [`AppState::hand_of`].
+    pub async fn hand_of_blocking(
+        &self,
+        row: &crate::storage::hands::HandRow,
+    ) -> Result<Arc<dyn crate::hands::Hand>, crate::hands::HandError> {
+        if let Ok(cache) = self.hands.read()
+            && let Some((plugin, params, hand)) = cache.get(&row.id)
+            && *plugin == row.plugin
+            && *params == row.params
+        {
+            return Ok(hand.clone());
+        }
+        let (state, owned) = (self.clone(), row.clone());
+        tokio::task::spawn_blocking(move || state.hand_of(&owned))
+            .await
+            .unwrap_or_else(|e| {
+                Err(crate::hands::HandError::InvalidParam {
+                    field: String::new(),
+                    reason: format!("building the hand failed: {e}"),
+                })
+            })
     }
 
     /// The active model of (hand, task), if any.
@@ -170,7 +198,86 @@ fn documented_routes() -> OpenApiRouter<AppState> {
 
 /// The OpenAPI 3.1 document of the API, generated from the handlers.
 pub fn openapi() -> utoipa::openapi::OpenApi {
-    documented_routes().split_for_parts().1
+    let mut document = documented_routes().split_for_parts().1;
+    document_rejections(&mut document);
+    document
+}
+
+/// Adds to every operation the answers that come from the layers and extractors rather than
+/// its handler: 400 (a path or query parameter that does not parse; a body that is not
+/// JSON), 413 and 415 (a body too large, not JSON), 414 (a URI over 8 KiB), 500 (the
+/// database failed), 503 (the request timeout).
+fn document_rejections(document: &mut utoipa::openapi::OpenApi) {
+    use utoipa::openapi::{ContentBuilder, Ref, RefOr, ResponseBuilder};
+    let problem = |description: &str| {
+        RefOr::T(
+            ResponseBuilder::new()
+                .description(description)
+                .content(
+                    "application/problem+json",
+                    ContentBuilder::new()
+                        .schema(Some(Ref::from_schema_name("Problem")))
+                        .build(),
+                )
+                .build(),
+        )
+    };
+    for item in document.paths.paths.values_mut() {
+        let operations = [
+            &mut item.get,
+            &mut item.put,
+            &mut item.post,
+            &mut item.delete,
+            &mut item.patch,
+        ];
+        for operation in operations.into_iter().flatten() {
+            let params = operation.parameters.as_ref().is_some_and(|p| !p.is_empty());
+            let body = operation.request_body.is_some();
+            let database = operation.operation_id.as_deref() != Some("healthz");
+            let json_body = operation.request_body.as_ref().is_some_and(|b| match b {
+                RefOr::T(b) => b.content.len() == 1 && b.content.contains_key("application/json"),
+                RefOr::Ref(_) => false,
+            });
+            let answers = &mut operation.responses.responses;
+            let parameter = "a path or query parameter does not parse (`code` = `invalid_parameter`, the parameter named in `errors`)";
+            match answers.get_mut("400") {
+                Some(RefOr::T(r)) if params => {
+                    r.description = format!("{}, or {parameter}", r.description);
+                }
+                Some(_) => {}
+                None if params => {
+                    let mut text = parameter.to_string();
+                    text[..1].make_ascii_uppercase();
+                    answers.insert("400".into(), problem(&text));
+                }
+                None if body => {
+                    answers.insert("400".into(), problem("The body is not JSON"));
+                }
+                None => {}
+            }
+            if body {
+                answers
+                    .entry("413".into())
+                    .or_insert_with(|| problem("The body is larger than the configured limit"));
+            }
+            if json_body {
+                answers.entry("415".into()).or_insert_with(|| {
+                    problem("The body is not declared `application/json` (`content-type`)")
+                });
+            }
+            answers
+                .entry("414".into())
+                .or_insert_with(|| problem("The path and query are longer than 8 KiB"));
+            if database {
+                answers
+                    .entry("500".into())
+                    .or_insert_with(|| problem("The server failed (the database); see its log"));
+            }
+            answers.entry("503".into()).or_insert_with(|| {
+                problem("The request took longer than the configured timeout, or the database does not answer")
+            });
+        }
+    }
 }
 
 /// [`openapi`] as pretty JSON with a final newline: what `GET /openapi.json` serves and what
@@ -209,6 +316,7 @@ pub fn router(state: AppState) -> Router {
             StatusCode::SERVICE_UNAVAILABLE,
             timeout,
         ))
+        .layer(axum::middleware::from_fn(limit_uri))
         .layer(axum::middleware::map_response(problem_for_layer_errors))
         .layer(
             TraceLayer::new_for_http()
@@ -226,27 +334,50 @@ pub fn router(state: AppState) -> Router {
         .layer(SetRequestIdLayer::new(request_id, Counter::default()))
 }
 
-/// The body-limit and timeout layers answer with plain text; give those answers our format.
+/// Longest path and query a request may have, bytes; a longer one is answered 414.
+pub const MAX_URI_BYTES: usize = 8 * 1024;
+
+/// Answers 414 to a request whose path and query are longer than [`MAX_URI_BYTES`].
+async fn limit_uri(
+    request: Request<axum::body::Body>,
+    next: axum::middleware::Next,
+) -> axum::response::Response {
+    use axum::response::IntoResponse;
+    let len = request
+        .uri()
+        .path_and_query()
+        .map_or(0, |p| p.as_str().len());
+    if len > MAX_URI_BYTES {
+        let mut e = ApiError::for_status(StatusCode::URI_TOO_LONG);
+        e = e.with_detail(format!(
+            "the path and query are {len} bytes, more than the limit of {MAX_URI_BYTES}"
+        ));
+        return e.into_response();
+    }
+    next.run(request).await
+}
+
+/// Error answers that our handlers did not make — a layer's (body limit, timeout), axum's
+/// (405 with its `Allow` header), an extractor's — come with an empty or plain-text body:
+/// give each the problem+json format, keeping the status and headers.
 async fn problem_for_layer_errors(response: axum::response::Response) -> axum::response::Response {
     use axum::response::IntoResponse;
+    let status = response.status();
     let is_problem = response
         .headers()
         .get(axum::http::header::CONTENT_TYPE)
         .is_some_and(|v| v.as_bytes().starts_with(b"application/problem+json"));
-    if is_problem {
+    if is_problem || !(status.is_client_error() || status.is_server_error()) {
         return response;
     }
-    match response.status() {
-        StatusCode::PAYLOAD_TOO_LARGE => {
-            ApiError::too_large("the request body is larger than the configured limit")
-                .into_response()
-        }
-        StatusCode::SERVICE_UNAVAILABLE => {
-            ApiError::unavailable("the request took longer than the configured timeout")
-                .into_response()
-        }
-        _ => response,
+    let (mut parts, _) = response.into_parts();
+    let replacement = ApiError::for_status(status).into_response();
+    parts.headers.remove(axum::http::header::CONTENT_LENGTH);
+    for (name, value) in replacement.headers() {
+        parts.headers.insert(name.clone(), value.clone());
     }
+    let (_, body) = replacement.into_parts();
+    axum::response::Response::from_parts(parts, body)
 }
 
 /// Liveness: the process answers.
@@ -276,6 +407,7 @@ const DEMO_SEED: u64 = 2026;
 pub struct Application {
     listener: tokio::net::TcpListener,
     router: Router,
+    header_timeout: std::time::Duration,
 }
 
 impl Application {
@@ -298,6 +430,7 @@ impl Application {
             }
         }
         let listener = tokio::net::TcpListener::bind(settings.bind).await?;
+        let header_timeout = settings.header_timeout();
         let state = AppState {
             pool,
             registry: Arc::new(Registry::default()),
@@ -311,7 +444,7 @@ impl Application {
             let parsed = row
                 .bundle
                 .as_deref()
-                .map(serde_json::from_str::<crate::training::ModelBundle>);
+                .map(crate::training::ModelBundle::from_stored);
             match parsed {
                 Some(Ok(bundle)) => state.activate(
                     hand_id,
@@ -331,6 +464,7 @@ impl Application {
         Ok(Self {
             listener,
             router: router(state),
+            header_timeout,
         })
     }
 
@@ -344,9 +478,7 @@ impl Application {
     /// # Errors
     /// When the server fails.
     pub async fn run_until_stopped(self) -> std::io::Result<()> {
-        axum::serve(self.listener, self.router)
-            .with_graceful_shutdown(shutdown())
-            .await
+        server::serve(self.listener, self.router, self.header_timeout, shutdown()).await
     }
 }
 

@@ -1,12 +1,13 @@
 //! `/v1/hands/{name}/train` and `/v1/hands/{name}/models`.
 
 use super::error::{ApiError, Problem};
-use super::examples::{check_task, load_hand};
-use super::extract::Json;
+use super::examples::{check_task, hand_gone, load_hand};
+use super::extract::{Json, Path};
+use super::hands::HandPath;
 use super::{ActiveModel, AppState};
 use crate::storage;
-use crate::training::{ModelBundle, TrainingError, TrainingSettings, TreeStats, train};
-use axum::extract::{Path, State};
+use crate::training::{ModelBundle, TrainingError, TrainingSettings, TreeStats, train_until};
+use axum::extract::State;
 use axum::http::StatusCode;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -100,12 +101,12 @@ fn dto(row: &storage::models::ModelRow, duration_ms: Option<u64>) -> Result<Mode
     responses(
         (status = 201, description = "The new, active model", body = ModelDto),
         (status = 400, description = "The body is not JSON", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "No such hand", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such hand, or it was deleted during the training (nothing is stored)", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Too few examples (`code` = `too_few_examples`, `needed` in the body), or a bad task name", body = Problem, content_type = "application/problem+json"),
     ))]
 async fn train_model(
     State(state): State<AppState>,
-    Path(name): Path<String>,
+    Path(HandPath { name }): Path<HandPath>,
     Json(body): Json<TrainRequest>,
 ) -> Result<(StatusCode, axum::Json<ModelDto>), ApiError> {
     check_task("task", &body.task)?;
@@ -115,20 +116,29 @@ async fn train_model(
     drop(conn);
     let task = body.task.clone();
     let started = Instant::now();
-    // CPU work off the async threads, inside the request's span.
+    // CPU work off the async threads, inside the request's span; it stops when the request
+    // is dropped (the timeout answered, the client left).
     let span = tracing::Span::current();
-    let bundle = tokio::task::spawn_blocking(move || {
+    let cancel = crate::cancel::Cancel::default();
+    let guard = cancel.on_drop();
+    let trained = tokio::task::spawn_blocking(move || {
         let _enter = span.enter();
-        train(
+        let trained = train_until(
             hand.as_ref(),
             &task,
             &examples,
             &TrainingSettings::default(),
-        )
+            &cancel,
+        );
+        if matches!(trained, Err(TrainingError::Cancelled)) {
+            tracing::info!(task = %task, "training stopped: its request is gone");
+        }
+        trained
     })
     .await
-    .map_err(ApiError::internal)?
-    .map_err(|e| match e {
+    .map_err(ApiError::internal)?;
+    guard.disarm();
+    let bundle = trained.map_err(|e| match e {
         TrainingError::TooFewExamples {
             needed,
             found,
@@ -140,12 +150,17 @@ async fn train_model(
             field,
             reason,
         } => ApiError::validation(format!("examples[{index}] (id {id}).{field}"), reason),
+        TrainingError::Cancelled => ApiError::unavailable("the training was cancelled"),
         other => ApiError::internal(other),
     })?;
     let duration_ms = started.elapsed().as_millis() as u64;
     let json = serde_json::to_string(&bundle).map_err(ApiError::internal)?;
     let stats = serde_json::to_value(&bundle.stats).map_err(ApiError::internal)?;
     let mut tx = storage::begin_write(&state.pool).await?;
+    // Deleted while it trained: store nothing (the write lock keeps it so until commit).
+    if !storage::hands::exists(&mut tx, hand_row.id).await? {
+        return Err(hand_gone());
+    }
     let row =
         storage::models::insert_active(&mut tx, hand_row.id, &body.task, &json, &stats).await?;
     tx.commit().await.map_err(ApiError::internal)?;
@@ -157,6 +172,13 @@ async fn train_model(
             bundle,
         },
     );
+    // A delete that committed after ours forgets the hand's models after its commit; one
+    // that committed before we activated did so already: look again, and forget ourselves.
+    let mut conn = state.pool.acquire().await.map_err(ApiError::internal)?;
+    if !storage::hands::exists(&mut conn, hand_row.id).await? {
+        state.forget_hand(hand_row.id);
+    }
+    drop(conn);
     Ok((
         StatusCode::CREATED,
         axum::Json(dto(&row, Some(duration_ms))?),
@@ -172,7 +194,7 @@ async fn train_model(
     ))]
 async fn list_models(
     State(state): State<AppState>,
-    Path(name): Path<String>,
+    Path(HandPath { name }): Path<HandPath>,
 ) -> Result<axum::Json<Vec<ModelDto>>, ApiError> {
     let (hand_row, _) = load_hand(&state, &name).await?;
     let mut conn = state.pool.acquire().await.map_err(ApiError::internal)?;
@@ -184,6 +206,13 @@ async fn list_models(
     ))
 }
 
+/// The path of one model.
+#[derive(Debug, Deserialize)]
+struct ModelPath {
+    name: String,
+    version: i64,
+}
+
 /// One model, with both trees as text and as rules.
 #[utoipa::path(get, path = "/v1/hands/{name}/models/{version}", tag = "models",
     params(("name" = String, Path, description = "Hand name"), ("version" = i64, Path, description = "Model version")),
@@ -193,7 +222,7 @@ async fn list_models(
     ))]
 async fn get_model(
     State(state): State<AppState>,
-    Path((name, version)): Path<(String, i64)>,
+    Path(ModelPath { name, version }): Path<ModelPath>,
 ) -> Result<axum::Json<ModelDetailDto>, ApiError> {
     let (hand_row, _) = load_hand(&state, &name).await?;
     let mut conn = state.pool.acquire().await.map_err(ApiError::internal)?;
@@ -202,8 +231,8 @@ async fn get_model(
         .ok_or_else(|| {
             ApiError::not_found(format!("hand '{name}' has no model version {version}"))
         })?;
-    let bundle: ModelBundle = serde_json::from_str(row.bundle.as_deref().unwrap_or_default())
-        .map_err(ApiError::internal)?;
+    let bundle = ModelBundle::from_stored(row.bundle.as_deref().unwrap_or_default())
+        .map_err(|e| ApiError::internal(format!("hand '{name}' model {version}: {e}")))?;
     Ok(axum::Json(ModelDetailDto {
         model: dto(&row, None)?,
         point_tree_text: bundle.point_tree.to_text(),

@@ -40,6 +40,10 @@ pub const DEFAULT_IK_TOLERANCE: f64 = 0.002;
 pub const MAX_URDF_BYTES: usize = 1 << 20;
 /// Most links (and joints) a description may have.
 pub const MAX_LINKS: usize = 1000;
+/// Deepest element nesting a description may have. URDF itself nests six deep
+/// (`robot/link/collision/geometry/mesh`); the parser recurses once per level, so a bound
+/// checked before it runs keeps a hostile document from overflowing the thread's stack.
+pub const MAX_XML_DEPTH: usize = 32;
 /// Most independent joints (the IK's unknowns besides the palm pose) a hand may have.
 pub const MAX_INDEPENDENT_JOINTS: usize = 32;
 /// Most movable joints on one finger's chain.
@@ -225,6 +229,15 @@ fn check_xml(text: &str) -> Result<(), HandError> {
                     root = Some(String::from_utf8_lossy(e.name().as_ref()).into_owned());
                 }
                 depth += 1;
+                if depth > MAX_XML_DEPTH {
+                    return Err(bad(
+                        "urdf",
+                        format!(
+                            "elements nest more than {MAX_XML_DEPTH} deep (at byte {})",
+                            reader.buffer_position()
+                        ),
+                    ));
+                }
             }
             Ok(Event::End(_)) => depth = depth.saturating_sub(1),
             Ok(Event::Empty(e)) => {

@@ -182,6 +182,11 @@ pub enum PlanError {
         /// Why.
         reason: String,
     },
+    /// The stored model does not fit what this planner expects (its trees test other
+    /// features, it holds no good set, its format is another): the server's fault, not the
+    /// request's.
+    #[error("the stored model is unusable: {0}")]
+    Model(String),
     /// The model was trained for another hand.
     #[error(
         "the model is for a {model} hand with {model_fingers} fingers, the hand is {hand} with {hand_fingers}"
@@ -556,12 +561,14 @@ impl<'a> Planner<'a> {
         let n = hand.fingers();
         let local = model.features.local_names().len();
         let global = model.features.global_names(n).len();
-        let invalid = |reason: String| {
-            Err(PlanError::Settings {
-                field: "model",
-                reason,
-            })
-        };
+        let invalid = |reason: String| Err(PlanError::Model(reason));
+        if model.format != crate::training::BUNDLE_FORMAT {
+            return invalid(format!(
+                "bundle format {} (this server reads {})",
+                model.format,
+                crate::training::BUNDLE_FORMAT
+            ));
+        }
         if model.features.check().is_err() || model.sampling.check().is_err() {
             return invalid("the model's feature or sampling settings are out of range".into());
         }

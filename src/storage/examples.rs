@@ -6,12 +6,13 @@ use sqlx::{Row, SqliteConnection};
 use std::collections::BTreeMap;
 
 /// A stored example.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct ExampleRow {
-    /// Row id.
+    /// Row id; never handed out again after a delete.
     pub id: i64,
-    /// The object as posted (JSON).
-    pub object: serde_json::Value,
+    /// The object as posted: its JSON text, never parsed on the way out (a stored cloud may
+    /// be megabytes; a tree of `serde_json::Value`s holds several times that).
+    pub object: Box<serde_json::value::RawValue>,
     /// Contact indices into the object's points.
     pub contacts: Vec<usize>,
     /// Joint values.
@@ -29,8 +30,8 @@ pub struct ExampleRow {
 /// What to insert.
 #[derive(Debug, Clone)]
 pub struct NewExample<'a> {
-    /// The object as posted (JSON).
-    pub object: &'a serde_json::Value,
+    /// The object as posted (JSON text).
+    pub object: &'a str,
     /// Contacts.
     pub contacts: &'a [usize],
     /// Joints.
@@ -59,7 +60,8 @@ fn from_row(row: &sqlx::sqlite::SqliteRow) -> Result<ExampleRow, StorageError> {
     let label: String = row.try_get("label")?;
     Ok(ExampleRow {
         id: row.try_get("id")?,
-        object: serde_json::from_str(&object).map_err(corrupt("example object"))?,
+        object: serde_json::value::RawValue::from_string(object)
+            .map_err(corrupt("example object"))?,
         contacts: serde_json::from_str(&contacts).map_err(corrupt("example contacts"))?,
         joints: joints
             .map(|j| serde_json::from_str(&j))
@@ -91,7 +93,7 @@ pub async fn insert(
     );
     let row = sqlx::query(sqlx::AssertSqlSafe(sql))
         .bind(hand_id)
-        .bind(ex.object.to_string())
+        .bind(ex.object)
         .bind(serde_json::to_string(ex.contacts).unwrap_or_default())
         .bind(
             ex.joints
@@ -107,6 +109,61 @@ pub async fn insert(
         .fetch_one(&mut *conn)
         .await?;
     from_row(&row)
+}
+
+/// A page of a hand's examples (optionally of one task) after id `after`, by id: at most
+/// `limit`, and no more of them than fit in `budget` bytes of stored objects (but always
+/// one, if any). The flag says whether examples remain after the page.
+///
+/// # Errors
+/// [`StorageError::Database`].
+pub async fn page(
+    conn: &mut SqliteConnection,
+    hand_id: i64,
+    task: Option<&str>,
+    after: i64,
+    limit: i64,
+    budget: usize,
+) -> Result<(Vec<ExampleRow>, bool), StorageError> {
+    let sizes: Vec<(i64, i64)> = sqlx::query_as(
+        "SELECT id, length(object) + length(contacts) + COALESCE(length(joints), 0) \
+         FROM examples WHERE hand_id = ? AND id > ? AND (? IS NULL OR task = ?) \
+         ORDER BY id LIMIT ?",
+    )
+    .bind(hand_id)
+    .bind(after)
+    .bind(task)
+    .bind(task)
+    .bind(limit.saturating_add(1))
+    .fetch_all(&mut *conn)
+    .await?;
+    let mut taken = 0usize;
+    let mut bytes = 0usize;
+    for &(_, size) in sizes.iter().take(usize::try_from(limit).unwrap_or(0)) {
+        let size = usize::try_from(size).unwrap_or(0);
+        if taken > 0 && bytes + size > budget {
+            break;
+        }
+        bytes += size;
+        taken += 1;
+    }
+    let more = sizes.len() > taken;
+    let Some(&(last, _)) = taken.checked_sub(1).and_then(|i| sizes.get(i)) else {
+        return Ok((Vec::new(), more));
+    };
+    let sql = format!(
+        "SELECT {COLUMNS} FROM examples WHERE hand_id = ? AND id > ? AND id <= ? \
+         AND (? IS NULL OR task = ?) ORDER BY id"
+    );
+    let rows = sqlx::query(sqlx::AssertSqlSafe(sql))
+        .bind(hand_id)
+        .bind(after)
+        .bind(last)
+        .bind(task)
+        .bind(task)
+        .fetch_all(&mut *conn)
+        .await?;
+    Ok((rows.iter().map(from_row).collect::<Result<_, _>>()?, more))
 }
 
 /// Examples of a hand after id `after`, at most `limit`, optionally of one task, by id.
@@ -184,7 +241,7 @@ pub async fn for_training(
         .map(|r| {
             Ok(TrainingExample {
                 id: r.id,
-                object: serde_json::from_value(r.object).map_err(corrupt("example object"))?,
+                object: serde_json::from_str(r.object.get()).map_err(corrupt("example object"))?,
                 contacts: r.contacts,
                 joints: r.joints,
                 label: r.label,

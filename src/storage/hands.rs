@@ -6,7 +6,7 @@ use sqlx::{Row, SqliteConnection};
 /// A stored hand.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HandRow {
-    /// Row id.
+    /// Row id; never handed out again after a delete.
     pub id: i64,
     /// Unique name.
     pub name: String,
@@ -65,6 +65,20 @@ pub async fn get(conn: &mut SqliteConnection, name: &str) -> Result<Option<HandR
         .fetch_optional(&mut *conn)
         .await?;
     row.as_ref().map(from_row).transpose()
+}
+
+/// Whether the hand with row id `id` still exists. Called inside a writing transaction
+/// (`BEGIN IMMEDIATE` holds the write lock), it stays true until that transaction ends: a
+/// request that read the hand earlier checks here that no delete came in between.
+///
+/// # Errors
+/// [`StorageError::Database`].
+pub async fn exists(conn: &mut SqliteConnection, id: i64) -> Result<bool, StorageError> {
+    let found: Option<i64> = sqlx::query_scalar("SELECT id FROM hands WHERE id = ?")
+        .bind(id)
+        .fetch_optional(&mut *conn)
+        .await?;
+    Ok(found.is_some())
 }
 
 /// All hands, by name.

@@ -128,3 +128,81 @@ pub async fn problem(response: reqwest::Response, status: u16) -> serde_json::Va
     }
     body
 }
+
+/// The `grasp-synth` binary serving in a child process, with its log (JSON lines on
+/// stdout and stderr) collected: for what an in-process server cannot show — that the
+/// process survives a request, or what it logs.
+pub struct ChildServer {
+    pub address: String,
+    pub client: reqwest::Client,
+    child: tokio::process::Child,
+    log: std::sync::Arc<std::sync::Mutex<Vec<String>>>,
+}
+
+impl ChildServer {
+    /// Starts `grasp-synth serve` on a new database with these extra flags, and waits until
+    /// it says which port it listens on.
+    pub async fn start(flags: &[&str]) -> Self {
+        Self::start_on(&temp_database(), flags).await
+    }
+
+    /// [`ChildServer::start`] on this database file.
+    pub async fn start_on(database: &std::path::Path, flags: &[&str]) -> Self {
+        use tokio::io::AsyncBufReadExt;
+        let mut child = tokio::process::Command::new(env!("CARGO_BIN_EXE_grasp-synth"))
+            .args(["--log-format", "json", "serve", "--bind", "127.0.0.1:0"])
+            .arg("--database")
+            .arg(database)
+            .args(flags)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .kill_on_drop(true)
+            .spawn()
+            .expect("the server binary starts");
+        let log = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+        let (port_tx, mut port_rx) = tokio::sync::mpsc::unbounded_channel();
+        let stdout = child.stdout.take().expect("stdout");
+        let stderr = child.stderr.take().expect("stderr");
+        for reader in [
+            Box::new(stdout) as Box<dyn tokio::io::AsyncRead + Unpin + Send>,
+            Box::new(stderr),
+        ] {
+            let (log, port_tx) = (log.clone(), port_tx.clone());
+            tokio::spawn(async move {
+                let mut lines = tokio::io::BufReader::new(reader).lines();
+                while let Ok(Some(line)) = lines.next_line().await {
+                    if let Ok(v) = serde_json::from_str::<serde_json::Value>(&line)
+                        && let Some(port) = v["fields"]["port"].as_u64()
+                    {
+                        let _ = port_tx.send(port);
+                    }
+                    log.lock().unwrap().push(line);
+                }
+            });
+        }
+        let port = tokio::time::timeout(std::time::Duration::from_secs(60), port_rx.recv())
+            .await
+            .expect("the server said its port within a minute")
+            .expect("the server said its port");
+        Self {
+            address: format!("http://127.0.0.1:{port}"),
+            client: reqwest::Client::new(),
+            child,
+            log,
+        }
+    }
+
+    pub fn url(&self, path: &str) -> String {
+        format!("{}{path}", self.address)
+    }
+
+    /// Whether the process is still running.
+    pub fn alive(&mut self) -> bool {
+        matches!(self.child.try_wait(), Ok(None))
+    }
+
+    /// The log lines so far.
+    pub fn log(&self) -> Vec<String> {
+        self.log.lock().unwrap().clone()
+    }
+}

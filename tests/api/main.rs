@@ -2,11 +2,14 @@
 
 mod clouds;
 mod concurrency;
+mod defects;
 mod demo;
 mod examples;
+mod fuzz;
 mod hands;
 mod helpers;
 mod openapi;
 mod planning;
 mod readme;
 mod rejections;
+mod schemathesis;

@@ -96,6 +96,18 @@ fn cases() -> Vec<Case> {
         case("POST", "/v1/hands", Body::Raw("{}".into(), "text/plain"), 415, "unsupported_media_type", None),
         case("POST", "/v1/hands", Json(json!({"name": "x".repeat(BODY_LIMIT), "plugin": "parallel_jaw"})), 413, "body_too_large", None),
         case("DELETE", "/v1/hands/ghost", Body::None, 404, "not_found", None),
+        case("POST", "/v1/hands", Json(json!({"name": ".", "plugin": "parallel_jaw"})), 422, invalid, Some("name")),
+        case("POST", "/v1/hands", Json(json!({"name": "..", "plugin": "parallel_jaw"})), 422, invalid, Some("name")),
+        case("PUT", "/v1/hands", Json(json!({})), 405, "method_not_allowed", None),
+        case("DELETE", "/v1/plugins", Body::None, 405, "method_not_allowed", None),
+        // Path and query parameters that do not parse: 400, naming the parameter.
+        case("GET", "/v1/hands/jaw/examples/9223372036854775808", Body::None, 400, "invalid_parameter", Some("id")),
+        case("DELETE", "/v1/hands/jaw/examples/abc", Body::None, 400, "invalid_parameter", Some("id")),
+        case("GET", "/v1/hands/jaw/models/abc", Body::None, 400, "invalid_parameter", Some("version")),
+        case("GET", "/v1/hands/jaw/examples?limit=9223372036854775808", Body::None, 400, "invalid_parameter", Some("limit")),
+        case("GET", "/v1/hands/jaw/examples?after=1.5", Body::None, 400, "invalid_parameter", Some("after")),
+        case("GET", "/v1/hands/jaw/examples?limit=0", Body::None, 422, invalid, Some("limit")),
+        case("GET", "/v1/hands/%FF", Body::None, 400, "invalid_parameter", Some("name")),
         // Examples.
         case("POST", ex, raw(r#"{"object": {"contour": [[0, 0], [1, 0]"#), 400, malformed, Some("object.contour")),
         case("POST", ex, raw(nan_example), 400, malformed, Some("object.contour[0][0]")),

@@ -312,7 +312,7 @@ async fn store(
 
 /// Stores one example: an object, the contacts the operator chose, and a label.
 #[utoipa::path(post, path = "/v1/hands/{name}/examples", tag = "examples",
-    params(("name" = String, Path, description = "Hand name")), request_body = NewExampleDto,
+    params(("name" = String, Path, description = "Hand name", example = "demo-jaw")), request_body = NewExampleDto,
     responses(
         (status = 201, description = "The stored example", body = ExampleDto),
         (status = 400, description = "The body is not JSON", body = Problem, content_type = "application/problem+json"),
@@ -366,7 +366,7 @@ fn parse_batch(body: &[u8]) -> Result<Vec<NewExampleDto>, ApiError> {
 
 /// Stores many examples, all or none: a JSON array, or NDJSON (one example per line).
 #[utoipa::path(post, path = "/v1/hands/{name}/examples:batch", tag = "examples",
-    params(("name" = String, Path, description = "Hand name")),
+    params(("name" = String, Path, description = "Hand name", example = "demo-jaw")),
     request_body(description = "A JSON array of examples, or one example per line (NDJSON)",
         content(([NewExampleDto] = "application/json"), (NewExampleDto = "application/x-ndjson"))),
     responses(
@@ -424,7 +424,7 @@ pub struct ExamplePage {
 
 /// A page of a hand's examples, by id.
 #[utoipa::path(get, path = "/v1/hands/{name}/examples", tag = "examples",
-    params(("name" = String, Path, description = "Hand name"), ListQuery),
+    params(("name" = String, Path, description = "Hand name", example = "demo-jaw"), ListQuery),
     responses(
         (status = 200, description = "A page of examples", body = ExamplePage),
         (status = 404, description = "No such hand", body = Problem, content_type = "application/problem+json"),
@@ -473,7 +473,7 @@ struct ExamplePath {
 
 /// One example.
 #[utoipa::path(get, path = "/v1/hands/{name}/examples/{id}", tag = "examples",
-    params(("name" = String, Path, description = "Hand name"), ("id" = i64, Path, description = "Example id")),
+    params(("name" = String, Path, description = "Hand name", example = "demo-jaw"), ("id" = i64, Path, description = "Example id")),
     responses(
         (status = 200, description = "The example", body = ExampleDto),
         (status = 404, description = "No such hand or example", body = Problem, content_type = "application/problem+json"),
@@ -492,7 +492,7 @@ async fn get_example(
 
 /// Deletes one example.
 #[utoipa::path(delete, path = "/v1/hands/{name}/examples/{id}", tag = "examples",
-    params(("name" = String, Path, description = "Hand name"), ("id" = i64, Path, description = "Example id")),
+    params(("name" = String, Path, description = "Hand name", example = "demo-jaw"), ("id" = i64, Path, description = "Example id")),
     responses(
         (status = 204, description = "Deleted"),
         (status = 404, description = "No such hand or example", body = Problem, content_type = "application/problem+json"),

@@ -88,7 +88,7 @@ pub struct GraspResponse {
 
 /// Plans grasps on an object with the active model of a task.
 #[utoipa::path(post, path = "/v1/hands/{name}/grasps", tag = "grasps",
-    params(("name" = String, Path, description = "Hand name")), request_body = GraspRequest,
+    params(("name" = String, Path, description = "Hand name", example = "demo-jaw")), request_body = GraspRequest,
     responses(
         (status = 200, description = "The plan: grasps best first, or none and a `reason` naming the stage that left nothing", body = GraspResponse),
         (status = 400, description = "The body is not JSON", body = Problem, content_type = "application/problem+json"),

@@ -205,7 +205,7 @@ async fn list_hands(State(state): State<AppState>) -> Result<axum::Json<Vec<Hand
 
 /// One hand.
 #[utoipa::path(get, path = "/v1/hands/{name}", tag = "hands",
-    params(("name" = String, Path, description = "Hand name")),
+    params(("name" = String, Path, description = "Hand name", example = "demo-jaw")),
     responses(
         (status = 200, description = "The hand", body = HandDto),
         (status = 404, description = "No such hand", body = Problem, content_type = "application/problem+json"),
@@ -223,7 +223,7 @@ async fn get_hand(
 
 /// Deletes a hand with its examples and models, in one transaction.
 #[utoipa::path(delete, path = "/v1/hands/{name}", tag = "hands",
-    params(("name" = String, Path, description = "Hand name")),
+    params(("name" = String, Path, description = "Hand name", example = "demo-jaw")),
     responses(
         (status = 204, description = "Deleted"),
         (status = 404, description = "No such hand", body = Problem, content_type = "application/problem+json"),

@@ -97,7 +97,7 @@ fn dto(row: &storage::models::ModelRow, duration_ms: Option<u64>) -> Result<Mode
 
 /// Trains a model on the task's examples; it becomes the active one atomically.
 #[utoipa::path(post, path = "/v1/hands/{name}/train", tag = "models",
-    params(("name" = String, Path, description = "Hand name")), request_body = TrainRequest,
+    params(("name" = String, Path, description = "Hand name", example = "demo-jaw")), request_body = TrainRequest,
     responses(
         (status = 201, description = "The new, active model", body = ModelDto),
         (status = 400, description = "The body is not JSON", body = Problem, content_type = "application/problem+json"),
@@ -187,7 +187,7 @@ async fn train_model(
 
 /// A hand's models, newest first.
 #[utoipa::path(get, path = "/v1/hands/{name}/models", tag = "models",
-    params(("name" = String, Path, description = "Hand name")),
+    params(("name" = String, Path, description = "Hand name", example = "demo-jaw")),
     responses(
         (status = 200, description = "The models", body = [ModelDto]),
         (status = 404, description = "No such hand", body = Problem, content_type = "application/problem+json"),
@@ -215,7 +215,7 @@ struct ModelPath {
 
 /// One model, with both trees as text and as rules.
 #[utoipa::path(get, path = "/v1/hands/{name}/models/{version}", tag = "models",
-    params(("name" = String, Path, description = "Hand name"), ("version" = i64, Path, description = "Model version")),
+    params(("name" = String, Path, description = "Hand name", example = "demo-jaw"), ("version" = i64, Path, description = "Model version")),
     responses(
         (status = 200, description = "The model", body = ModelDetailDto),
         (status = 404, description = "No such hand or version", body = Problem, content_type = "application/problem+json"),

@@ -333,9 +333,9 @@ async fn a_client_whose_headers_never_end_is_disconnected() {
             if socket.write_all(b"x-slow: 1\r\n").await.is_err() {
                 return;
             }
-            match tokio::time::timeout(Duration::from_millis(200), socket.read(&mut buf)).await {
-                Ok(Ok(0) | Err(_)) => return,
-                Ok(Ok(_)) | Err(_) => {}
+            let read = tokio::time::timeout(Duration::from_millis(200), socket.read(&mut buf));
+            if let Ok(Ok(0) | Err(_)) = read.await {
+                return;
             }
         }
     })

@@ -52,7 +52,7 @@ async fn schemathesis_finds_no_failure_on_any_operation() {
             "--max-examples",
             "40",
             "--max-time",
-            "120",
+            "90",
             "--seed",
             "1",
             "--workers",

@@ -318,7 +318,8 @@ pub fn train(
 }
 
 /// [`train`] that stops with [`TrainingError::Cancelled`] once `cancel` is raised: it looks
-/// before each example it prepares, each example it draws rows from, and each tree it grows.
+/// before each example it prepares, each example it draws rows from, and each node of the
+/// trees it grows.
 ///
 /// # Errors
 /// As [`train`], and [`TrainingError::Cancelled`].
@@ -526,10 +527,13 @@ pub fn train_until(
     }
     set_neg += random_sets;
 
-    go_on()?;
-    let point_tree = DecisionTree::fit(&settings.c45, &points)?;
-    go_on()?;
-    let set_tree = DecisionTree::fit(&settings.c45, &sets)?;
+    let stop = || cancel.is_cancelled();
+    let fit = |data: &Dataset| match DecisionTree::fit_until(&settings.c45, data, &stop) {
+        Err(LearningError::Stopped) => Err(TrainingError::Cancelled),
+        other => other.map_err(TrainingError::from),
+    };
+    let point_tree = fit(&points)?;
+    let set_tree = fit(&sets)?;
     go_on()?;
     let tree_stats = |t: &DecisionTree, d: &Dataset, pos: usize, neg: usize| TreeStats {
         rows_positive: pos,

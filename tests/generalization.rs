@@ -567,3 +567,34 @@ fn a_parallel_step_2_finds_the_sets_of_a_plain_double_loop_in_the_same_order() {
     let cut = planner.set_enumeration(&surface, &valid, 1000);
     assert!(cut.truncated && cut.candidates == 1000 && cut.coverage < 1.0);
 }
+
+#[test]
+fn a_training_whose_request_is_gone_stops_and_one_never_cancelled_is_unchanged() {
+    use grasp_synth::cancel::Cancel;
+    use grasp_synth::training::{TrainingError, train_until};
+    let hand = jaw();
+    let shown = examples(hand.as_ref(), 40, 11);
+    let cancel = Cancel::default();
+    cancel.cancel();
+    let stopped = train_until(
+        hand.as_ref(),
+        "default",
+        &shown,
+        &TrainingSettings::default(),
+        &cancel,
+    );
+    assert_eq!(stopped.unwrap_err(), TrainingError::Cancelled);
+    let never = train_until(
+        hand.as_ref(),
+        "default",
+        &shown,
+        &TrainingSettings::default(),
+        &Cancel::never(),
+    )
+    .unwrap();
+    let plain = model(hand.as_ref());
+    assert_eq!(
+        serde_json::to_string(&never).unwrap(),
+        serde_json::to_string(&plain).unwrap()
+    );
+}

@@ -423,12 +423,30 @@ impl DecisionTree {
     /// [`LearningError::InvalidParam`] from [`C45Params::check`],
     /// [`LearningError::EmptyDataset`] if `data` has no rows.
     pub fn fit(params: &C45Params, data: &Dataset) -> Result<DecisionTree, LearningError> {
+        Self::fit_until(params, data, &|| false)
+    }
+
+    /// [`DecisionTree::fit`] that gives up with [`LearningError::Stopped`] once `stop`
+    /// says so; it asks before growing each node and before pruning.
+    ///
+    /// # Errors
+    /// As [`DecisionTree::fit`], and [`LearningError::Stopped`].
+    pub fn fit_until(
+        params: &C45Params,
+        data: &Dataset,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<DecisionTree, LearningError> {
         params.check()?;
         if data.is_empty() {
             return Err(LearningError::EmptyDataset);
         }
         let columns = Columns::new(data);
-        let grown = Grower::new(params, data, &columns).grow();
+        let grown = Grower::new(params, data, &columns)
+            .grow(stop)
+            .ok_or(LearningError::Stopped)?;
+        if stop() {
+            return Err(LearningError::Stopped);
+        }
         let nodes = if params.prune {
             Pruner::new(params, data, &columns, grown).prune()
         } else {
@@ -1042,7 +1060,8 @@ impl<'a> Grower<'a> {
         }
     }
 
-    fn grow(mut self) -> Vec<Node> {
+    /// The grown nodes, or `None` when `stop` said so before a node was grown.
+    fn grow(mut self, stop: &dyn Fn() -> bool) -> Option<Vec<Node>> {
         let columns = self.columns;
         let n = columns.labels.len();
         let mut sorted = Vec::with_capacity(self.kinds.len());
@@ -1084,6 +1103,7 @@ impl<'a> Grower<'a> {
         }];
         while let Some(task) = tasks.pop() {
             match task {
+                GrowTask::Grow { .. } if stop() => return None,
                 GrowTask::Grow { cases, parent } => self.grow_node(cases, parent, &mut tasks),
                 GrowTask::EmptyLeaf { parent, branch } => {
                     let index = self.nodes.len();
@@ -1129,7 +1149,7 @@ impl<'a> Grower<'a> {
                 }
             }
         }
-        self.nodes
+        Some(self.nodes)
     }
 
     fn link(&mut self, parent: usize, branch: usize, child: usize) {
@@ -1961,6 +1981,19 @@ outlook = rain:
             assert_eq!(tree.accuracy(&data), 1.0);
             assert_eq!((tree.size(), tree.leaves(), tree.depth()), (8, 5, 2));
         }
+    }
+
+    #[test]
+    fn a_fit_asked_to_stop_stops_and_one_never_asked_is_the_same_tree() {
+        let data = golf();
+        let asked = std::cell::Cell::new(0);
+        let stopped = DecisionTree::fit_until(&C45Params::default(), &data, &|| {
+            asked.set(asked.get() + 1);
+            asked.get() > 2
+        });
+        assert_eq!(stopped.unwrap_err(), LearningError::Stopped);
+        let tree = DecisionTree::fit_until(&C45Params::default(), &data, &|| false).unwrap();
+        assert_eq!(tree.to_text(), GOLF_TREE);
     }
 
     #[test]

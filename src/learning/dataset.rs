@@ -116,6 +116,9 @@ pub enum LearningError {
     /// A data set was declared without attributes.
     #[error("a data set needs at least one attribute")]
     NoAttributes,
+    /// The caller asked a fit to stop ([`crate::learning::DecisionTree::fit_until`]).
+    #[error("the fit was stopped")]
+    Stopped,
     /// A data set was declared without classes.
     #[error("a data set needs at least one class")]
     NoClasses,

@@ -63,7 +63,7 @@ pub struct ActiveModel {
 
 impl AppState {
     /// The hand of a stored row, built once and kept while its plugin and parameters stay
-    /// the same (a hand deleted and registered again under a reused id is rebuilt).
+    /// the same (ids are never reused; the check is a second guard).
     ///
     /// # Errors
     /// The plugin's error when the stored parameters no longer build.
@@ -71,12 +71,8 @@ impl AppState {
         &self,
         row: &crate::storage::hands::HandRow,
     ) -> Result<Arc<dyn crate::hands::Hand>, crate::hands::HandError> {
-        if let Ok(cache) = self.hands.read()
-            && let Some((plugin, params, hand)) = cache.get(&row.id)
-            && *plugin == row.plugin
-            && *params == row.params
-        {
-            return Ok(hand.clone());
+        if let Some(hand) = self.cached_hand(row) {
+            return Ok(hand);
         }
         let hand = self.registry.build(&row.plugin, &row.params)?;
         if let Ok(mut cache) = self.hands.write() {
@@ -88,6 +84,16 @@ impl AppState {
         Ok(hand)
     }
 
+    /// The cached hand of `row`, if it was built from the same plugin and parameters.
+    fn cached_hand(
+        &self,
+        row: &crate::storage::hands::HandRow,
+    ) -> Option<Arc<dyn crate::hands::Hand>> {
+        let cache = self.hands.read().ok()?;
+        let (plugin, params, hand) = cache.get(&row.id)?;
+        (*plugin == row.plugin && *params == row.params).then(|| hand.clone())
+    }
+
     /// [`AppState::hand_of`] that builds off the async threads (a URDF hand parses its
     /// description) when the hand is not cached yet.
     ///
@@ -97,12 +103,8 @@ impl AppState {
         &self,
         row: &crate::storage::hands::HandRow,
     ) -> Result<Arc<dyn crate::hands::Hand>, crate::hands::HandError> {
-        if let Ok(cache) = self.hands.read()
-            && let Some((plugin, params, hand)) = cache.get(&row.id)
-            && *plugin == row.plugin
-            && *params == row.params
-        {
-            return Ok(hand.clone());
+        if let Some(hand) = self.cached_hand(row) {
+            return Ok(hand);
         }
         let (state, owned) = (self.clone(), row.clone());
         tokio::task::spawn_blocking(move || state.hand_of(&owned))

@@ -30,6 +30,23 @@ async fn ids(app: &TestApp, table: &str) -> Vec<i64> {
     ids
 }
 
+/// Stores, through a server on `database`, the jaw with `examples` scripted examples, and
+/// trains it if asked.
+async fn stored_jaw(database: &std::path::Path, examples: usize, train: bool) {
+    let app = spawn_with(Settings::for_tests(database.to_path_buf())).await;
+    app.register_jaw().await;
+    let r = app
+        .post_json("/v1/hands/jaw/examples:batch", &scripted_batch(examples))
+        .await;
+    assert_eq!(r.status().as_u16(), 201);
+    if train {
+        assert_eq!(
+            status(app.post_json("/v1/hands/jaw/train", &json!({})).await).await,
+            201
+        );
+    }
+}
+
 async fn status(r: reqwest::Response) -> u16 {
     r.status().as_u16()
 }
@@ -135,7 +152,6 @@ async fn ids_of_deleted_hands_and_examples_are_never_handed_out_again() {
 async fn a_hand_deleted_while_it_trains_leaves_nothing_to_its_successor() {
     let app = Arc::new(spawn_app().await);
     let batch = scripted_batch(24);
-    let mut trained_before_delete = 0;
     for round in 0..10u64 {
         assert_eq!(status(app.post_json("/v1/hands", &jaw()).await).await, 201);
         let r = app.post_json("/v1/hands/jaw/examples:batch", &batch).await;
@@ -154,7 +170,6 @@ async fn a_hand_deleted_while_it_trains_leaves_nothing_to_its_successor() {
             matches!(trained, 201 | 404),
             "round {round}: train → {trained}"
         );
-        trained_before_delete += usize::from(trained == 201);
         let models: Value = app.get("/v1/hands/jaw/models").await.json().await.unwrap();
         assert_eq!(
             models,
@@ -166,8 +181,6 @@ async fn a_hand_deleted_while_it_trains_leaves_nothing_to_its_successor() {
         assert_eq!(status(app.delete("/v1/hands/jaw").await).await, 204);
     }
     assert_eq!(app.rows().await, [0, 0, 0]);
-    // Not every round may race the same way; the assertion above holds for each.
-    let _ = trained_before_delete;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 4)]
@@ -229,14 +242,7 @@ async fn a_training_past_the_request_timeout_stops() {
     // The examples are stored by a server with the default timeout; a second one on the same
     // file answers 503 to a training after 50 ms, and the training must stop then.
     let database = temp_database();
-    {
-        let app = spawn_with(Settings::for_tests(database.clone())).await;
-        app.register_jaw().await;
-        let r = app
-            .post_json("/v1/hands/jaw/examples:batch", &scripted_batch(120))
-            .await;
-        assert_eq!(r.status().as_u16(), 201);
-    }
+    stored_jaw(&database, 120, false).await;
     let server = ChildServer::start_on(&database, &["--request-timeout", "0.05"]).await;
     let r = server
         .client
@@ -348,16 +354,7 @@ async fn a_client_whose_headers_never_end_is_disconnected() {
 #[tokio::test]
 async fn a_stored_model_that_does_not_fit_is_a_500_and_another_format_is_not_loaded() {
     let database = temp_database();
-    let app = spawn_with(Settings::for_tests(database.clone())).await;
-    app.register_jaw().await;
-    let r = app
-        .post_json("/v1/hands/jaw/examples:batch", &scripted_batch(6))
-        .await;
-    assert_eq!(r.status().as_u16(), 201);
-    assert_eq!(
-        status(app.post_json("/v1/hands/jaw/train", &json!({})).await).await,
-        201
-    );
+    stored_jaw(&database, 6, true).await;
     let edit = |sql: &'static str| {
         let database = database.clone();
         async move {

@@ -166,8 +166,10 @@ async fn a_hand_deleted_while_it_trains_leaves_nothing_to_its_successor() {
         assert_eq!(status(app.delete("/v1/hands/jaw").await).await, 204);
         assert_eq!(status(app.post_json("/v1/hands", &jaw()).await).await, 201);
         let trained = trainer.await.unwrap();
+        // 201: trained the old hand before the delete; 404: deleted under it; 422: it came
+        // late and found the new hand, which has no example.
         assert!(
-            matches!(trained, 201 | 404),
+            matches!(trained, 201 | 404 | 422),
             "round {round}: train → {trained}"
         );
         let models: Value = app.get("/v1/hands/jaw/models").await.json().await.unwrap();

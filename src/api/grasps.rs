@@ -98,10 +98,11 @@ pub struct GraspResponse {
     ))]
 async fn plan_grasps(
     State(state): State<AppState>,
+    arrived: Option<axum::Extension<super::Arrived>>,
     Path(HandPath { name }): Path<HandPath>,
     Json(body): Json<GraspRequest>,
 ) -> Result<axum::Json<GraspResponse>, ApiError> {
-    let started = std::time::Instant::now();
+    let started = arrived.map_or_else(std::time::Instant::now, |a| a.0.0);
     check_task("task", &body.task)?;
     check_points(&state, "object", &body.object)?;
     let object = object_of(&body.object, "object")?;

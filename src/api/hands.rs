@@ -223,7 +223,7 @@ async fn get_hand(
 
 /// Deletes a hand with its examples and models, in one transaction.
 #[utoipa::path(delete, path = "/v1/hands/{name}", tag = "hands",
-    params(("name" = String, Path, description = "Hand name", example = "demo-jaw")),
+    params(("name" = String, Path, description = "Hand name")),
     responses(
         (status = 204, description = "Deleted"),
         (status = 404, description = "No such hand", body = Problem, content_type = "application/problem+json"),

@@ -138,10 +138,14 @@ impl AppState {
         }
     }
 
-    /// Makes `model` the active one of (hand, task).
+    /// Makes `model` the active one of (hand, task), unless a newer version is active
+    /// already: two trainings commit in order but may get here in the other.
     pub fn activate(&self, hand_id: i64, task: &str, model: ActiveModel) {
         if let Ok(mut m) = self.models.write() {
-            m.insert((hand_id, task.to_string()), Arc::new(model));
+            let key = (hand_id, task.to_string());
+            if m.get(&key).is_none_or(|old| old.version < model.version) {
+                m.insert(key, Arc::new(model));
+            }
         }
     }
 
@@ -318,6 +322,7 @@ pub fn router(state: AppState) -> Router {
             StatusCode::SERVICE_UNAVAILABLE,
             timeout,
         ))
+        .layer(axum::middleware::from_fn(stamp_arrival))
         .layer(axum::middleware::from_fn(limit_uri))
         .layer(axum::middleware::map_response(problem_for_layer_errors))
         .layer(
@@ -334,6 +339,21 @@ pub fn router(state: AppState) -> Router {
         )
         .layer(PropagateRequestIdLayer::new(request_id.clone()))
         .layer(SetRequestIdLayer::new(request_id, Counter::default()))
+}
+
+/// When a request arrived, stamped before the timeout layer starts its clock: blocking work
+/// counts its deadline from here.
+#[derive(Debug, Clone, Copy)]
+pub struct Arrived(pub std::time::Instant);
+
+async fn stamp_arrival(
+    mut request: Request<axum::body::Body>,
+    next: axum::middleware::Next,
+) -> axum::response::Response {
+    request
+        .extensions_mut()
+        .insert(Arrived(std::time::Instant::now()));
+    next.run(request).await
 }
 
 /// Longest path and query a request may have, bytes; a longer one is answered 414.

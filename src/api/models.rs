@@ -174,11 +174,15 @@ async fn train_model(
     );
     // A delete that committed after ours forgets the hand's models after its commit; one
     // that committed before we activated did so already: look again, and forget ourselves.
-    let mut conn = state.pool.acquire().await.map_err(ApiError::internal)?;
-    if !storage::hands::exists(&mut conn, hand_row.id).await? {
-        state.forget_hand(hand_row.id);
+    // The model is stored: a failure to look is logged, not answered.
+    match state.pool.acquire().await {
+        Ok(mut conn) => match storage::hands::exists(&mut conn, hand_row.id).await {
+            Ok(true) => {}
+            Ok(false) => state.forget_hand(hand_row.id),
+            Err(e) => tracing::warn!(error = %e, "could not check the hand after training"),
+        },
+        Err(e) => tracing::warn!(error = %e, "could not check the hand after training"),
     }
-    drop(conn);
     Ok((
         StatusCode::CREATED,
         axum::Json(dto(&row, Some(duration_ms))?),

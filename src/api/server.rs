@@ -8,7 +8,7 @@ use hyper::server::conn::http1;
 use hyper_util::rt::{TokioIo, TokioTimer};
 use hyper_util::service::TowerToHyperService;
 use std::future::Future;
-use std::io;
+use std::io::{self, IoSlice};
 use std::pin::Pin;
 use std::task::{Context, Poll, ready};
 use std::time::Duration;
@@ -65,6 +65,9 @@ pub async fn serve(
         });
         while connections.try_join_next().is_some() {}
     }
+    // New clients are refused at once rather than left in the backlog while the
+    // connections drain.
+    drop(listener);
     let _ = stop.send(true);
     while connections.join_next().await.is_some() {}
     Ok(())
@@ -164,6 +167,28 @@ impl AsyncWrite for ProblemIo {
             return Poll::Ready(Ok(claimed));
         }
         Poll::Ready(Ok(0))
+    }
+
+    /// hyper writes a head and a body as separate slices, without copying the body into its
+    /// own buffer, when the socket takes vectored writes: forwarded, except for a write that
+    /// is hyper's automatic error head alone (or the rest of its replacement).
+    fn poll_write_vectored(
+        mut self: Pin<&mut Self>,
+        cx: &mut Context<'_>,
+        bufs: &[IoSlice<'_>],
+    ) -> Poll<io::Result<usize>> {
+        let mut filled = bufs.iter().filter(|b| !b.is_empty());
+        let (first, more) = (filled.next(), filled.next().is_some());
+        if let Some(first) = first
+            && (self.pending.is_some() || (!more && automatic_error(first).is_some()))
+        {
+            return self.poll_write(cx, first);
+        }
+        Pin::new(&mut self.inner).poll_write_vectored(cx, bufs)
+    }
+
+    fn is_write_vectored(&self) -> bool {
+        self.inner.is_write_vectored()
     }
 
     fn poll_flush(mut self: Pin<&mut Self>, cx: &mut Context<'_>) -> Poll<io::Result<()>> {

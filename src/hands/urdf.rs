@@ -245,6 +245,18 @@ fn check_xml(text: &str) -> Result<(), HandError> {
                     root = Some(String::from_utf8_lossy(e.name().as_ref()).into_owned());
                 }
             }
+            Ok(Event::DocType(_)) => {
+                // URDF needs no DTD, and the two parsers read one differently (quick-xml to
+                // its closing `]>`, the one that builds urdf-rs's tree to its first `>`):
+                // what hides inside would escape the depth count.
+                return Err(bad(
+                    "urdf",
+                    format!(
+                        "a <!DOCTYPE> is not accepted (at byte {})",
+                        reader.buffer_position()
+                    ),
+                ));
+            }
             Ok(Event::Text(t)) if depth == 0 => {
                 if !t.iter().all(|b| b.is_ascii_whitespace()) {
                     return Err(bad("urdf", "not XML: text outside the root element"));
@@ -261,6 +273,31 @@ fn check_xml(text: &str) -> Result<(), HandError> {
             format!("not URDF: the root element is <{other}>, not <robot>"),
         )),
     }
+}
+
+/// Checks the depth of the tree urdf-rs builds, with the tokenizer that builds it
+/// (RustyXML's, whose elements drop recursively): at most [`MAX_XML_DEPTH`].
+fn check_tree_depth(text: &str) -> Result<(), HandError> {
+    let mut parser = xml::Parser::new();
+    parser.feed_str(text);
+    let mut depth = 0usize;
+    for event in parser {
+        match event {
+            Ok(xml::Event::ElementStart(_)) => {
+                depth += 1;
+                if depth > MAX_XML_DEPTH {
+                    return Err(bad(
+                        "urdf",
+                        format!("elements nest more than {MAX_XML_DEPTH} deep"),
+                    ));
+                }
+            }
+            Ok(xml::Event::ElementEnd(_)) => depth = depth.saturating_sub(1),
+            Ok(_) => {}
+            Err(e) => return Err(bad("urdf", format!("not XML: {e}"))),
+        }
+    }
+    Ok(())
 }
 
 impl UrdfHand {
@@ -303,6 +340,7 @@ impl UrdfHand {
             }
         }
         check_xml(&params.urdf)?;
+        check_tree_depth(&params.urdf)?;
         let robot = urdf_rs::read_from_string(&params.urdf)
             .map_err(|e| bad("urdf", format!("not URDF: {e}")))?;
         if robot.links.len() > MAX_LINKS || robot.joints.len() > MAX_LINKS {

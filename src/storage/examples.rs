@@ -126,7 +126,8 @@ pub async fn page(
     budget: usize,
 ) -> Result<(Vec<ExampleRow>, bool), StorageError> {
     let sizes: Vec<(i64, i64)> = sqlx::query_as(
-        "SELECT id, length(object) + length(contacts) + COALESCE(length(joints), 0) \
+        "SELECT id, length(CAST(object AS BLOB)) + length(CAST(contacts AS BLOB)) \
+         + COALESCE(length(CAST(joints AS BLOB)), 0) \
          FROM examples WHERE hand_id = ? AND id > ? AND (? IS NULL OR task = ?) \
          ORDER BY id LIMIT ?",
     )

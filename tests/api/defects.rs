@@ -33,12 +33,18 @@ async fn ids(app: &TestApp, table: &str) -> Vec<i64> {
 /// Stores, through a server on `database`, the jaw with `examples` scripted examples, and
 /// trains it if asked.
 async fn stored_jaw(database: &std::path::Path, examples: usize, train: bool) {
+    stored_jaw_times(database, examples, 1, train).await;
+}
+
+/// [`stored_jaw`] with the same batch stored `times` times over.
+async fn stored_jaw_times(database: &std::path::Path, examples: usize, times: usize, train: bool) {
     let app = spawn_with(Settings::for_tests(database.to_path_buf())).await;
     app.register_jaw().await;
-    let r = app
-        .post_json("/v1/hands/jaw/examples:batch", &scripted_batch(examples))
-        .await;
-    assert_eq!(r.status().as_u16(), 201);
+    let batch = scripted_batch(examples);
+    for _ in 0..times {
+        let r = app.post_json("/v1/hands/jaw/examples:batch", &batch).await;
+        assert_eq!(r.status().as_u16(), 201);
+    }
     if train {
         assert_eq!(
             status(app.post_json("/v1/hands/jaw/train", &json!({})).await).await,
@@ -242,10 +248,12 @@ async fn writes_racing_a_delete_of_their_hand_get_404_and_leave_no_row() {
 #[tokio::test]
 async fn a_training_past_the_request_timeout_stops() {
     // The examples are stored by a server with the default timeout; a second one on the same
-    // file answers 503 to a training after 50 ms, and the training must stop then.
+    // file answers 503 to a training after 0.2 s, and the training must stop then. 960
+    // examples (120 stored eight times) train in about five times that here, and reading
+    // them takes a fifth of it.
     let database = temp_database();
-    stored_jaw(&database, 120, false).await;
-    let server = ChildServer::start_on(&database, &["--request-timeout", "0.05"]).await;
+    stored_jaw_times(&database, 120, 8, false).await;
+    let server = ChildServer::start_on(&database, &["--request-timeout", "0.2"]).await;
     let r = server
         .client
         .post(server.url("/v1/hands/jaw/train"))
@@ -395,8 +403,8 @@ async fn hypers_own_rejections_answer_problem_json() {
     let p = problem(app.get(&long).await, 414).await;
     assert_eq!(p["code"], "uri_too_long");
     // What no HTTP client library sends, over a plain socket: a URI past hyper's 64 KiB
-    // (hyper answers before any handler runs), a header line hyper cannot parse, headers
-    // past its buffer.
+    // (hyper answers before any handler runs), a header line hyper cannot parse, too many
+    // headers.
     let address = app.address.trim_start_matches("http://").to_string();
     let raw = |request: Vec<u8>| {
         let address = address.clone();
@@ -425,10 +433,14 @@ async fn hypers_own_rejections_answer_problem_json() {
             "400",
             "bad_request",
         ),
+        // More headers than hyper's 100, all read at once: nothing is left unread to reset
+        // the connection before the answer is read.
         (
             format!(
-                "GET /healthz HTTP/1.1\r\nhost: x\r\nx-big: {}\r\n\r\n",
-                "b".repeat(600 * 1024)
+                "GET /healthz HTTP/1.1\r\nhost: x\r\n{}\r\n",
+                (0..150)
+                    .map(|i| format!("x-h{i}: 1\r\n"))
+                    .collect::<String>()
             ),
             "431",
             "headers_too_large",

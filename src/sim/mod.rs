@@ -4,6 +4,7 @@
 
 pub mod compound;
 pub mod library;
+pub mod mesh;
 pub mod operator;
 pub mod shapes;
 pub mod solids;

@@ -55,7 +55,66 @@ enum Command {
         /// Seed of every draw.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Run only the real-mesh part: leave one real object out, judged on its mesh
+        /// (writes `real-meshes.md` and `real-meshes.json`).
+        #[arg(long)]
+        real: bool,
+        /// The real objects' meshes (`*.obj`).
+        #[arg(long, default_value_os_t = grasp_synth::sim::mesh::objects_dir())]
+        objects_dir: std::path::PathBuf,
+        /// With `--real`: leave out only these objects (comma-separated names).
+        #[arg(long, value_delimiter = ',')]
+        only: Option<Vec<String>>,
     },
+}
+
+/// A progress bar on stderr.
+fn progress_bar() -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(0);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg:40} [{bar:30}] {pos}/{len} {elapsed_precise}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar
+}
+
+/// Runs the real-mesh part of `eval` and writes its report.
+fn eval_real(
+    out: &std::path::Path,
+    seed: u64,
+    objects_dir: &std::path::Path,
+    only: Option<Vec<String>>,
+) -> anyhow::Result<()> {
+    use grasp_synth::eval::real::{RealSettings, leave_one_real_object_out, real_markdown};
+    let objects = grasp_synth::sim::mesh::load_objects(objects_dir)?;
+    let settings = RealSettings {
+        objects: only,
+        ..RealSettings::full(seed)
+    };
+    let bar = progress_bar();
+    let mut stage = String::new();
+    let mut progress = |name: &str, done: usize, total: usize| {
+        if stage != name {
+            stage = name.to_string();
+            bar.set_message(stage.clone());
+            bar.set_length(total as u64);
+        }
+        bar.set_position(done as u64);
+    };
+    let report = leave_one_real_object_out(&objects, &settings, &mut progress)?;
+    bar.finish_and_clear();
+    std::fs::create_dir_all(out)?;
+    let text = real_markdown(&report);
+    std::fs::write(out.join("real-meshes.md"), &text)?;
+    std::fs::write(
+        out.join("real-meshes.json"),
+        serde_json::to_string_pretty(&report)?,
+    )?;
+    eprint!("{text}");
+    Ok(())
 }
 
 /// Runs `eval` with a progress bar on stderr and writes the report.
@@ -66,14 +125,7 @@ fn eval(out: &std::path::Path, quick: bool, seed: u64) -> anyhow::Result<()> {
     } else {
         EvalSettings::full(seed)
     };
-    let bar = indicatif::ProgressBar::new(0);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{msg:40} [{bar:30}] {pos}/{len} {elapsed_precise}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
+    let bar = progress_bar();
     let mut stage = String::new();
     let mut progress = |name: &str, done: usize, total: usize| {
         if stage != name {
@@ -148,7 +200,20 @@ async fn main() -> anyhow::Result<()> {
                 ),
             }
         }
-        Command::Eval { out, quick, seed } => eval(&out, quick, seed)?,
+        Command::Eval {
+            out,
+            quick,
+            seed,
+            real,
+            objects_dir,
+            only,
+        } => {
+            if real {
+                eval_real(&out, seed, &objects_dir, only)?;
+            } else {
+                eval(&out, quick, seed)?;
+            }
+        }
     }
     Ok(())
 }

@@ -16,6 +16,7 @@
 //!
 //! Everything is seeded: the same seed gives the same report, timings aside.
 
+pub mod real;
 mod report;
 mod svg;
 pub mod three_d;

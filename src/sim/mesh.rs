@@ -232,7 +232,10 @@ impl MeshObject {
     pub fn sample(&self, rng: &mut SplitMix64) -> (Vec3, Vec3) {
         let total = self.cumulative.last().copied().unwrap_or(0.0);
         let x = rng.range(0.0, total);
-        let k = self.cumulative.partition_point(|&c| c < x).min(self.triangles.len() - 1);
+        let k = self
+            .cumulative
+            .partition_point(|&c| c < x)
+            .min(self.triangles.len() - 1);
         let [a, b, c] = self.triangles[k].map(|i| self.vertices[i as usize]);
         let (mut u, mut v) = (rng.range(0.0, 1.0), rng.range(0.0, 1.0));
         if u + v > 1.0 {
@@ -278,7 +281,11 @@ impl MeshObject {
         let (lo, hi) = self.bounds();
         let target = (lo + hi) * 0.5;
         let forward = (target - camera).normalize();
-        let helper = if forward.z.abs() < 0.9 { Vec3::Z } else { Vec3::X };
+        let helper = if forward.z.abs() < 0.9 {
+            Vec3::Z
+        } else {
+            Vec3::X
+        };
         let right = forward.cross(helper).normalize();
         let up = right.cross(forward);
         let half = 0.5 * (hi - lo).length();
@@ -307,7 +314,12 @@ impl MeshObject {
             .into_iter()
             .map(|(p, n)| ((p + jitter(noise, rng)).to_array(), n.to_array()))
             .unzip();
-        self.cloud(points, normals, with_center_of_mass, Some(camera.to_array()))
+        self.cloud(
+            points,
+            normals,
+            with_center_of_mass,
+            Some(camera.to_array()),
+        )
     }
 
     fn cloud(
@@ -430,7 +442,14 @@ mod tests {
     fn a_camera_above_sees_the_top_and_not_the_bottom() {
         let b = cuboid();
         let mut rng = SplitMix64::new(4);
-        let view = b.view(Vec3::new(0.0, 0.0, 0.5), 0.002, 0.0, 10_000, false, &mut rng);
+        let view = b.view(
+            Vec3::new(0.0, 0.0, 0.5),
+            0.002,
+            0.0,
+            10_000,
+            false,
+            &mut rng,
+        );
         assert!(view.input.points.len() > 300, "{}", view.input.points.len());
         assert!(view.input.points.iter().all(|p| (p[2] - 0.02).abs() < 1e-9));
         assert!(view.normals.iter().all(|n| n[2] > 0.99));

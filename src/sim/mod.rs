@@ -15,7 +15,7 @@ pub use operator::{ScriptedOperator, SimulatedOperator};
 pub use shapes::{Shape, ShapeKind};
 pub use solids::{
     COMPOUNDS, SOLIDS, SampledCloud, Solid, THREE_FINGER_SCALE, TRUTH_TOLERANCE, TrueSurface,
-    sample_cloud, scripted_examples_3d, scripted_grasp_3d,
+    sample_cloud, scripted_examples_3d, scripted_grasp_3d, scripted_grasp_on,
 };
 
 use crate::geometry::ObjectInput;

@@ -374,9 +374,21 @@ pub fn scripted_grasp_3d(
     tries: usize,
     rng: &mut SplitMix64,
 ) -> Option<Vec<usize>> {
+    scripted_grasp_on(hand, &cloud.input, &cloud.normals, mu, tries, rng)
+}
+
+/// [`scripted_grasp_3d`] on any cloud whose true normals are known (a real mesh's).
+pub fn scripted_grasp_on(
+    hand: &dyn Hand,
+    input: &CloudInput,
+    normals: &[[f64; 3]],
+    mu: f64,
+    tries: usize,
+    rng: &mut SplitMix64,
+) -> Option<Vec<usize>> {
     let known = CloudInput {
-        normals: Some(cloud.normals.clone()),
-        ..cloud.input.clone()
+        normals: Some(normals.to_vec()),
+        ..input.clone()
     };
     let surface =
         Surface::from_input(&known, &Sampling::default(), &FeatureSettings::default()).ok()?;

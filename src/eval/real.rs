@@ -1,0 +1,344 @@
+//! The real-mesh part of `eval` (`grasp-synth eval --real`): leave one real object out, on
+//! the meshes of `tests/data/objects/`, judged on the mesh.
+//!
+//! For each hand and each object, a model is trained through the same code as the API on
+//! scripted grasps of the *other* objects (full clouds; the operator sees the true normals),
+//! and plans are made on the object left out, as a client would send it:
+//! - `full`: a cloud over the whole surface, no center of mass;
+//! - `view+com`: what a depth camera above the table sees (one side), with the center of
+//!   mass given (the planner mirrors the hidden side through it);
+//! - `view`: the same view, without the center of mass.
+//!
+//! Each plan's first grasp is judged on the true mesh: every contact within 3 mm of it and
+//! force closure with the mesh's normals and center of mass. Beside it: how often the
+//! planner's own `quality.force_closure` said so, and how often that was true
+//! (calibration), the share of plans the strict pass made (no relaxed point filter), and the
+//! plan times. The physics judge (a simulated hand lifting the object) is not part of this
+//! yet.
+
+use super::{EvalError, Progress};
+use crate::geometry::{Object, Vec3};
+use crate::hands::{Hand, ParallelJaw, ParallelJawParams, ThreeFinger, ThreeFingerParams};
+use crate::planning::{Planner, PlannerSettings};
+use crate::rng::SplitMix64;
+use crate::sim::mesh::{MeshCloud, MeshObject};
+use crate::sim::scripted_grasp_on;
+use crate::training::{Label, TrainingExample, TrainingSettings, train};
+use serde::Serialize;
+use std::time::Instant;
+
+/// How much of the real-mesh part to run.
+#[derive(Debug, Clone)]
+pub struct RealSettings {
+    /// Seed of every draw.
+    pub seed: u64,
+    /// Scripted examples per training object.
+    pub examples_per_object: usize,
+    /// Plans per left-out object, hand and mode.
+    pub plans: usize,
+    /// Points of a full cloud.
+    pub full_points: usize,
+    /// Most points of a camera view.
+    pub view_points: usize,
+    /// Ray spacing of a view at the object, metres.
+    pub view_spacing: f64,
+    /// Sensor noise, metres per axis.
+    pub noise: f64,
+    /// Only these objects are left out (all are trained on); `None`: every object.
+    pub objects: Option<Vec<String>>,
+    /// The three-finger hand as well as the 3D jaw.
+    pub three_finger: bool,
+}
+
+impl RealSettings {
+    /// The whole protocol.
+    pub fn full(seed: u64) -> Self {
+        Self {
+            seed,
+            examples_per_object: 4,
+            plans: 2,
+            full_points: 4000,
+            view_points: 4000,
+            view_spacing: 0.002,
+            noise: 0.0005,
+            objects: None,
+            three_finger: true,
+        }
+    }
+}
+
+/// One hand, one left-out object, one way of seeing it.
+#[derive(Debug, Clone, Serialize)]
+pub struct RealRow {
+    /// The hand's plugin.
+    pub hand: String,
+    /// The object left out.
+    pub object: String,
+    /// `full`, `view+com` or `view`.
+    pub mode: String,
+    /// Examples the model was trained on.
+    pub examples: usize,
+    /// Plans made.
+    pub plans: usize,
+    /// Plans that returned a grasp.
+    pub planned: usize,
+    /// First grasps that are force closure on the true mesh.
+    pub force_closure: usize,
+    /// First grasps the planner called force closure.
+    pub flagged: usize,
+    /// Of those, force closure on the true mesh.
+    pub flagged_true: usize,
+    /// Plans the strict pass made (not the relaxed point filter).
+    pub strict: usize,
+    /// Plan times, milliseconds.
+    pub times_ms: Vec<f64>,
+}
+
+/// The real-mesh part's results.
+#[derive(Debug, Clone, Serialize)]
+pub struct RealReport {
+    /// Every row.
+    pub rows: Vec<RealRow>,
+    /// Wall time, seconds.
+    pub seconds: f64,
+}
+
+/// Where the camera of view `k` of an object stands: 0.5 m from its center, 30° or 60°
+/// above the table, at a random azimuth.
+fn camera(object: &MeshObject, k: usize, rng: &mut SplitMix64) -> Vec3 {
+    let (lo, hi) = object.bounds();
+    let center = (lo + hi) * 0.5;
+    let elevation = if k % 2 == 0 { 30f64 } else { 60f64 }.to_radians();
+    let azimuth = rng.range(0.0, std::f64::consts::TAU);
+    center
+        + Vec3::new(
+            elevation.cos() * azimuth.cos(),
+            elevation.cos() * azimuth.sin(),
+            elevation.sin(),
+        ) * 0.5
+}
+
+/// The hands of the part.
+fn hands(settings: &RealSettings) -> Vec<Box<dyn Hand>> {
+    let mut out: Vec<Box<dyn Hand>> = vec![Box::new(
+        ParallelJaw::new(ParallelJawParams::EXAMPLE_3D).expect("the example parameters are valid"),
+    )];
+    if settings.three_finger {
+        out.push(Box::new(
+            ThreeFinger::new(ThreeFingerParams::EXAMPLE).expect("the example parameters are valid"),
+        ));
+    }
+    out
+}
+
+/// Runs the part on `objects`.
+///
+/// # Errors
+/// [`EvalError`] when training or planning fails.
+pub fn leave_one_real_object_out(
+    objects: &[MeshObject],
+    settings: &RealSettings,
+    progress: Progress<'_>,
+) -> Result<RealReport, EvalError> {
+    let started = Instant::now();
+    let mut rng = SplitMix64::new(settings.seed);
+    let mut rows = Vec::new();
+    let targets: Vec<usize> = (0..objects.len())
+        .filter(|&k| {
+            settings
+                .objects
+                .as_ref()
+                .is_none_or(|names| names.iter().any(|n| *n == objects[k].name))
+        })
+        .collect();
+    for hand in hands(settings) {
+        let hand = hand.as_ref();
+        // The operator's grasps on every object, once: each model takes the others'.
+        let mut shown: Vec<Vec<TrainingExample>> = Vec::with_capacity(objects.len());
+        for (k, object) in objects.iter().enumerate() {
+            let mut mine = Vec::new();
+            for _ in 0..settings.examples_per_object {
+                let cloud =
+                    object.full_cloud(settings.full_points, settings.noise, false, &mut rng);
+                if let Some(contacts) =
+                    scripted_grasp_on(hand, &cloud.input, &cloud.normals, 0.5, 1000, &mut rng)
+                {
+                    mine.push(TrainingExample {
+                        id: 0,
+                        object: Object::Cloud(cloud.input),
+                        contacts,
+                        joints: None,
+                        label: Label::Good,
+                        task: "default".into(),
+                    });
+                }
+            }
+            shown.push(mine);
+            progress(
+                &format!("real meshes: {} operator", hand.plugin()),
+                k + 1,
+                objects.len(),
+            );
+        }
+        for (done, &target) in targets.iter().enumerate() {
+            let mut examples: Vec<TrainingExample> = shown
+                .iter()
+                .enumerate()
+                .filter(|&(k, _)| k != target)
+                .flat_map(|(_, e)| e.iter().cloned())
+                .collect();
+            for (i, e) in examples.iter_mut().enumerate() {
+                e.id = i as i64 + 1;
+            }
+            let model = train(hand, "default", &examples, &TrainingSettings::default())?;
+            let planner = Planner::new(&model, hand)?;
+            let object = &objects[target];
+            for mode in ["full", "view+com", "view"] {
+                let mut row = RealRow {
+                    hand: hand.plugin().to_string(),
+                    object: object.name.clone(),
+                    mode: mode.to_string(),
+                    examples: examples.len(),
+                    plans: 0,
+                    planned: 0,
+                    force_closure: 0,
+                    flagged: 0,
+                    flagged_true: 0,
+                    strict: 0,
+                    times_ms: Vec::new(),
+                };
+                for k in 0..settings.plans {
+                    let cloud: MeshCloud = match mode {
+                        "full" => {
+                            object.full_cloud(settings.full_points, settings.noise, false, &mut rng)
+                        }
+                        _ => {
+                            let at = camera(object, k, &mut rng);
+                            object.view(
+                                at,
+                                settings.view_spacing,
+                                settings.noise,
+                                settings.view_points,
+                                mode == "view+com",
+                                &mut rng,
+                            )
+                        }
+                    };
+                    if cloud.input.points.len() < 10 {
+                        row.plans += 1;
+                        continue;
+                    }
+                    let t = Instant::now();
+                    let plan = planner.plan(&cloud.input, &PlannerSettings::default())?;
+                    row.times_ms.push(t.elapsed().as_secs_f64() * 1e3);
+                    row.plans += 1;
+                    row.strict += usize::from(plan.relaxed.is_none() && !plan.grasps.is_empty());
+                    let Some(g) = plan.grasps.first() else {
+                        continue;
+                    };
+                    row.planned += 1;
+                    let contacts: Vec<[f64; 3]> = g
+                        .contacts
+                        .iter()
+                        .map(|c| [c.point[0], c.point[1], c.point[2]])
+                        .collect();
+                    let truly = object.force_closure(&contacts, PlannerSettings::default().mu);
+                    row.force_closure += usize::from(truly);
+                    if g.quality.force_closure {
+                        row.flagged += 1;
+                        row.flagged_true += usize::from(truly);
+                    }
+                }
+                rows.push(row);
+            }
+            progress(
+                &format!("real meshes: {} plans", hand.plugin()),
+                done + 1,
+                targets.len(),
+            );
+        }
+    }
+    Ok(RealReport {
+        rows,
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// A quantile of times (nearest rank), or 0 for none.
+fn quantile(times: &[f64], q: f64) -> f64 {
+    if times.is_empty() {
+        return 0.0;
+    }
+    let mut t = times.to_vec();
+    t.sort_by(f64::total_cmp);
+    t[((q * t.len() as f64).ceil() as usize).clamp(1, t.len()) - 1]
+}
+
+/// The report as Markdown: one table per hand (a row per object and mode), then the totals
+/// per hand and mode.
+pub fn real_markdown(report: &RealReport) -> String {
+    let mut out = String::from(
+        "# Real meshes: leave one object out\n\n\
+         Force closure judged on the true mesh (contacts within 3 mm, the mesh's normals and \
+         center of mass); `flagged`: the planner's own `quality.force_closure`; `calibrated`: of \
+         the flagged, the share truly force closure; `strict`: plans made without the relaxed \
+         point filter. Generated by `grasp-synth eval --real`.\n",
+    );
+    let mut hands: Vec<&str> = report.rows.iter().map(|r| r.hand.as_str()).collect();
+    hands.dedup();
+    for hand in hands {
+        out.push_str(&format!(
+            "\n## {hand}\n\n| object | mode | plans | grasp | force closure | flagged | calibrated | strict | median ms | p95 ms |\n|---|---|---|---|---|---|---|---|---|---|\n"
+        ));
+        for r in report.rows.iter().filter(|r| r.hand == hand) {
+            out.push_str(&format!(
+                "| {} | {} | {} | {} | {} | {} | {}/{} | {} | {:.0} | {:.0} |\n",
+                r.object,
+                r.mode,
+                r.plans,
+                r.planned,
+                r.force_closure,
+                r.flagged,
+                r.flagged_true,
+                r.flagged,
+                r.strict,
+                quantile(&r.times_ms, 0.5),
+                quantile(&r.times_ms, 0.95)
+            ));
+        }
+        out.push_str("\n| mode | plans | force closure | calibrated | strict | median ms | p95 ms |\n|---|---|---|---|---|---|---|\n");
+        for mode in ["full", "view+com", "view"] {
+            let rows: Vec<&RealRow> = report
+                .rows
+                .iter()
+                .filter(|r| r.hand == hand && r.mode == mode)
+                .collect();
+            let sum = |f: fn(&RealRow) -> usize| rows.iter().map(|r| f(r)).sum::<usize>();
+            let plans = sum(|r| r.plans);
+            let times: Vec<f64> = rows
+                .iter()
+                .flat_map(|r| r.times_ms.iter().copied())
+                .collect();
+            let pct = |a: usize, b: usize| {
+                if b == 0 {
+                    "—".to_string()
+                } else {
+                    format!("{:.0} %", 100.0 * a as f64 / b as f64)
+                }
+            };
+            out.push_str(&format!(
+                "| {mode} | {plans} | {} ({}) | {} ({}/{}) | {} | {:.0} | {:.0} |\n",
+                sum(|r| r.force_closure),
+                pct(sum(|r| r.force_closure), plans),
+                pct(sum(|r| r.flagged_true), sum(|r| r.flagged)),
+                sum(|r| r.flagged_true),
+                sum(|r| r.flagged),
+                pct(sum(|r| r.strict), plans),
+                quantile(&times, 0.5),
+                quantile(&times, 0.95)
+            ));
+        }
+    }
+    out.push_str(&format!("\n{:.0} s in all.\n", report.seconds));
+    out
+}

@@ -150,3 +150,41 @@ fn demo_stores_a_trained_hand_once() {
     assert!(second.contains("exists"), "{second}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The real-mesh part on four of the committed objects (the full set runs from
+/// `grasp-synth eval --real`): every row is there, its counts are consistent, and the 3D
+/// jaw plans on full clouds of real objects.
+#[test]
+fn the_real_mesh_part_runs_on_a_subset_of_the_objects() {
+    use grasp_synth::eval::real::{RealSettings, leave_one_real_object_out, real_markdown};
+    use grasp_synth::sim::mesh::{load_objects, objects_dir};
+    let all = load_objects(&objects_dir()).unwrap();
+    let objects: Vec<_> = all
+        .into_iter()
+        .filter(|o| ["can", "milk", "ycb_tuna_fish_can", "bread"].contains(&o.name.as_str()))
+        .collect();
+    assert_eq!(objects.len(), 4);
+    let settings = RealSettings {
+        examples_per_object: 3,
+        plans: 1,
+        full_points: 1500,
+        view_points: 1500,
+        three_finger: false,
+        ..RealSettings::full(7)
+    };
+    let report = leave_one_real_object_out(&objects, &settings, &mut |_, _, _| {}).unwrap();
+    assert_eq!(report.rows.len(), 4 * 3);
+    for r in &report.rows {
+        assert_eq!(r.plans, 1, "{r:?}");
+        assert!(r.flagged_true <= r.flagged && r.flagged <= r.planned && r.planned <= r.plans);
+        assert!(r.force_closure <= r.planned && r.strict <= r.planned);
+    }
+    let full_planned: usize = report
+        .rows
+        .iter()
+        .filter(|r| r.mode == "full")
+        .map(|r| r.planned)
+        .sum();
+    assert!(full_planned >= 3, "{}", real_markdown(&report));
+    assert!(real_markdown(&report).contains("| view+com |"));
+}

@@ -108,7 +108,7 @@ pub struct RealReport {
 fn camera(object: &MeshObject, k: usize, rng: &mut SplitMix64) -> Vec3 {
     let (lo, hi) = object.bounds();
     let center = (lo + hi) * 0.5;
-    let elevation = if k % 2 == 0 { 30f64 } else { 60f64 }.to_radians();
+    let elevation = if k.is_multiple_of(2) { 30f64 } else { 60f64 }.to_radians();
     let azimuth = rng.range(0.0, std::f64::consts::TAU);
     center
         + Vec3::new(

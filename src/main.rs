@@ -68,6 +68,23 @@ enum Command {
     },
 }
 
+/// Runs `work` with a progress bar on stderr that shows each named stage's count.
+fn with_progress<T>(work: impl FnOnce(&mut dyn FnMut(&str, usize, usize)) -> T) -> T {
+    let bar = progress_bar();
+    let mut stage = String::new();
+    let mut progress = |name: &str, done: usize, total: usize| {
+        if stage != name {
+            stage = name.to_string();
+            bar.set_message(stage.clone());
+            bar.set_length(total as u64);
+        }
+        bar.set_position(done as u64);
+    };
+    let out = work(&mut progress);
+    bar.finish_and_clear();
+    out
+}
+
 /// A progress bar on stderr.
 fn progress_bar() -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::new(0);
@@ -94,18 +111,7 @@ fn eval_real(
         objects: only,
         ..RealSettings::full(seed)
     };
-    let bar = progress_bar();
-    let mut stage = String::new();
-    let mut progress = |name: &str, done: usize, total: usize| {
-        if stage != name {
-            stage = name.to_string();
-            bar.set_message(stage.clone());
-            bar.set_length(total as u64);
-        }
-        bar.set_position(done as u64);
-    };
-    let report = leave_one_real_object_out(&objects, &settings, &mut progress)?;
-    bar.finish_and_clear();
+    let report = with_progress(|p| leave_one_real_object_out(&objects, &settings, p))?;
     std::fs::create_dir_all(out)?;
     let text = real_markdown(&report);
     std::fs::write(out.join("real-meshes.md"), &text)?;
@@ -125,18 +131,7 @@ fn eval(out: &std::path::Path, quick: bool, seed: u64) -> anyhow::Result<()> {
     } else {
         EvalSettings::full(seed)
     };
-    let bar = progress_bar();
-    let mut stage = String::new();
-    let mut progress = |name: &str, done: usize, total: usize| {
-        if stage != name {
-            stage = name.to_string();
-            bar.set_message(stage.clone());
-            bar.set_length(total as u64);
-        }
-        bar.set_position(done as u64);
-    };
-    let report = run(&settings, &mut progress)?;
-    bar.finish_and_clear();
+    let report = with_progress(|p| run(&settings, p))?;
     let written = write_report(&report, out)?;
     for check in &report.checks {
         eprintln!(

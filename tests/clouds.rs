@@ -41,6 +41,7 @@ fn features_do_not_change_under_rigid_motion_and_scale() {
         points: cloud.input.points.iter().map(moved).collect(),
         normals: None,
         center_of_mass: cloud.input.center_of_mass.as_ref().map(moved),
+        viewpoint: None,
     };
     let other = surface(&input);
     assert_eq!(base.len(), other.len());
@@ -230,4 +231,49 @@ fn a_deadline_cuts_step_2_short_and_the_plan_says_how_far_it_got() {
     assert!(
         full.stages.reachable_sets > 0 && cut.stages.reachable_sets <= full.stages.reachable_sets
     );
+}
+
+/// A camera sees every point from its outward side: with the viewpoint, the estimated
+/// normals of a single view face the way the real object's do, also on thin walls (a bowl,
+/// a plate, a pan, a mug's open rim) where orienting along the surface alone turns some
+/// inside out.
+#[test]
+fn a_single_views_normals_face_its_camera_on_thin_walled_real_objects() {
+    use grasp_synth::geometry::{CloudSurface, Vec3};
+    use grasp_synth::sim::mesh::{MeshObject, objects_dir};
+    for name in ["gso_white_bowl", "gso_plate", "gso_frypan", "mug"] {
+        let object = MeshObject::load(&objects_dir().join(format!("{name}.obj"))).unwrap();
+        let mut rng = SplitMix64::new(5);
+        let (lo, hi) = object.bounds();
+        // 0.5 m away, 60° above the table.
+        let camera = (lo + hi) * 0.5 + Vec3::new(0.25, 0.0, 0.433);
+        let view = object.view(camera, 0.002, 0.0005, 4000, false, &mut rng);
+        let agree = |input: &CloudInput| {
+            let s = CloudSurface::new(
+                input,
+                &Sampling::default(),
+                &FeatureSettings::default(),
+                false,
+            )
+            .unwrap();
+            let good = (0..s.len())
+                .filter(|&i| {
+                    let truth = Vec3::from_array(view.normals[s.source_index(i)]);
+                    s.normal(i).dot(truth) > 0.0
+                })
+                .count();
+            good as f64 / s.len() as f64
+        };
+        let with = agree(&view.input);
+        let without = agree(&CloudInput {
+            viewpoint: None,
+            ..view.input.clone()
+        });
+        eprintln!(
+            "{name}: {with:.3} of the normals outward with the viewpoint, {without:.3} without"
+        );
+        // What is left is seen edge-on (a rim, a wall the rays graze), where an estimated and
+        // the true normal can both face the camera and still part by more than 90°.
+        assert!(with >= 0.95, "{name}: {with:.3} outward");
+    }
 }

@@ -47,6 +47,11 @@ pub struct ObjectDto {
     /// centroid of a cloud when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub center_of_mass: Option<Vec<f64>>,
+    /// 3D, a single view: where the camera was `[x, y, z]`, in the points' frame. Estimated
+    /// normals then face it, as every point a camera sees does (a thin wall or two faces
+    /// across a narrow gap can no longer turn them inside out).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub viewpoint: Option<[f64; 3]>,
     /// A name for people.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
@@ -76,6 +81,12 @@ impl ObjectDto {
                         "normals go with points (a 3D cloud); a contour's are computed".into(),
                     ));
                 }
+                if self.viewpoint.is_some() {
+                    return Err((
+                        "viewpoint".into(),
+                        "a viewpoint goes with points (a 3D single view)".into(),
+                    ));
+                }
                 Ok(Object::Contour(ObjectInput {
                     contour: contour.clone(),
                     center_of_mass: com(2)?.map(|c| [c[0], c[1]]),
@@ -85,6 +96,7 @@ impl ObjectDto {
                 points: points.clone(),
                 normals: self.normals.clone(),
                 center_of_mass: com(3)?.map(|c| [c[0], c[1], c[2]]),
+                viewpoint: self.viewpoint,
             })),
             (Some(_), Some(_)) => Err((
                 "points".into(),

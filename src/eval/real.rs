@@ -92,6 +92,8 @@ pub struct RealRow {
     pub strict: usize,
     /// Plan times, milliseconds.
     pub times_ms: Vec<f64>,
+    /// Each first grasp's `quality.confidence`, and whether it is force closure on the mesh.
+    pub confidences: Vec<(f64, bool)>,
 }
 
 /// The real-mesh part's results.
@@ -206,6 +208,7 @@ pub fn leave_one_real_object_out(
                     flagged_true: 0,
                     strict: 0,
                     times_ms: Vec::new(),
+                    confidences: Vec::new(),
                 };
                 for k in 0..settings.plans {
                     let cloud: MeshCloud = match mode {
@@ -244,6 +247,7 @@ pub fn leave_one_real_object_out(
                         .collect();
                     let truly = object.force_closure(&contacts, PlannerSettings::default().mu);
                     row.force_closure += usize::from(truly);
+                    row.confidences.push((g.quality.confidence, truly));
                     if g.quality.force_closure {
                         row.flagged += 1;
                         row.flagged_true += usize::from(truly);
@@ -336,6 +340,32 @@ pub fn real_markdown(report: &RealReport) -> String {
                 pct(sum(|r| r.strict), plans),
                 quantile(&times, 0.5),
                 quantile(&times, 0.95)
+            ));
+        }
+    }
+    out.push_str("\n## Confidence\n\nFirst grasps by their `quality.confidence`, and the share of them force closure on the mesh.\n\n| hand | confidence | grasps | force closure |\n|---|---|---|---|\n");
+    let mut hands: Vec<&str> = report.rows.iter().map(|r| r.hand.as_str()).collect();
+    hands.dedup();
+    for hand in hands {
+        for (lo, hi) in [(0.0, 0.25), (0.25, 0.5), (0.5, 0.75), (0.75, 1.01)] {
+            let got: Vec<bool> = report
+                .rows
+                .iter()
+                .filter(|r| r.hand == hand)
+                .flat_map(|r| r.confidences.iter())
+                .filter(|(c, _)| *c >= lo && *c < hi)
+                .map(|&(_, t)| t)
+                .collect();
+            let truly = got.iter().filter(|&&t| t).count();
+            out.push_str(&format!(
+                "| {hand} | {lo:.2}–{:.2} | {} | {} |\n",
+                hi.min(1.0),
+                got.len(),
+                if got.is_empty() {
+                    "—".to_string()
+                } else {
+                    format!("{truly} ({:.0} %)", 100.0 * truly as f64 / got.len() as f64)
+                }
             ));
         }
     }

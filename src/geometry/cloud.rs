@@ -32,6 +32,11 @@ pub struct CloudInput {
     /// Center of mass; the centroid of the points when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub center_of_mass: Option<[f64; 3]>,
+    /// Where the camera was, for a single view: estimated normals turn towards it (every
+    /// point a camera sees faces it), which a thin wall or two faces across a narrow gap
+    /// cannot confuse.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub viewpoint: Option<[f64; 3]>,
 }
 
 /// A cloud whose outward unit normals average to at least this length is one-sided (a
@@ -190,6 +195,9 @@ impl CloudSurface {
         if let Some(c) = &object.center_of_mass {
             finite("center_of_mass", None, c, true)?;
         }
+        if let Some(v) = &object.viewpoint {
+            finite("viewpoint", None, v, true)?;
+        }
         let input: Vec<Vec3> = object.points.iter().map(vec3).collect();
         let voxel = match *sampling {
             Sampling::Spacing(s) => Some(s),
@@ -254,7 +262,18 @@ impl CloudSurface {
         surface.observed = surface.points.len();
         let base = match normals0 {
             Some(n) => n,
-            None => surface.pca_normals(),
+            None => {
+                let mut n = surface.pca_normals();
+                if let Some(v) = &object.viewpoint {
+                    let v = vec3(v);
+                    for (n, &p) in n.iter_mut().zip(&surface.points) {
+                        if n.dot(v - p) < 0.0 {
+                            *n = -*n;
+                        }
+                    }
+                }
+                n
+            }
         };
         surface.normals.push(base);
         if complete && object.center_of_mass.is_some() {
@@ -754,6 +773,35 @@ impl CloudSurface {
             .fold(0.0, f64::max)
     }
 
+    /// [`Quality`] as a plan reports it: `force_closure` only when every contact was seen
+    /// and [`CloudSurface::robust_force_closure`] holds, and the confidence (see
+    /// [`Quality::confidence`]).
+    pub fn vouched_quality(&self, contacts: &[usize], mu: f64) -> Quality {
+        let mut q = self.quality(contacts, mu);
+        if !q.force_closure {
+            q.confidence = 0.0;
+            return q;
+        }
+        let alpha = mu.atan();
+        let known: f64 = contacts
+            .iter()
+            .map(|&i| {
+                let trust = (1.0 - self.normal_spread(i) / alpha).max(0.0);
+                if self.is_observed(i) {
+                    trust
+                } else {
+                    0.5 * trust
+                }
+            })
+            .product();
+        let known = known.powf(1.0 / contacts.len().max(1) as f64);
+        let margin = super::quality::friction_margin(mu, |m| self.force_closure(contacts, m));
+        q.confidence = (known * margin).clamp(0.0, 1.0);
+        q.force_closure = contacts.iter().all(|&i| self.is_observed(i))
+            && self.robust_force_closure(contacts, mu);
+        q
+    }
+
     /// Whether a contact set stays force closure when each contact's friction cone is
     /// narrowed by its [`CloudSurface::normal_spread`]: half-angle `atan μ − spread`, no
     /// friction when that is ≤ 0. A set on faces passes as [`CloudSurface::force_closure`]
@@ -1036,6 +1084,7 @@ mod tests {
                 points,
                 normals: None,
                 center_of_mass: None,
+                viewpoint: None,
             },
             &Sampling::default(),
             &FeatureSettings::default(),
@@ -1165,6 +1214,7 @@ mod tests {
             points,
             normals: None,
             center_of_mass: None,
+            viewpoint: None,
         };
         assert_eq!(build(input(nan)), Err("points[7][2]".into()));
         assert_eq!(build(input(vec![[0.0; 3]; 40])), Err("points".into()));
@@ -1207,6 +1257,65 @@ mod tests {
     }
 
     #[test]
+    fn a_grasp_on_a_mirrored_point_is_not_vouched_for_and_a_seen_one_is() {
+        let mut rng = SplitMix64::new(8);
+        let c = [0.0, 0.0, 0.0];
+        let seen: Vec<[f64; 3]> = sphere(3000, 0.04, c, 0.0002, &mut rng)
+            .into_iter()
+            .filter(|p| p[1] > 0.0)
+            .collect();
+        let s = CloudSurface::new(
+            &CloudInput {
+                points: seen,
+                normals: None,
+                center_of_mass: Some(c),
+                viewpoint: None,
+            },
+            &Sampling::default(),
+            &FeatureSettings::default(),
+            true,
+        )
+        .unwrap();
+        let nearest = |p: Vec3, observed: bool| {
+            (0..s.len())
+                .filter(|&i| s.is_observed(i) == observed)
+                .min_by(|&a, &b| {
+                    (s.points[a] - p)
+                        .length()
+                        .total_cmp(&(s.points[b] - p).length())
+                })
+                .unwrap()
+        };
+        // Across the sphere along x, both seen (y > 0 side, just off the rim).
+        let a = nearest(Vec3::new(0.04, 0.01, 0.0), true);
+        let b = nearest(Vec3::new(-0.04, 0.01, 0.0), true);
+        let seen_q = s.vouched_quality(&[a, b], 0.5);
+        assert!(seen_q.force_closure, "{seen_q:?}");
+        // 14° off antipodal (the rim of the view is 1 cm off the equator): half the friction
+        // is needed, the margin is about a half.
+        assert!(
+            seen_q.confidence > 0.2 && seen_q.confidence < 0.7,
+            "{seen_q:?}"
+        );
+        // Along y: the far contact is on the mirrored hidden side. The estimate closes; the
+        // planner cannot vouch for it, and the unseen contact halves its factor (at most
+        // √½ for two contacts).
+        let front = nearest(Vec3::new(0.0, 0.04, 0.0), true);
+        let back = nearest(Vec3::new(0.0, -0.04, 0.0), false);
+        assert!(s.quality(&[front, back], 0.5).force_closure);
+        let mirrored_q = s.vouched_quality(&[front, back], 0.5);
+        assert!(!mirrored_q.force_closure, "{mirrored_q:?}");
+        assert!(
+            mirrored_q.confidence > 0.0 && mirrored_q.confidence <= 0.5f64.sqrt() + 1e-9,
+            "{mirrored_q:?}"
+        );
+        // Two contacts on one side close nothing: no confidence.
+        let side = nearest(Vec3::new(0.03, 0.03, 0.0), true);
+        let q = s.vouched_quality(&[a, side], 0.5);
+        assert!(!q.force_closure && q.confidence == 0.0, "{q:?}");
+    }
+
+    #[test]
     fn a_single_view_gets_its_hidden_side_mirrored_through_the_center() {
         let mut rng = SplitMix64::new(8);
         let c = [0.1, -0.2, 0.3];
@@ -1221,6 +1330,7 @@ mod tests {
                     points: seen.clone(),
                     normals: None,
                     center_of_mass: com,
+                    viewpoint: None,
                 },
                 &Sampling::default(),
                 &FeatureSettings::default(),
@@ -1275,6 +1385,7 @@ mod tests {
                 points: sphere(3000, 0.04, c, 0.0002, &mut rng),
                 normals: None,
                 center_of_mass: Some(c),
+                viewpoint: None,
             },
             &Sampling::default(),
             &FeatureSettings::default(),
@@ -1294,6 +1405,7 @@ mod tests {
                 points: pts.clone(),
                 normals: None,
                 center_of_mass: None,
+                viewpoint: None,
             },
             &Sampling::Count(2000),
             &FeatureSettings::default(),
@@ -1395,6 +1507,7 @@ mod tests {
                 points: pts[..300].to_vec(),
                 normals: Some(normals),
                 center_of_mass: None,
+                viewpoint: None,
             },
             &Sampling::default(),
             &FeatureSettings::default(),

@@ -18,11 +18,21 @@ use serde::{Deserialize, Serialize};
 /// Quality of a contact set.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Quality {
-    /// Whether the contacts can resist any external wrench.
+    /// Whether the contacts can resist any external wrench. In a plan, only when the planner
+    /// can vouch for it: in 3D every contact on a seen point (not a mirrored hidden side)
+    /// and force closure still with each friction cone narrowed by the spread of the normals
+    /// around its contact.
     pub force_closure: bool,
     /// Ferrari–Canny ε (L1): radius of the largest wrench-space ball around the origin inside
     /// the hull of the primitive wrenches; 0 when the origin is not strictly inside.
     pub epsilon: f64,
+    /// How far the force closure is to be trusted, 0 to 1 (0 when the set is not force
+    /// closure on the estimated normals): the friction margin (1 − the least share of μ that
+    /// still closes) times the geometric mean, over the contacts, of how well each normal is
+    /// known (1 − its neighbourhood's normal spread over the cone's half-angle; halved on a
+    /// mirrored, unseen point). A contour's normals are its own: only the margin counts.
+    #[serde(default)]
+    pub confidence: f64,
 }
 
 /// Radius of a finger pad for the torsional friction of 3D soft contacts, metres.
@@ -72,7 +82,30 @@ pub fn quality_3d(contacts: &[(Vec3, Vec3)], com: Vec3, radius: f64, mu: f64) ->
     Quality {
         force_closure: epsilon > 0.0,
         epsilon,
+        confidence: if epsilon > 0.0 { 1.0 } else { 0.0 },
     }
+}
+
+/// The friction margin of a force-closure set: 1 − the least share t of μ at which
+/// `closes(t · μ)` still holds (bisection, 1/64 resolution); 1 when it closes without
+/// friction, 0 when it does not close at μ.
+pub fn friction_margin(mu: f64, closes: impl Fn(f64) -> bool) -> f64 {
+    if !closes(mu) {
+        return 0.0;
+    }
+    if closes(0.0) {
+        return 1.0;
+    }
+    let (mut lo, mut hi) = (0.0, 1.0);
+    for _ in 0..6 {
+        let mid = 0.5 * (lo + hi);
+        if closes(mid * mu) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    1.0 - hi
 }
 
 /// Primitive wrenches of contacts given as (point, inward unit normal).
@@ -151,6 +184,7 @@ pub fn quality_2d(contacts: &[(Vec2, Vec2)], com: Vec2, radius: f64, mu: f64) ->
     Quality {
         force_closure,
         epsilon,
+        confidence: if force_closure { 1.0 } else { 0.0 },
     }
 }
 

@@ -333,6 +333,21 @@ impl Surface {
         }
     }
 
+    /// [`Quality`] as a plan reports it: in 3D [`CloudSurface::vouched_quality`]; on a
+    /// contour, whose normals are exact, force closure as it is and the friction margin as
+    /// the confidence.
+    pub fn vouched_quality(&self, contacts: &[usize], mu: f64) -> Quality {
+        match self {
+            Self::Contour(c) => {
+                let mut q = c.quality(contacts, mu);
+                q.confidence =
+                    quality::friction_margin(mu, |m| c.quality(contacts, m).force_closure);
+                q
+            }
+            Self::Cloud(c) => c.vouched_quality(contacts, mu),
+        }
+    }
+
     /// Whether a contact set is force closure with friction `mu`: [`Surface::quality`]
     /// without ε (in 3D, one small LP instead of the ε search).
     pub fn force_closure(&self, contacts: &[usize], mu: f64) -> bool {

@@ -765,6 +765,7 @@ mod tests {
             points,
             normals: None,
             center_of_mass: Some([0.02, 0.02, 0.02]),
+            viewpoint: None,
         };
         let s = Surface::from_input(
             &cloud,

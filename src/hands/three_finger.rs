@@ -652,6 +652,7 @@ mod tests {
             points,
             normals: Some(normals),
             center_of_mass: Some([0.0; 3]),
+            viewpoint: None,
         };
         Surface::from_input(&input, &Sampling::Count(n), &FeatureSettings::default()).unwrap()
     }

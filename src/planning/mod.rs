@@ -1318,7 +1318,7 @@ impl<'a> Planner<'a> {
                 contacts: grasp_contacts,
                 configuration,
                 distance: cand.distance,
-                quality: surface.quality(contacts, settings.mu),
+                quality: surface.vouched_quality(contacts, settings.mu),
                 explanation: Explanation {
                     point_rules,
                     point_probabilities,

@@ -56,7 +56,8 @@ pub struct MeshObject {
 /// A cloud of a mesh as the service receives it, with the truth kept beside.
 #[derive(Debug, Clone)]
 pub struct MeshCloud {
-    /// Points (and, when it is known, the center of mass) as a request carries them.
+    /// Points (and, when they are known, the center of mass and the camera's position) as a
+    /// request carries them.
     pub input: CloudInput,
     /// The true outward normal at each point, before noise.
     pub normals: Vec<[f64; 3]>,
@@ -334,6 +335,7 @@ impl MeshObject {
                 points,
                 normals: None,
                 center_of_mass: with_center_of_mass.then(|| self.center_of_mass.to_array()),
+                viewpoint,
             },
             normals,
             viewpoint,

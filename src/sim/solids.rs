@@ -355,6 +355,7 @@ pub fn sample_cloud(
                 let c = offset + turn(solid.center_of_mass());
                 [c.x, c.y, c.z]
             }),
+            viewpoint: None,
         },
         normals,
         rotation: rot,

@@ -1,7 +1,8 @@
 //! A two-jaw parallel gripper: in 2D the hand of the paper's experiments, in 3D a gripper
 //! with a 6-DoF pose.
 //!
-//! In 3D, a contact pair (a, b) is reachable when the opening |b − a| is within the aperture,
+//! In 3D, a contact pair (a, b) is reachable when the opening |b − a| is within the aperture
+//! less its clearance (`aperture_clearance`: the jaws open past the object to come in),
 //! the closing line enters the cloud at both contacts within 45° of their normals, and for at least one of 8 approach
 //! directions u ⟂ (b − a) the two jaws and the palm are free of cloud points. Each jaw is a
 //! box behind its contact: `finger_depth` thick along the closing line, `finger_width` wide,
@@ -37,6 +38,11 @@ pub struct ParallelJawParams {
     /// 3D: how far the jaws reach from the contacts back to the palm, along the approach;
     /// deeper than that, the object would hit the palm.
     pub finger_length: f64,
+    /// 3D: how much wider than the object the jaws must open to come in around it: a grasp
+    /// is at most `max_aperture − aperture_clearance` wide (a jaw that reaches the object
+    /// only at its full opening would close on it edge first, or not get past it).
+    #[serde(default = "default_aperture_clearance")]
+    pub aperture_clearance: f64,
     /// 2D (contours) or 3D (clouds).
     pub dims: Dims,
 }
@@ -49,6 +55,7 @@ impl ParallelJawParams {
         finger_width: 0.01,
         finger_depth: 0.02,
         finger_length: 0.04,
+        aperture_clearance: DEFAULT_APERTURE_CLEARANCE,
         dims: Dims::Two,
     };
 
@@ -59,18 +66,19 @@ impl ParallelJawParams {
     };
 
     /// Names of the parameters.
-    pub const FIELDS: [&'static str; 6] = [
+    pub const FIELDS: [&'static str; 7] = [
         "min_aperture",
         "max_aperture",
         "finger_width",
         "finger_depth",
         "finger_length",
+        "aperture_clearance",
         "dims",
     ];
 
     /// Reads and validates parameters from JSON (`min_aperture` defaults to 0, `finger_width`
-    /// to 0.01 m, `finger_depth` to 0.02 m, `finger_length` to 0.04 m, `dims` to `2d`;
-    /// `max_aperture` is required).
+    /// to 0.01 m, `finger_depth` to 0.02 m, `finger_length` to 0.04 m, `aperture_clearance`
+    /// to 5 mm, `dims` to `2d`; `max_aperture` is required).
     ///
     /// # Errors
     /// [`HandError::InvalidParam`] naming the parameter.
@@ -78,6 +86,7 @@ impl ParallelJawParams {
         let r = ParamReader::new(v, &Self::FIELDS)?;
         let p = Self {
             finger_length: r.number("finger_length", Some(0.04))?,
+            aperture_clearance: r.number("aperture_clearance", Some(DEFAULT_APERTURE_CLEARANCE))?,
             dims: r.dims("dims", Dims::Two)?,
             ..Self::read_gripper(&r)?
         };
@@ -138,6 +147,7 @@ impl ParallelJawParams {
             self.finger_width,
             self.finger_depth,
             self.finger_length,
+            self.aperture_clearance,
         ]) {
             if !v.is_finite() {
                 return Err(bad(name, "must be a finite number".into()));
@@ -182,8 +192,27 @@ impl ParallelJawParams {
                 format!("must be in (0, 1] m, got {}", self.finger_length),
             ));
         }
+        if !(self.aperture_clearance >= 0.0
+            && self.aperture_clearance < self.max_aperture - self.min_aperture)
+        {
+            return Err(bad(
+                "aperture_clearance",
+                format!(
+                    "must be ≥ 0 and less than max_aperture − min_aperture ({}), got {}",
+                    self.max_aperture - self.min_aperture,
+                    self.aperture_clearance
+                ),
+            ));
+        }
         Ok(())
     }
+}
+
+/// 3D: the default [`ParallelJawParams::aperture_clearance`], metres.
+pub const DEFAULT_APERTURE_CLEARANCE: f64 = 0.005;
+
+fn default_aperture_clearance() -> f64 {
+    DEFAULT_APERTURE_CLEARANCE
 }
 
 /// Below this |cos| between a contact normal and the closing line, the line runs along the
@@ -232,6 +261,13 @@ impl HandPlugin for ParallelJawPlugin {
             schema_metres(
                 "3D: reach of the jaws from fingertip to palm, m",
                 Some(0.04),
+            ),
+        );
+        properties.insert(
+            "aperture_clearance".into(),
+            schema_metres(
+                "3D: how much wider than the object the jaws must open (a grasp is at most max_aperture − this wide), m",
+                Some(DEFAULT_APERTURE_CLEARANCE),
             ),
         );
         properties.insert(
@@ -320,8 +356,8 @@ impl ParallelJaw {
     fn grip_3d(&self, s: &CloudSurface, i: usize, j: usize) -> Option<Grip3> {
         let (a, b) = (s.points()[i], s.points()[j]);
         let width = (b - a).length();
-        if !(width >= self.params.min_aperture && width <= self.params.max_aperture) || width == 0.0
-        {
+        let widest = self.params.max_aperture - self.params.aperture_clearance;
+        if !(width >= self.params.min_aperture && width <= widest) || width == 0.0 {
             return None;
         }
         let d = (b - a) / width;
@@ -743,6 +779,70 @@ mod tests {
         // A 5 cm deep jaw on the inner wall of the left arm hits the right arm.
         assert!(!deep.reachable(&s, &[near(0.0, 0.03), near(0.015, 0.03)]));
         assert!(h.reachable(&s, &[near(0.0, 0.03), near(0.015, 0.03)]));
+    }
+
+    #[test]
+    fn a_3d_jaw_keeps_its_aperture_clearance() {
+        // A 78 mm wide box, 4 cm deep and tall: an 80 mm jaw would close on it at 2 mm from
+        // its limit; with the default 5 mm clearance it does not try, with none it does.
+        let mut points = Vec::new();
+        for a in 0..=39 {
+            for b in 0..=20 {
+                let (u, v) = (a as f64 * 0.002, b as f64 * 0.002);
+                points.push([u, v, 0.0]);
+                points.push([u, v, 0.04]);
+                points.push([u, 0.0, v]);
+                points.push([u, 0.04, v]);
+            }
+        }
+        for a in 0..=20 {
+            for b in 0..=20 {
+                let (u, v) = (a as f64 * 0.002, b as f64 * 0.002);
+                points.push([0.0, u, v]);
+                points.push([0.078, u, v]);
+            }
+        }
+        let cloud = crate::geometry::CloudInput {
+            points,
+            normals: None,
+            center_of_mass: Some([0.039, 0.02, 0.02]),
+            viewpoint: None,
+        };
+        let s = Surface::from_input(
+            &cloud,
+            &Sampling::Count(100_000),
+            &FeatureSettings::default(),
+        )
+        .unwrap();
+        let near = |p: [f64; 3]| {
+            (0..s.len())
+                .min_by(|&a, &b| {
+                    let d = |k: usize| {
+                        let q = s.point(k);
+                        (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2)
+                    };
+                    d(a).total_cmp(&d(b))
+                })
+                .unwrap()
+        };
+        let (i, j) = (near([0.0, 0.02, 0.02]), near([0.078, 0.02, 0.02]));
+        let set = if i < j { [i, j] } else { [j, i] };
+        let with = ParallelJaw::new(ParallelJawParams::EXAMPLE_3D).unwrap();
+        assert!(!with.reachable(&s, &set));
+        assert!(with.configurations(&s, &set).is_empty());
+        let without = ParallelJaw::new(ParallelJawParams {
+            aperture_clearance: 0.0,
+            ..ParallelJawParams::EXAMPLE_3D
+        })
+        .unwrap();
+        assert!(without.reachable(&s, &set));
+        let err = ParallelJawPlugin
+            .build(&json!({"max_aperture": 0.08, "aperture_clearance": 0.09}))
+            .unwrap_err();
+        assert!(
+            matches!(err, HandError::InvalidParam { ref field, .. } if field == "aperture_clearance"),
+            "{err}"
+        );
     }
 
     #[test]

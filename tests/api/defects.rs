@@ -248,12 +248,13 @@ async fn writes_racing_a_delete_of_their_hand_get_404_and_leave_no_row() {
 #[tokio::test]
 async fn a_training_past_the_request_timeout_stops() {
     // The examples are stored by a server with the default timeout; a second one on the same
-    // file answers 503 to a training after 0.2 s, and the training must stop then. 960
-    // examples (120 stored eight times) train in about five times that here, and reading
-    // them takes a fifth of it.
+    // file answers 503 to a training after 0.4 s, and the training must stop then. 960
+    // examples (120 stored eight times) train in about 1 s in the test build (480 took
+    // 0.48 s), so the timeout falls inside the training with margin on both sides: reading
+    // the examples must take less than it, the training more, on a loaded machine too.
     let database = temp_database();
     stored_jaw_times(&database, 120, 8, false).await;
-    let server = ChildServer::start_on(&database, &["--request-timeout", "0.2"]).await;
+    let server = ChildServer::start_on(&database, &["--request-timeout", "0.4"]).await;
     let r = server
         .client
         .post(server.url("/v1/hands/jaw/train"))

@@ -250,6 +250,9 @@ pub enum EvalError {
     /// Learning failed.
     #[error("learning failed: {0}")]
     Learning(#[from] crate::learning::LearningError),
+    /// An object asked for is not among those given.
+    #[error("no object named {0}")]
+    UnknownObject(String),
 }
 
 /// A demonstration in the pool: the object drawn and the operator's contacts on it.

@@ -145,6 +145,20 @@ pub fn leave_one_real_object_out(
     let started = Instant::now();
     let mut rng = SplitMix64::new(settings.seed);
     let mut rows = Vec::new();
+    if let Some(names) = &settings.objects
+        && let Some(unknown) = names
+            .iter()
+            .find(|n| !objects.iter().any(|o| o.name == **n))
+    {
+        return Err(EvalError::UnknownObject(format!(
+            "'{unknown}' (known: {})",
+            objects
+                .iter()
+                .map(|o| o.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
     let targets: Vec<usize> = (0..objects.len())
         .filter(|&k| {
             settings
@@ -232,9 +246,14 @@ pub fn leave_one_real_object_out(
                         continue;
                     }
                     let t = Instant::now();
-                    let plan = planner.plan(&cloud.input, &PlannerSettings::default())?;
+                    // A view the planner refuses (too few distinct points, say) is a plan
+                    // with no grasp, as a client would get a 422.
+                    let planned = planner.plan(&cloud.input, &PlannerSettings::default());
                     row.times_ms.push(t.elapsed().as_secs_f64() * 1e3);
                     row.plans += 1;
+                    let Ok(plan) = planned else {
+                        continue;
+                    };
                     row.strict += usize::from(plan.relaxed.is_none() && !plan.grasps.is_empty());
                     let Some(g) = plan.grasps.first() else {
                         continue;

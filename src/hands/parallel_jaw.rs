@@ -192,8 +192,10 @@ impl ParallelJawParams {
                 format!("must be in (0, 1] m, got {}", self.finger_length),
             ));
         }
+        // Only a 3D jaw uses it: a 2D one (and the SCARA arm's) keeps what it accepted.
         if !(self.aperture_clearance >= 0.0
-            && self.aperture_clearance < self.max_aperture - self.min_aperture)
+            && (self.dims == Dims::Two
+                || self.aperture_clearance < self.max_aperture - self.min_aperture))
         {
             return Err(bad(
                 "aperture_clearance",

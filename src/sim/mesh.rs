@@ -158,15 +158,22 @@ impl MeshObject {
         if kept.is_empty() {
             return Err(MeshError::Empty);
         }
-        let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
+        // Each undirected edge: how many triangles use it, and how many more one way than the
+        // other.
+        let mut edges: HashMap<(u32, u32), (u32, i32)> = HashMap::new();
         for t in &kept {
             for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
-                *edges.entry((a.min(b), a.max(b))).or_default() += 1;
+                let e = edges.entry((a.min(b), a.max(b))).or_default();
+                e.0 += 1;
+                e.1 += if a < b { 1 } else { -1 };
             }
         }
-        let closed = edges.values().all(|&n| n == 2);
-        // The solid's centroid (divergence theorem) for a closed mesh; a shell's (area
-        // weighted) for an open or hollow one, where no volume is enclosed.
+        let closed = edges.values().all(|&(n, _)| n == 2);
+        // Every edge used as often in each direction: the triangles bound a volume (a
+        // sliver's 4-way edge or a non-manifold seam included), whose centroid the
+        // divergence theorem gives; otherwise (a hole, an open rim) the shell's, area
+        // weighted.
+        let bounds_volume = edges.values().all(|&(_, d)| d == 0);
         let (mut volume, mut moment) = (0.0, Vec3::ZERO);
         let (mut shell, mut area_sum) = (Vec3::ZERO, 0.0);
         for (k, t) in kept.iter().enumerate() {
@@ -178,7 +185,7 @@ impl MeshObject {
             shell += (a + b + c) * (area / 3.0);
             area_sum += area;
         }
-        let center_of_mass = if closed && volume > 1e-12 {
+        let center_of_mass = if bounds_volume && volume > 1e-12 {
             moment / volume
         } else {
             shell / area_sum
@@ -211,7 +218,8 @@ impl MeshObject {
         self.triangles.len()
     }
 
-    /// The center of mass: of the solid for a closed mesh, of the shell otherwise.
+    /// The center of mass: of the solid when the triangles bound a volume (every edge used as
+    /// often in each direction), of the shell otherwise.
     pub fn center_of_mass(&self) -> Vec3 {
         self.center_of_mass
     }
@@ -289,7 +297,15 @@ impl MeshObject {
         };
         let right = forward.cross(helper).normalize();
         let up = right.cross(forward);
-        let half = 0.5 * (hi - lo).length();
+        // The grid at the target covers the silhouette of the bounding sphere seen from the
+        // camera (wider than the sphere itself by its perspective).
+        let r = 0.5 * (hi - lo).length();
+        let d = (target - camera).length();
+        let half = if d > r * 1.0001 {
+            d * r / (d * d - r * r).sqrt()
+        } else {
+            r
+        };
         let steps = (half / spacing).ceil() as i64;
         let distance = (target - camera).length();
         let mut seen = Vec::new();
@@ -356,7 +372,7 @@ impl MeshObject {
         for c in contacts {
             let c = Vec3::from_array(*c);
             let (p, n) = self.nearest(c);
-            if (p - c).length() > MESH_TOLERANCE {
+            if !((p - c).length() <= MESH_TOLERANCE) {
                 return false;
             }
             on_surface.push((c, -n));

@@ -372,7 +372,8 @@ impl MeshObject {
         for c in contacts {
             let c = Vec3::from_array(*c);
             let (p, n) = self.nearest(c);
-            if !((p - c).length() <= MESH_TOLERANCE) {
+            let off = (p - c).length();
+            if off.is_nan() || off > MESH_TOLERANCE {
                 return false;
             }
             on_surface.push((c, -n));

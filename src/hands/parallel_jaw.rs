@@ -839,11 +839,17 @@ mod tests {
         .unwrap();
         assert!(without.reachable(&s, &set));
         let err = ParallelJawPlugin
-            .build(&json!({"max_aperture": 0.08, "aperture_clearance": 0.09}))
+            .build(&json!({"max_aperture": 0.08, "aperture_clearance": 0.09, "dims": "3d"}))
             .unwrap_err();
         assert!(
             matches!(err, HandError::InvalidParam { ref field, .. } if field == "aperture_clearance"),
             "{err}"
+        );
+        // A 2D jaw does not use it, and keeps accepting what it accepted.
+        assert!(
+            ParallelJawPlugin
+                .build(&json!({"max_aperture": 0.004, "aperture_clearance": 0.005}))
+                .is_ok()
         );
     }
 

@@ -783,6 +783,39 @@ mod tests {
         assert!(h.reachable(&s, &[near(0.0, 0.03), near(0.015, 0.03)]));
     }
 
+    /// The surface of a box's face samples, every point kept.
+    fn box_surface(points: Vec<[f64; 3]>, center_of_mass: [f64; 3]) -> Surface {
+        let cloud = crate::geometry::CloudInput {
+            points,
+            normals: None,
+            center_of_mass: Some(center_of_mass),
+            viewpoint: None,
+        };
+        Surface::from_input(
+            &cloud,
+            &Sampling::Count(100_000),
+            &FeatureSettings::default(),
+        )
+        .unwrap()
+    }
+
+    /// The samples nearest to `a` and `b`, as a sorted contact set.
+    fn pair(s: &Surface, a: [f64; 3], b: [f64; 3]) -> [usize; 2] {
+        let near = |p: [f64; 3]| {
+            (0..s.len())
+                .min_by(|&x, &y| {
+                    let d = |k: usize| {
+                        let q = s.point(k);
+                        (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2)
+                    };
+                    d(x).total_cmp(&d(y))
+                })
+                .unwrap()
+        };
+        let (i, j) = (near(a), near(b));
+        if i < j { [i, j] } else { [j, i] }
+    }
+
     #[test]
     fn a_3d_jaw_keeps_its_aperture_clearance() {
         // A 78 mm wide box, 4 cm deep and tall: an 80 mm jaw would close on it at 2 mm from
@@ -804,31 +837,8 @@ mod tests {
                 points.push([0.078, u, v]);
             }
         }
-        let cloud = crate::geometry::CloudInput {
-            points,
-            normals: None,
-            center_of_mass: Some([0.039, 0.02, 0.02]),
-            viewpoint: None,
-        };
-        let s = Surface::from_input(
-            &cloud,
-            &Sampling::Count(100_000),
-            &FeatureSettings::default(),
-        )
-        .unwrap();
-        let near = |p: [f64; 3]| {
-            (0..s.len())
-                .min_by(|&a, &b| {
-                    let d = |k: usize| {
-                        let q = s.point(k);
-                        (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2)
-                    };
-                    d(a).total_cmp(&d(b))
-                })
-                .unwrap()
-        };
-        let (i, j) = (near([0.0, 0.02, 0.02]), near([0.078, 0.02, 0.02]));
-        let set = if i < j { [i, j] } else { [j, i] };
+        let s = box_surface(points, [0.039, 0.02, 0.02]);
+        let set = pair(&s, [0.0, 0.02, 0.02], [0.078, 0.02, 0.02]);
         let with = ParallelJaw::new(ParallelJawParams::EXAMPLE_3D).unwrap();
         assert!(!with.reachable(&s, &set));
         assert!(with.configurations(&s, &set).is_empty());

@@ -107,16 +107,16 @@ async fn ids_of_deleted_hands_and_examples_are_never_handed_out_again() {
     );
 
     let example = json!({"object": {"contour": [[0.0, 0.0], [0.04, 0.0], [0.04, 0.04], [0.0, 0.04]]}, "contacts": [0, 2]});
-    let mut posted = Vec::new();
-    for _ in 0..2 {
+    let post = || async {
         let r: Value = app
             .post_json("/v1/hands/jaw/examples", &example)
             .await
             .json()
             .await
             .unwrap();
-        posted.push(r["id"].as_i64().unwrap());
-    }
+        r["id"].as_i64().unwrap()
+    };
+    let posted = [post().await, post().await];
     let newest = posted[1];
     assert_eq!(
         status(
@@ -126,16 +126,8 @@ async fn ids_of_deleted_hands_and_examples_are_never_handed_out_again() {
         .await,
         204
     );
-    let r: Value = app
-        .post_json("/v1/hands/jaw/examples", &example)
-        .await
-        .json()
-        .await
-        .unwrap();
-    assert!(
-        r["id"].as_i64().unwrap() > newest,
-        "example id {newest} handed out again"
-    );
+    let again = post().await;
+    assert!(again > newest, "example id {newest} handed out again");
     // A cursor past the deleted example does not see the new one as the old.
     let page: Value = app
         .get(&format!("/v1/hands/jaw/examples?after={}", posted[0]))
@@ -149,7 +141,7 @@ async fn ids_of_deleted_hands_and_examples_are_never_handed_out_again() {
         .iter()
         .map(|e| e["id"].as_i64().unwrap())
         .collect();
-    assert_eq!(after, vec![r["id"].as_i64().unwrap()]);
+    assert_eq!(after, vec![again]);
 }
 
 /// Rounds of: train a hand, delete it while the training runs, register a hand of the same

@@ -42,6 +42,8 @@ fn features_do_not_change_under_rigid_motion_and_scale() {
         normals: None,
         center_of_mass: cloud.input.center_of_mass.as_ref().map(moved),
         viewpoint: None,
+        support: None,
+        keep_out: Vec::new(),
     };
     let other = surface(&input);
     assert_eq!(base.len(), other.len());
@@ -267,6 +269,8 @@ fn a_single_views_normals_face_its_camera_on_thin_walled_real_objects() {
         let with = agree(&view.input);
         let without = agree(&CloudInput {
             viewpoint: None,
+            support: None,
+            keep_out: Vec::new(),
             ..view.input.clone()
         });
         eprintln!(

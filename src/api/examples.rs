@@ -52,6 +52,18 @@ pub struct ObjectDto {
     /// across a narrow gap can no longer turn them inside out).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub viewpoint: Option<[f64; 3]>,
+    /// 3D: what the object stands on; no part of the hand may cross it.
+    /// `{"plane": [nx, ny, nz, d]}` is the plane n · p + d = 0 with n towards the object;
+    /// `"detect"` finds the dominant plane under the object in the points (RANSAC, points
+    /// within 3 mm of it are the plane's) and removes its points. A support also bounds the
+    /// hidden side mirrored from a single view.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub support: Option<crate::geometry::Support>,
+    /// 3D: boxes no part of the hand may enter, each `[[min x, min y, min z], [max x, max y,
+    /// max z]]` in the points' frame (at most 64).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[schema(max_items = 64)]
+    pub keep_out: Vec<[[f64; 3]; 2]>,
     /// A name for people.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
@@ -87,6 +99,18 @@ impl ObjectDto {
                         "a viewpoint goes with points (a 3D single view)".into(),
                     ));
                 }
+                if self.support.is_some() {
+                    return Err((
+                        "support".into(),
+                        "a support goes with points (a 3D object)".into(),
+                    ));
+                }
+                if !self.keep_out.is_empty() {
+                    return Err((
+                        "keep_out".into(),
+                        "keep-out boxes go with points (a 3D object)".into(),
+                    ));
+                }
                 Ok(Object::Contour(ObjectInput {
                     contour: contour.clone(),
                     center_of_mass: com(2)?.map(|c| [c[0], c[1]]),
@@ -97,6 +121,8 @@ impl ObjectDto {
                 normals: self.normals.clone(),
                 center_of_mass: com(3)?.map(|c| [c[0], c[1], c[2]]),
                 viewpoint: self.viewpoint,
+                support: self.support,
+                keep_out: self.keep_out.clone(),
             })),
             (Some(_), Some(_)) => Err((
                 "points".into(),

@@ -13,15 +13,16 @@
 //! force closure with the mesh's normals and center of mass. Beside it: how often the
 //! planner's own `quality.force_closure` said so, and how often that was true
 //! (calibration), the share of plans the strict pass made (no relaxed point filter), and the
-//! plan times. The physics judge (a simulated hand lifting the object) is not part of this
-//! yet.
+//! plan times. The jaw's first grasps are also judged by physics
+//! ([`crate::sim::physics`]): a simulated Franka hand closes on the object and lifts it.
 
 use super::{EvalError, Progress};
-use crate::geometry::{Object, Vec3};
+use crate::geometry::{Object, Support, Vec3};
 use crate::hands::{Hand, ParallelJaw, ParallelJawParams, ThreeFinger, ThreeFingerParams};
 use crate::planning::{Planner, PlannerSettings};
 use crate::rng::SplitMix64;
 use crate::sim::mesh::{MeshCloud, MeshObject};
+use crate::sim::physics::{FrankaHand, JawGrasp, JudgeSettings, JudgedObject, Outcome};
 use crate::sim::scripted_grasp_on;
 use crate::training::{Label, TrainingExample, TrainingSettings, train};
 use serde::Serialize;
@@ -94,6 +95,16 @@ pub struct RealRow {
     pub times_ms: Vec<f64>,
     /// Each first grasp's `quality.confidence`, and whether it is force closure on the mesh.
     pub confidences: Vec<(f64, bool)>,
+    /// The jaw: what the physics judge made of each first grasp (a simulated Franka hand
+    /// closing on it and lifting the object 10 cm).
+    pub physics: Vec<Outcome>,
+}
+
+impl RealRow {
+    /// First grasps the physics judge lifted.
+    pub fn lifted(&self) -> usize {
+        self.physics.iter().filter(|o| o.lifted()).count()
+    }
 }
 
 /// The real-mesh part's results.
@@ -104,6 +115,9 @@ pub struct RealReport {
     /// Wall time, seconds.
     pub seconds: f64,
 }
+
+/// The table every object stands on, as a client tells the service.
+const TABLE: Support = Support::Plane([0.0, 0.0, 1.0, 0.0]);
 
 /// Where the camera of view `k` of an object stands: 0.5 m from its center, 30° or 60°
 /// above the table, at a random azimuth.
@@ -123,7 +137,7 @@ fn camera(object: &MeshObject, k: usize, rng: &mut SplitMix64) -> Vec3 {
 /// The hands of the part.
 fn hands(settings: &RealSettings) -> Vec<Box<dyn Hand>> {
     let mut out: Vec<Box<dyn Hand>> = vec![Box::new(
-        ParallelJaw::new(ParallelJawParams::EXAMPLE_3D).expect("the example parameters are valid"),
+        ParallelJaw::new(ParallelJawParams::FRANKA).expect("the Franka parameters are valid"),
     )];
     if settings.three_finger {
         out.push(Box::new(
@@ -174,8 +188,9 @@ pub fn leave_one_real_object_out(
         for (k, object) in objects.iter().enumerate() {
             let mut mine = Vec::new();
             for _ in 0..settings.examples_per_object {
-                let cloud =
+                let mut cloud =
                     object.full_cloud(settings.full_points, settings.noise, false, &mut rng);
+                cloud.input.support = Some(TABLE);
                 if let Some(contacts) =
                     scripted_grasp_on(hand, &cloud.input, &cloud.normals, 0.5, 1000, &mut rng)
                 {
@@ -209,6 +224,7 @@ pub fn leave_one_real_object_out(
             let model = train(hand, "default", &examples, &TrainingSettings::default())?;
             let planner = Planner::new(&model, hand)?;
             let object = &objects[target];
+            let judged = (hand.plugin() == "parallel_jaw").then(|| JudgedObject::new(object));
             for mode in ["full", "view+com", "view"] {
                 let mut row = RealRow {
                     hand: hand.plugin().to_string(),
@@ -223,9 +239,10 @@ pub fn leave_one_real_object_out(
                     strict: 0,
                     times_ms: Vec::new(),
                     confidences: Vec::new(),
+                    physics: Vec::new(),
                 };
                 for k in 0..settings.plans {
-                    let cloud: MeshCloud = match mode {
+                    let mut cloud: MeshCloud = match mode {
                         "full" => {
                             object.full_cloud(settings.full_points, settings.noise, false, &mut rng)
                         }
@@ -241,6 +258,7 @@ pub fn leave_one_real_object_out(
                             )
                         }
                     };
+                    cloud.input.support = Some(TABLE);
                     if cloud.input.points.len() < 10 {
                         row.plans += 1;
                         continue;
@@ -267,6 +285,16 @@ pub fn leave_one_real_object_out(
                     let truly = object.force_closure(&contacts, PlannerSettings::default().mu);
                     row.force_closure += usize::from(truly);
                     row.confidences.push((g.quality.confidence, truly));
+                    if let Some(judged) = &judged {
+                        let pose = &g.configuration.pose;
+                        let outcome = JawGrasp::from_pose(&pose.position, &pose.rotation).map_or(
+                            Outcome::Dropped,
+                            |grasp| {
+                                judged.judge(&FrankaHand::URDF, &grasp, &JudgeSettings::default())
+                            },
+                        );
+                        row.physics.push(outcome);
+                    }
                     if g.quality.force_closure {
                         row.flagged += 1;
                         row.flagged_true += usize::from(truly);
@@ -311,16 +339,23 @@ pub fn real_markdown(report: &RealReport) -> String {
     hands.dedup();
     for hand in hands {
         out.push_str(&format!(
-            "\n## {hand}\n\n| object | mode | plans | grasp | force closure | flagged | calibrated | strict | median ms | p95 ms |\n|---|---|---|---|---|---|---|---|---|---|\n"
+            "\n## {hand}\n\n| object | mode | plans | grasp | force closure | lifted | flagged | calibrated | strict | median ms | p95 ms |\n|---|---|---|---|---|---|---|---|---|---|---|\n"
         ));
         for r in report.rows.iter().filter(|r| r.hand == hand) {
+            let judged = r.hand == "parallel_jaw";
+            let lifted = if judged {
+                r.lifted().to_string()
+            } else {
+                "—".to_string()
+            };
             out.push_str(&format!(
-                "| {} | {} | {} | {} | {} | {} | {}/{} | {} | {:.0} | {:.0} |\n",
+                "| {} | {} | {} | {} | {} | {} | {} | {}/{} | {} | {:.0} | {:.0} |\n",
                 r.object,
                 r.mode,
                 r.plans,
                 r.planned,
                 r.force_closure,
+                lifted,
                 r.flagged,
                 r.flagged_true,
                 r.flagged,
@@ -329,7 +364,7 @@ pub fn real_markdown(report: &RealReport) -> String {
                 quantile(&r.times_ms, 0.95)
             ));
         }
-        out.push_str("\n| mode | plans | force closure | calibrated | strict | median ms | p95 ms |\n|---|---|---|---|---|---|---|\n");
+        out.push_str("\n| mode | plans | force closure | lifted | calibrated | strict | median ms | p95 ms |\n|---|---|---|---|---|---|---|---|\n");
         for mode in ["full", "view+com", "view"] {
             let rows: Vec<&RealRow> = report
                 .rows
@@ -349,8 +384,17 @@ pub fn real_markdown(report: &RealReport) -> String {
                     format!("{:.0} %", 100.0 * a as f64 / b as f64)
                 }
             };
+            let lifted = if hand == "parallel_jaw" {
+                format!(
+                    "{} ({})",
+                    sum(|r| r.lifted()),
+                    pct(sum(|r| r.lifted()), plans)
+                )
+            } else {
+                "—".to_string()
+            };
             out.push_str(&format!(
-                "| {mode} | {plans} | {} ({}) | {} ({}/{}) | {} | {:.0} | {:.0} |\n",
+                "| {mode} | {plans} | {} ({}) | {lifted} | {} ({}/{}) | {} | {:.0} | {:.0} |\n",
                 sum(|r| r.force_closure),
                 pct(sum(|r| r.force_closure), plans),
                 pct(sum(|r| r.flagged_true), sum(|r| r.flagged)),
@@ -361,6 +405,28 @@ pub fn real_markdown(report: &RealReport) -> String {
                 quantile(&times, 0.95)
             ));
         }
+    }
+    out.push_str("\n## Physics\n\nWhat the physics judge made of the jaw's first grasps: a Franka hand (the boxes of `franka_hand.urdf`) placed where the plan says, fingers closed with 70 N, lifted 10 cm in 1 s and held 1 s, the object a V-HACD decomposition of its mesh on the table (friction 0.5, 0.3 kg).\n\n| mode | lifted | dropped | open hand hits the object | hand below the table | no grasp |\n|---|---|---|---|---|---|\n");
+    for mode in ["full", "view+com", "view"] {
+        let rows: Vec<&RealRow> = report
+            .rows
+            .iter()
+            .filter(|r| r.hand == "parallel_jaw" && r.mode == mode)
+            .collect();
+        let count = |o: Outcome| {
+            rows.iter()
+                .flat_map(|r| r.physics.iter())
+                .filter(|&&x| x == o)
+                .count()
+        };
+        let ungrasped: usize = rows.iter().map(|r| r.plans - r.physics.len()).sum();
+        out.push_str(&format!(
+            "| {mode} | {} | {} | {} | {} | {ungrasped} |\n",
+            count(Outcome::Lifted),
+            count(Outcome::Dropped),
+            count(Outcome::HitsObject),
+            count(Outcome::HitsTable)
+        ));
     }
     out.push_str("\n## Confidence\n\nFirst grasps by their `quality.confidence`, and the share of them force closure on the mesh.\n\n| hand | confidence | grasps | force closure |\n|---|---|---|---|\n");
     let mut hands: Vec<&str> = report.rows.iter().map(|r| r.hand.as_str()).collect();

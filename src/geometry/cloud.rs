@@ -37,6 +37,103 @@ pub struct CloudInput {
     /// cannot confuse.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub viewpoint: Option<[f64; 3]>,
+    /// What the object stands on: no part of the hand may cross it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub support: Option<Support>,
+    /// Boxes no part of the hand may enter, each `[[min x, min y, min z], [max x, max y,
+    /// max z]]` in the points' frame.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub keep_out: Vec<[[f64; 3]; 2]>,
+}
+
+/// The surface a 3D object stands on: `{"plane": [nx, ny, nz, d]}` or `"detect"`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Support {
+    /// The plane `n · p + d = 0`, `[nx, ny, nz, d]`; its normal points to the free side,
+    /// where the object is.
+    Plane([f64; 4]),
+    /// The dominant plane under the object in the cloud, found by RANSAC; its points are
+    /// removed before planning.
+    Detect,
+}
+
+/// A half-space the hand must stay in: `normal · p + offset ≥ 0` (unit normal).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plane {
+    /// Unit normal, towards the free side.
+    pub normal: Vec3,
+    /// Offset d.
+    pub offset: f64,
+}
+
+impl Plane {
+    /// Signed distance of `p` (positive on the free side).
+    pub fn distance(&self, p: Vec3) -> f64 {
+        self.normal.dot(p) + self.offset
+    }
+
+    /// Lowest signed distance over a box with center `c` and half extents `h` along the
+    /// unit axes `axes`.
+    pub fn box_distance(&self, c: Vec3, axes: [Vec3; 3], h: [f64; 3]) -> f64 {
+        self.distance(c)
+            - axes
+                .iter()
+                .zip(h)
+                .map(|(a, h)| h * self.normal.dot(*a).abs())
+                .sum::<f64>()
+    }
+}
+
+/// Where the hand may not go: below the support plane, inside a keep-out box.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Obstacles {
+    /// The support plane, when given or detected.
+    pub support: Option<Plane>,
+    /// Axis-aligned boxes, `(min, max)`.
+    pub keep_out: Vec<(Vec3, Vec3)>,
+}
+
+impl Obstacles {
+    /// Whether there is nothing to avoid.
+    pub fn is_empty(&self) -> bool {
+        self.support.is_none() && self.keep_out.is_empty()
+    }
+
+    /// Whether a box (center `c`, half extents `h` along the unit axes `axes`) crosses the
+    /// support plane or overlaps a keep-out box (separating axes).
+    pub fn hit_by_box(&self, c: Vec3, axes: [Vec3; 3], h: [f64; 3]) -> bool {
+        if let Some(plane) = &self.support
+            && plane.box_distance(c, axes, h) < 0.0
+        {
+            return true;
+        }
+        self.keep_out
+            .iter()
+            .any(|&(lo, hi)| boxes_overlap(c, axes, h, (lo + hi) * 0.5, (hi - lo) * 0.5))
+    }
+}
+
+/// Separating-axis test of an oriented box against an axis-aligned one.
+fn boxes_overlap(c: Vec3, axes: [Vec3; 3], h: [f64; 3], c2: Vec3, h2: Vec3) -> bool {
+    let world = [Vec3::X, Vec3::Y, Vec3::Z];
+    let t = c2 - c;
+    let mut candidates: Vec<Vec3> = Vec::with_capacity(15);
+    candidates.extend(axes);
+    candidates.extend(world);
+    for a in axes {
+        for w in world {
+            let x = a.cross(w);
+            if x.length_squared() > 1e-18 {
+                candidates.push(x.normalize());
+            }
+        }
+    }
+    candidates.iter().all(|&l| {
+        let r1: f64 = axes.iter().zip(h).map(|(a, h)| h * a.dot(l).abs()).sum();
+        let r2 = h2.x * l.x.abs() + h2.y * l.y.abs() + h2.z * l.z.abs();
+        t.dot(l).abs() <= r1 + r2
+    })
 }
 
 /// A cloud whose outward unit normals average to at least this length is one-sided (a
@@ -63,6 +160,8 @@ pub struct CloudSurface {
     means: Vec<Vec<Vec3>>,
     /// For each surface point, the caller's point nearest to it.
     source: Vec<usize>,
+    /// Where the hand may not go.
+    obstacles: Obstacles,
     /// For each caller's point, the surface point it went into.
     of_source: Vec<usize>,
     /// Points `0..observed` are the caller's (thinned); the rest are the hidden side,
@@ -90,6 +189,132 @@ fn invalid(field: impl Into<String>, reason: impl Into<String>) -> GeometryError
     GeometryError::Invalid {
         field: field.into(),
         reason: reason.into(),
+    }
+}
+
+/// Most keep-out boxes a request may carry.
+pub const MAX_KEEP_OUT: usize = 64;
+
+/// The support plane (when given as one) and keep-out boxes of a request, validated.
+fn obstacles_of(object: &CloudInput) -> Result<Obstacles, GeometryError> {
+    let support = match object.support {
+        None | Some(Support::Detect) => None,
+        Some(Support::Plane(p)) => {
+            for (k, v) in p.iter().enumerate() {
+                if !v.is_finite() || v.abs() > MAX_COORDINATE {
+                    return Err(invalid(
+                        format!("support.plane[{k}]"),
+                        format!("must be a finite number within ±{MAX_COORDINATE}"),
+                    ));
+                }
+            }
+            let n = Vec3::new(p[0], p[1], p[2]);
+            let len = n.length();
+            if !(len > 1e-9) {
+                return Err(invalid(
+                    "support.plane",
+                    "[nx, ny, nz] is the plane's normal: it cannot be zero",
+                ));
+            }
+            let plane = Plane {
+                normal: n / len,
+                offset: p[3] / len,
+            };
+            let c = object.points.iter().map(vec3).sum::<Vec3>() / object.points.len() as f64;
+            if plane.distance(c) < 0.0 {
+                return Err(invalid(
+                    "support.plane",
+                    "the points' centroid is below the plane: its normal [nx, ny, nz] must \
+                     point towards the object",
+                ));
+            }
+            Some(plane)
+        }
+    };
+    if object.keep_out.len() > MAX_KEEP_OUT {
+        return Err(invalid(
+            "keep_out",
+            format!("{} boxes; at most {MAX_KEEP_OUT}", object.keep_out.len()),
+        ));
+    }
+    let mut keep_out = Vec::with_capacity(object.keep_out.len());
+    for (i, [lo, hi]) in object.keep_out.iter().enumerate() {
+        finite(&format!("keep_out[{i}]"), Some(0), lo, true)?;
+        finite(&format!("keep_out[{i}]"), Some(1), hi, true)?;
+        if lo.iter().zip(hi).any(|(a, b)| a > b) {
+            return Err(invalid(
+                format!("keep_out[{i}]"),
+                "the first corner must be the lowest: [[min x, min y, min z], [max x, max y, max z]]",
+            ));
+        }
+        keep_out.push((vec3(lo), vec3(hi)));
+    }
+    Ok(Obstacles { support, keep_out })
+}
+
+/// Points within this distance of a detected support plane are the plane's, metres.
+pub const SUPPORT_INLIER: f64 = 0.003;
+
+/// RANSAC: the plane that holds the most points while the rest (the object) lie on one
+/// side of it, the camera's side when the viewpoint is known. Returns the plane, its normal
+/// towards the object, and the indices of the points above it.
+fn detect_support(
+    points: &[Vec3],
+    viewpoint: Option<Vec3>,
+) -> Result<(Plane, Vec<usize>), GeometryError> {
+    let n = points.len();
+    let mut rng = crate::rng::SplitMix64::new(0x5eed ^ n as u64);
+    let mut best: Option<(usize, Plane)> = None;
+    for _ in 0..300 {
+        let pick = |rng: &mut crate::rng::SplitMix64| points[rng.below(n)];
+        let (a, b, c) = (pick(&mut rng), pick(&mut rng), pick(&mut rng));
+        let normal = (b - a).cross(c - a);
+        if normal.length() < 1e-12 {
+            continue;
+        }
+        let normal = normal.normalize();
+        let mut plane = Plane {
+            normal,
+            offset: -normal.dot(a),
+        };
+        let (mut on, mut above, mut below) = (0usize, 0usize, 0usize);
+        for &p in points {
+            let d = plane.distance(p);
+            if d.abs() <= SUPPORT_INLIER {
+                on += 1;
+            } else if d > 0.0 {
+                above += 1;
+            } else {
+                below += 1;
+            }
+        }
+        if below > above {
+            plane = Plane {
+                normal: -plane.normal,
+                offset: -plane.offset,
+            };
+            std::mem::swap(&mut above, &mut below);
+        }
+        // The object is on one side of what it stands on (a few strays aside), and so is
+        // the camera that saw the table's top.
+        let one_sided = above >= MIN_CLOUD_POINTS && below * 20 <= above;
+        let camera_above = viewpoint.is_none_or(|v| plane.distance(v) > 0.0);
+        if one_sided && camera_above && best.as_ref().is_none_or(|(k, _)| on > *k) {
+            best = Some((on, plane));
+        }
+    }
+    match best {
+        Some((on, plane)) if on * 10 >= n => {
+            let keep = (0..n)
+                .filter(|&i| plane.distance(points[i]) > SUPPORT_INLIER)
+                .collect();
+            Ok((plane, keep))
+        }
+        _ => Err(invalid(
+            "support",
+            "\"detect\" found no plane under the object: none holds 10 % of the points with \
+             the rest on one side of it (give the plane as {\"plane\": [nx, ny, nz, d]})",
+        )),
     }
 }
 
@@ -198,7 +423,18 @@ impl CloudSurface {
         if let Some(v) = &object.viewpoint {
             finite("viewpoint", None, v, true)?;
         }
-        let input: Vec<Vec3> = object.points.iter().map(vec3).collect();
+        let mut input: Vec<Vec3> = object.points.iter().map(vec3).collect();
+        let mut given_normals = given_normals;
+        let mut obstacles = obstacles_of(object)?;
+        // The caller's index of each point kept (all but a detected support's).
+        let mut kept: Option<Vec<usize>> = None;
+        if object.support == Some(Support::Detect) {
+            let (plane, keep) = detect_support(&input, object.viewpoint.as_ref().map(vec3))?;
+            obstacles.support = Some(plane);
+            input = keep.iter().map(|&i| input[i]).collect();
+            given_normals = given_normals.map(|n| keep.iter().map(|&i| n[i]).collect());
+            kept = Some(keep);
+        }
         let voxel = match *sampling {
             Sampling::Spacing(s) => Some(s),
             Sampling::Count(n) => (input.len() > n).then(|| voxel_for(&input, n)),
@@ -222,6 +458,16 @@ impl CloudSurface {
                 (0..input.len()).collect(),
                 (0..input.len()).collect(),
             ),
+        };
+        let (source, of_source) = match kept {
+            None => (source, of_source),
+            Some(keep) => {
+                let mut all = vec![usize::MAX; object.points.len()];
+                for (k, &i) in keep.iter().enumerate() {
+                    all[i] = of_source[k];
+                }
+                (source.iter().map(|&k| keep[k]).collect(), all)
+            }
         };
         if points.len() < MIN_CLOUD_POINTS {
             return Err(invalid(
@@ -258,6 +504,7 @@ impl CloudSurface {
             observed: 0,
             tree,
             near: OnceLock::new(),
+            obstacles,
         };
         surface.observed = surface.points.len();
         let base = match normals0 {
@@ -344,6 +591,14 @@ impl CloudSurface {
         let hidden: Vec<(usize, Vec3)> = (0..z)
             .filter_map(|i| {
                 let q = 2.0 * c - self.points[i];
+                // The object does not reach through what it stands on.
+                if self
+                    .obstacles
+                    .support
+                    .is_some_and(|plane| plane.distance(q) < 0.0)
+                {
+                    return None;
+                }
                 let free = self
                     .nearest(q, 1)
                     .first()
@@ -439,7 +694,15 @@ impl CloudSurface {
 
     /// The surface point the caller's point `index` went into.
     pub fn index_of_source(&self, index: usize) -> Option<usize> {
-        self.of_source.get(index).copied()
+        self.of_source
+            .get(index)
+            .copied()
+            .filter(|&i| i != usize::MAX)
+    }
+
+    /// Where the hand may not go: the support plane (given or detected) and keep-out boxes.
+    pub fn obstacles(&self) -> &Obstacles {
+        &self.obstacles
     }
 
     /// Number of points the caller gave.
@@ -1085,6 +1348,8 @@ mod tests {
                 normals: None,
                 center_of_mass: None,
                 viewpoint: None,
+                support: None,
+                keep_out: Vec::new(),
             },
             &Sampling::default(),
             &FeatureSettings::default(),
@@ -1215,6 +1480,8 @@ mod tests {
             normals: None,
             center_of_mass: None,
             viewpoint: None,
+            support: None,
+            keep_out: Vec::new(),
         };
         assert_eq!(build(input(nan)), Err("points[7][2]".into()));
         assert_eq!(build(input(vec![[0.0; 3]; 40])), Err("points".into()));
@@ -1270,6 +1537,8 @@ mod tests {
                 normals: None,
                 center_of_mass: Some(c),
                 viewpoint: None,
+                support: None,
+                keep_out: Vec::new(),
             },
             &Sampling::default(),
             &FeatureSettings::default(),
@@ -1331,6 +1600,8 @@ mod tests {
                     normals: None,
                     center_of_mass: com,
                     viewpoint: None,
+                    support: None,
+                    keep_out: Vec::new(),
                 },
                 &Sampling::default(),
                 &FeatureSettings::default(),
@@ -1386,6 +1657,8 @@ mod tests {
                 normals: None,
                 center_of_mass: Some(c),
                 viewpoint: None,
+                support: None,
+                keep_out: Vec::new(),
             },
             &Sampling::default(),
             &FeatureSettings::default(),
@@ -1406,6 +1679,8 @@ mod tests {
                 normals: None,
                 center_of_mass: None,
                 viewpoint: None,
+                support: None,
+                keep_out: Vec::new(),
             },
             &Sampling::Count(2000),
             &FeatureSettings::default(),
@@ -1508,6 +1783,8 @@ mod tests {
                 normals: Some(normals),
                 center_of_mass: None,
                 viewpoint: None,
+                support: None,
+                keep_out: Vec::new(),
             },
             &Sampling::default(),
             &FeatureSettings::default(),

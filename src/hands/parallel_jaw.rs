@@ -35,14 +35,27 @@ pub struct ParallelJawParams {
     /// How far a jaw reaches past the contact, away from the object: that much free space is
     /// needed behind each contact for the jaw to come in.
     pub finger_depth: f64,
-    /// 3D: how far the jaws reach from the contacts back to the palm, along the approach;
-    /// deeper than that, the object would hit the palm.
+    /// 3D: the distance along the approach from the contacts (the centres of the pads) back
+    /// to the palm's face, where the fingers join it; an object reaching deeper between the
+    /// jaws than that hits the palm. The pads reach half a `finger_width` beyond the
+    /// contacts, towards the object.
     pub finger_length: f64,
     /// 3D: how much wider than the object the jaws must open to come in around it: a grasp
     /// is at most `max_aperture − aperture_clearance` wide (a jaw that reaches the object
     /// only at its full opening would close on it edge first, or not get past it).
     #[serde(default = "default_aperture_clearance")]
     pub aperture_clearance: f64,
+    /// 3D: the palm's size along the closing line (the hand's body the fingers slide on),
+    /// centered between the pads.
+    #[serde(default = "default_palm_width")]
+    pub palm_width: f64,
+    /// 3D: the palm's size across the closing line and the approach (the pads' width
+    /// direction).
+    #[serde(default = "default_palm_depth")]
+    pub palm_depth: f64,
+    /// 3D: the palm's size along the approach, from where the fingers join it backwards.
+    #[serde(default = "default_palm_height")]
+    pub palm_height: f64,
     /// 2D (contours) or 3D (clouds).
     pub dims: Dims,
 }
@@ -56,7 +69,26 @@ impl ParallelJawParams {
         finger_depth: 0.02,
         finger_length: 0.04,
         aperture_clearance: DEFAULT_APERTURE_CLEARANCE,
+        palm_width: FRANKA_PALM[0],
+        palm_depth: FRANKA_PALM[1],
+        palm_height: FRANKA_PALM[2],
         dims: Dims::Two,
+    };
+
+    /// The Franka hand (`franka_hand.urdf`, its meshes' bounding boxes): opens 0–8 cm,
+    /// finger bodies 2.10 cm wide and 2.65 cm thick, the grasp point 3.9 cm in front of the
+    /// palm, a 20.4 × 6.3 × 9.2 cm palm.
+    pub const FRANKA: Self = Self {
+        min_aperture: 0.0,
+        max_aperture: 0.08,
+        finger_width: 0.021,
+        finger_depth: 0.0265,
+        finger_length: 0.039,
+        aperture_clearance: DEFAULT_APERTURE_CLEARANCE,
+        palm_width: FRANKA_PALM[0],
+        palm_depth: FRANKA_PALM[1],
+        palm_height: FRANKA_PALM[2],
+        dims: Dims::Three,
     };
 
     /// [`ParallelJawParams::EXAMPLE`] in 3D.
@@ -66,13 +98,16 @@ impl ParallelJawParams {
     };
 
     /// Names of the parameters.
-    pub const FIELDS: [&'static str; 7] = [
+    pub const FIELDS: [&'static str; 10] = [
         "min_aperture",
         "max_aperture",
         "finger_width",
         "finger_depth",
         "finger_length",
         "aperture_clearance",
+        "palm_width",
+        "palm_depth",
+        "palm_height",
         "dims",
     ];
 
@@ -87,6 +122,9 @@ impl ParallelJawParams {
         let p = Self {
             finger_length: r.number("finger_length", Some(0.04))?,
             aperture_clearance: r.number("aperture_clearance", Some(DEFAULT_APERTURE_CLEARANCE))?,
+            palm_width: r.number("palm_width", Some(FRANKA_PALM[0]))?,
+            palm_depth: r.number("palm_depth", Some(FRANKA_PALM[1]))?,
+            palm_height: r.number("palm_height", Some(FRANKA_PALM[2]))?,
             dims: r.dims("dims", Dims::Two)?,
             ..Self::read_gripper(&r)?
         };
@@ -148,6 +186,9 @@ impl ParallelJawParams {
             self.finger_depth,
             self.finger_length,
             self.aperture_clearance,
+            self.palm_width,
+            self.palm_depth,
+            self.palm_height,
         ]) {
             if !v.is_finite() {
                 return Err(bad(name, "must be a finite number".into()));
@@ -192,6 +233,15 @@ impl ParallelJawParams {
                 format!("must be in (0, 1] m, got {}", self.finger_length),
             ));
         }
+        for (name, v) in [
+            ("palm_width", self.palm_width),
+            ("palm_depth", self.palm_depth),
+            ("palm_height", self.palm_height),
+        ] {
+            if !(v > 0.0 && v <= 2.0) {
+                return Err(bad(name, format!("must be in (0, 2] m, got {v}")));
+            }
+        }
         // Only a 3D jaw uses it: a 2D one (and the SCARA arm's) keeps what it accepted.
         if !(self.aperture_clearance >= 0.0
             && (self.dims == Dims::Two
@@ -215,6 +265,22 @@ pub const DEFAULT_APERTURE_CLEARANCE: f64 = 0.005;
 
 fn default_aperture_clearance() -> f64 {
     DEFAULT_APERTURE_CLEARANCE
+}
+
+/// 3D: the default palm (`palm_width`, `palm_depth`, `palm_height`), the Franka hand's:
+/// the bounding box of its body in `franka_hand.urdf`, metres.
+pub const FRANKA_PALM: [f64; 3] = [0.2044, 0.0633, 0.0919];
+
+fn default_palm_width() -> f64 {
+    FRANKA_PALM[0]
+}
+
+fn default_palm_depth() -> f64 {
+    FRANKA_PALM[1]
+}
+
+fn default_palm_height() -> f64 {
+    FRANKA_PALM[2]
 }
 
 /// Below this |cos| between a contact normal and the closing line, the line runs along the
@@ -261,10 +327,31 @@ impl HandPlugin for ParallelJawPlugin {
         properties.insert(
             "finger_length".into(),
             schema_metres(
-                "3D: reach of the jaws from fingertip to palm, m",
+                "3D: from the contacts (the pads' centres) back along the approach to the palm's face, m; the pads reach half a finger_width beyond the contacts",
                 Some(0.04),
             ),
         );
+        for (name, k, what) in [
+            (
+                "palm_width",
+                0,
+                "along the closing line, centered between the pads",
+            ),
+            ("palm_depth", 1, "across the closing line and the approach"),
+            (
+                "palm_height",
+                2,
+                "along the approach, from its face backwards",
+            ),
+        ] {
+            properties.insert(
+                name.into(),
+                schema_metres(
+                    &format!("3D: the palm's size {what}, m (default: the Franka hand's)"),
+                    Some(FRANKA_PALM[k]),
+                ),
+            );
+        }
         properties.insert(
             "aperture_clearance".into(),
             schema_metres(
@@ -394,53 +481,65 @@ impl ParallelJaw {
         g.reference * phi.cos() + e * phi.sin()
     }
 
-    /// Which of the [`APPROACHES`] directions leave the jaws and the palm free of cloud
-    /// points (bit k: direction k), from one radius query. A jaw is the box from
-    /// `finger_length` behind its contact to half a pad beyond it along the approach, the palm
-    /// the `finger_depth` thick plate across the jaws' roots. A point can only meet a jaw if
-    /// its coordinate along the closing line is beyond a contact by more than the clearance,
-    /// and only the palm if it is at least `finger_length` from the closing line: the many
-    /// points between the jaws and near the line are skipped before the per-direction test.
+    /// Which of the [`APPROACHES`] directions leave the hand's body free of cloud points and
+    /// of the obstacles (bit k: direction k), from one radius query. The body is three boxes:
+    /// - each jaw, `finger_width` wide across the closing line, from `finger_length` behind
+    ///   its contact to half a pad beyond it along the approach, and along the closing line
+    ///   over the whole sweep of its finger: from fully open (`max_aperture`, centered on the
+    ///   grasp, plus `finger_depth` for the finger's own thickness) in to the contact;
+    /// - the palm, `palm_width` × `palm_depth` × `palm_height`, centered between the pads,
+    ///   behind the fingers' roots.
+    ///
+    /// A point can only meet a jaw if its coordinate along the closing line is beyond a
+    /// contact by more than the clearance, and only the palm if it is at least
+    /// `finger_length` from the closing line: the many points between the jaws and near the
+    /// line are skipped before the per-direction test.
     fn free_approaches(&self, s: &CloudSurface, g: &Grip3) -> u8 {
         const ALL: u8 = ((1u16 << APPROACHES) - 1) as u8;
         let p = &self.params;
         let hw = p.finger_width / 2.0;
         let clear = CLEARANCE * p.finger_width;
-        let (fl, fd) = (p.finger_length, p.finger_depth);
-        let half_d = g.width / 2.0 + fd;
-        let reach = (fl + fd).max(hw);
-        let mid = g.a + g.d * (g.width / 2.0);
-        let radius = (half_d * half_d + reach * reach + hw * hw).sqrt();
-        // A jaw reaches `along` up to half a pad beyond the contact: `reach` ≥ hw covers it.
-        let outer2 = reach * reach + hw * hw;
+        let fl = p.finger_length;
+        let c = g.width / 2.0;
+        let reach = p.max_aperture / 2.0 + p.finger_depth;
+        let (jaw_lo, jaw_hi) = (c - reach, c + reach);
+        let (palm_half_w, palm_half_d) = (p.palm_width / 2.0, p.palm_depth / 2.0);
+        let (x_lo, x_hi) = (jaw_lo.min(c - palm_half_w), jaw_hi.max(c + palm_half_w));
+        let mid = g.a + g.d * c;
+        let back = fl + p.palm_height;
+        let half_x = reach.max(palm_half_w);
+        let radius = (half_x * half_x + back * back + palm_half_d.max(hw).powi(2)).sqrt();
+        // A jaw reaches `along` up to half a pad beyond the contact: `fl.max(hw)` covers it.
+        let outer2 = (back * back + palm_half_d * palm_half_d).max(fl.max(hw).powi(2) + hw * hw);
         let e0 = g.d.cross(g.reference);
         let dirs: [(f64, f64); APPROACHES] = std::array::from_fn(|k| {
             let phi = std::f64::consts::TAU * k as f64 / APPROACHES as f64;
             (phi.cos(), phi.sin())
         });
-        let mut blocked = 0u8;
+        let mut blocked = self.blocked_by_obstacles(s, g, &dirs);
+        if blocked == ALL {
+            return 0;
+        }
         s.visit_within(mid, radius, |k| {
             let q = s.points()[k] - g.a;
             let x = q.dot(g.d);
-            if x < -fd || x > g.width + fd {
+            if x < x_lo || x > x_hi {
                 return true;
             }
-            let in_jaw = x <= -clear || x >= g.width + clear;
+            let in_jaw = (x >= jaw_lo && x <= -clear) || (x >= g.width + clear && x <= jaw_hi);
+            let in_palm = (x - c).abs() <= palm_half_w;
             let r = q - g.d * x;
             let r2 = r.length_squared();
             if r2 > outer2 || (!in_jaw && r2 < fl * fl) {
                 return true;
             }
             let (ra, rb) = (r.dot(g.reference), r.dot(e0));
-            for (bit, &(c, sn)) in dirs.iter().enumerate() {
+            for (bit, &(cs, sn)) in dirs.iter().enumerate() {
                 // u = reference·cos + e0·sin; the pad's width runs along d × u.
-                let along = ra * c + rb * sn;
-                let lateral = rb * c - ra * sn;
-                if lateral.abs() > hw {
-                    continue;
-                }
-                let palm = along >= -fl - fd && along <= -fl;
-                let jaw = in_jaw && along >= -fl && along <= hw;
+                let along = ra * cs + rb * sn;
+                let lateral = (rb * cs - ra * sn).abs();
+                let palm = in_palm && lateral <= palm_half_d && along >= -back && along <= -fl;
+                let jaw = in_jaw && lateral <= hw && along >= -fl && along <= hw;
                 if palm || jaw {
                     blocked |= 1 << bit;
                 }
@@ -448,6 +547,43 @@ impl ParallelJaw {
             blocked != ALL
         });
         !blocked & ALL
+    }
+
+    /// The approach directions (bit k) whose hand crosses the support plane or enters a
+    /// keep-out box: the jaws over their whole sweep, and the palm.
+    fn blocked_by_obstacles(&self, s: &CloudSurface, g: &Grip3, dirs: &[(f64, f64)]) -> u8 {
+        let obstacles = s.obstacles();
+        if obstacles.is_empty() {
+            return 0;
+        }
+        let p = &self.params;
+        let hw = p.finger_width / 2.0;
+        let fl = p.finger_length;
+        let mid = g.a + g.d * (g.width / 2.0);
+        let e0 = g.d.cross(g.reference);
+        // Along the closing line: a jaw sweeps from its contact out to the full opening and
+        // its thickness.
+        let sweep = (p.max_aperture - g.width) / 2.0 + p.finger_depth;
+        let mut blocked = 0u8;
+        for (bit, &(cs, sn)) in dirs.iter().enumerate() {
+            let u = g.reference * cs + e0 * sn;
+            let lateral = g.d.cross(u);
+            let axes = [g.d, lateral, u];
+            let jaw_along = (hw - fl) / 2.0;
+            let jaw_half = [sweep / 2.0, hw, (hw + fl) / 2.0];
+            let jaws = [-1.0, 1.0]
+                .map(|side| mid + g.d * (side * (g.width / 2.0 + sweep / 2.0)) + u * jaw_along);
+            let palm = mid - u * (fl + p.palm_height / 2.0);
+            let palm_half = [p.palm_width / 2.0, p.palm_depth / 2.0, p.palm_height / 2.0];
+            if jaws
+                .iter()
+                .any(|&c| obstacles.hit_by_box(c, axes, jaw_half))
+                || obstacles.hit_by_box(palm, axes, palm_half)
+            {
+                blocked |= 1 << bit;
+            }
+        }
+        blocked
     }
 
     /// A cheap exact rejection before [`ParallelJaw::free_approaches`]: a cloud point just
@@ -790,6 +926,8 @@ mod tests {
             normals: None,
             center_of_mass: Some(center_of_mass),
             viewpoint: None,
+            support: None,
+            keep_out: Vec::new(),
         };
         Surface::from_input(
             &cloud,
@@ -884,6 +1022,8 @@ mod tests {
             normals: None,
             center_of_mass: Some([0.02, 0.02, 0.02]),
             viewpoint: None,
+            support: None,
+            keep_out: Vec::new(),
         };
         let s = Surface::from_input(
             &cloud,

@@ -653,6 +653,8 @@ mod tests {
             normals: Some(normals),
             center_of_mass: Some([0.0; 3]),
             viewpoint: None,
+            support: None,
+            keep_out: Vec::new(),
         };
         Surface::from_input(&input, &Sampling::Count(n), &FeatureSettings::default()).unwrap()
     }

@@ -213,6 +213,17 @@ impl MeshObject {
         self.closed
     }
 
+    /// The vertices.
+    pub fn vertices(&self) -> &[Vec3] {
+        &self.vertices
+    }
+
+    /// The triangles (indices into [`MeshObject::vertices`]), counter-clockwise seen from
+    /// outside.
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
     /// Triangles kept (non-zero area).
     pub fn triangle_count(&self) -> usize {
         self.triangles.len()
@@ -352,6 +363,8 @@ impl MeshObject {
                 normals: None,
                 center_of_mass: with_center_of_mass.then(|| self.center_of_mass.to_array()),
                 viewpoint,
+                support: None,
+                keep_out: Vec::new(),
             },
             normals,
             viewpoint,

@@ -356,6 +356,8 @@ pub fn sample_cloud(
                 [c.x, c.y, c.z]
             }),
             viewpoint: None,
+            support: None,
+            keep_out: Vec::new(),
         },
         normals,
         rotation: rot,

@@ -1,0 +1,371 @@
+//! An independent physics judge of 3D jaw grasps: rapier3d closes a Franka hand on the
+//! object and lifts it.
+//!
+//! Nothing here is the planner's: the object is a convex decomposition (parry's V-HACD) of
+//! its true mesh, resting on a table (the plane z = 0) under gravity; the hand is the
+//! collision geometry of `franka_hand.urdf` (its palm and finger boxes, the bounding boxes of
+//! the hand's meshes); contacts, friction and the fingers' force come from the engine.
+//!
+//! A grasp is judged in three phases, after a check that the open hand fits where the plan
+//! puts it:
+//! 1. **fit**: with the fingers fully open, no box of the hand may overlap the object or
+//!    reach below the table;
+//! 2. **close**: each finger is driven towards the other at up to 0.1 m/s with at most
+//!    [`JudgeSettings::grip_force`] (70 N, the Franka hand's continuous force) for 0.6 s;
+//! 3. **lift**: the palm rises [`JudgeSettings::lift`] (10 cm) in 1 s, then **holds** for
+//!    [`JudgeSettings::hold`] (1 s).
+//!
+//! The grasp lifts the object when, at the end, the object's center has risen by at least
+//! 80 % of the lift.
+
+use super::mesh::MeshObject;
+use crate::geometry::Vec3;
+use rapier3d_f64::na::Unit;
+use rapier3d_f64::prelude::*;
+
+/// The Franka hand's collision boxes in the grasp frame (metres): x closes the fingers, z is
+/// the approach (from the palm towards the object), the origin is midway between the finger
+/// pads at the grasp target (`panda_grasptarget`, 0.105 m in front of the hand's base).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrankaHand {
+    /// Center of the palm box.
+    pub palm_center: [f64; 3],
+    /// Half extents of the palm box.
+    pub palm_half: [f64; 3],
+    /// Half extents of a finger box.
+    pub finger_half: [f64; 3],
+    /// z of a finger box's center.
+    pub finger_z: f64,
+    /// Widest opening between the pads.
+    pub max_opening: f64,
+}
+
+impl FrankaHand {
+    /// The boxes of `franka_hand.urdf` (`panda_hand`: 0.0633 × 0.2044 × 0.0919 m, center
+    /// 0.020 m above the base; a finger 0.0210 × 0.0265 × 0.0537 m from its joint at
+    /// 0.0584 m; the grasp target at 0.105 m), turned so that x closes (the URDF's y).
+    pub const URDF: Self = Self {
+        palm_center: [-0.001782, -0.00001, 0.020019 - 0.105],
+        palm_half: [0.204416 / 2.0, 0.063252 / 2.0, 0.091887 / 2.0],
+        finger_half: [0.026536 / 2.0, 0.020974 / 2.0, 0.053717 / 2.0],
+        finger_z: 0.0584 + 0.02699 - 0.105,
+        max_opening: 0.08,
+    };
+
+    /// Center of finger `side` (−1 or +1 along x) at opening `opening`: its inner face is
+    /// half the opening from the origin.
+    fn finger_center(&self, side: f64, opening: f64) -> Vec3 {
+        Vec3::new(
+            side * (opening / 2.0 + self.finger_half[0]),
+            0.0,
+            self.finger_z,
+        )
+    }
+}
+
+/// How the judge simulates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JudgeSettings {
+    /// Most force of each finger, N.
+    pub grip_force: f64,
+    /// How far the palm rises, m.
+    pub lift: f64,
+    /// How long it holds at the top, s.
+    pub hold: f64,
+    /// Coulomb friction of every contact (object, fingers, table).
+    pub friction: f64,
+    /// The object's mass, kg.
+    pub object_mass: f64,
+    /// Time step, s.
+    pub dt: f64,
+}
+
+impl Default for JudgeSettings {
+    fn default() -> Self {
+        Self {
+            grip_force: 70.0,
+            lift: 0.10,
+            hold: 1.0,
+            friction: 0.5,
+            object_mass: 0.3,
+            dt: 1.0 / 240.0,
+        }
+    }
+}
+
+/// What became of a grasp.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The object rose with the hand and stayed in it.
+    Lifted,
+    /// The hand rose; the object stayed behind or fell out.
+    Dropped,
+    /// The open hand overlaps the object where the plan puts it.
+    HitsObject,
+    /// A part of the open hand is below the table.
+    HitsTable,
+}
+
+impl Outcome {
+    /// Whether the object was lifted.
+    pub fn lifted(self) -> bool {
+        self == Self::Lifted
+    }
+}
+
+/// A grasp as the judge takes it: where the grasp frame is, and how it is turned.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JawGrasp {
+    /// Midway between the pads.
+    pub position: Vec3,
+    /// The grasp frame's orientation (x closes, z approaches).
+    pub rotation: Rotation,
+}
+
+impl JawGrasp {
+    /// From a planned configuration: `position` [x, y, z] and `rotation` [w, x, y, z].
+    /// `None` when they are not a 3D pose.
+    pub fn from_pose(position: &[f64], rotation: &[f64]) -> Option<Self> {
+        let (Ok([x, y, z]), Ok([w, i, j, k])) = (
+            <[f64; 3]>::try_from(position),
+            <[f64; 4]>::try_from(rotation),
+        ) else {
+            return None;
+        };
+        let q = Rotation::from_xyzw(i, j, k, w);
+        let n = q.length();
+        if !(n.is_finite() && n > 1e-9) {
+            return None;
+        }
+        Some(Self {
+            position: Vec3::new(x, y, z),
+            rotation: q / n,
+        })
+    }
+
+    fn pose(&self, local: Vec3) -> Pose {
+        Pose::from_parts(self.position + self.rotation * local, self.rotation)
+    }
+}
+
+/// An object ready for the judge: the convex decomposition of its mesh, computed once.
+pub struct JudgedObject {
+    shape: SharedShape,
+}
+
+impl std::fmt::Debug for JudgedObject {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("JudgedObject").finish_non_exhaustive()
+    }
+}
+
+impl JudgedObject {
+    /// Decomposes `object`'s mesh into convex parts (V-HACD, parry's default parameters).
+    pub fn new(object: &MeshObject) -> Self {
+        let shape = SharedShape::convex_decomposition(object.vertices(), object.triangles());
+        Self { shape }
+    }
+
+    /// Judges a grasp of the Franka hand.
+    pub fn judge(&self, hand: &FrankaHand, grasp: &JawGrasp, settings: &JudgeSettings) -> Outcome {
+        let open = hand.max_opening;
+        let boxes = [
+            (Vec3::from(hand.palm_center), Vec3::from(hand.palm_half)),
+            (hand.finger_center(-1.0, open), Vec3::from(hand.finger_half)),
+            (hand.finger_center(1.0, open), Vec3::from(hand.finger_half)),
+        ];
+        for (center, half) in boxes {
+            let at = grasp.pose(center);
+            let lowest = (0..8)
+                .map(|k| {
+                    let corner = Vec3::new(
+                        if k & 1 == 0 { -half.x } else { half.x },
+                        if k & 2 == 0 { -half.y } else { half.y },
+                        if k & 4 == 0 { -half.z } else { half.z },
+                    );
+                    at.transform_point(corner).z
+                })
+                .fold(f64::INFINITY, f64::min);
+            if lowest < 0.0 {
+                return Outcome::HitsTable;
+            }
+            let cuboid = Cuboid::new(half);
+            if parry3d_f64::query::intersection_test(&at, &cuboid, &Pose::IDENTITY, &*self.shape)
+                .is_ok_and(|hit| hit.intersecting)
+            {
+                return Outcome::HitsObject;
+            }
+        }
+        self.simulate(hand, grasp, settings)
+    }
+
+    fn simulate(&self, hand: &FrankaHand, grasp: &JawGrasp, s: &JudgeSettings) -> Outcome {
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -9.81);
+        world.integration_parameters.dt = s.dt;
+        let table = world.insert_body(RigidBodyBuilder::fixed());
+        world.insert_collider(
+            ColliderBuilder::halfspace(Unit::new_unchecked(Vector::Z)).friction(s.friction),
+            Some(table),
+        );
+        let (object, _) = world.insert(
+            RigidBodyBuilder::dynamic().ccd_enabled(true),
+            ColliderBuilder::new(self.shape.clone())
+                .mass(s.object_mass)
+                .friction(s.friction)
+                .restitution(0.0),
+        );
+        let start = grasp.pose(Vec3::ZERO);
+        let palm = world.insert_body(RigidBodyBuilder::kinematic_position_based().pose(start));
+        world.insert_collider(
+            ColliderBuilder::cuboid(hand.palm_half[0], hand.palm_half[1], hand.palm_half[2])
+                .translation(Vec3::from(hand.palm_center))
+                .friction(s.friction),
+            Some(palm),
+        );
+        let [hx, hy, hz] = hand.finger_half;
+        for side in [-1.0, 1.0] {
+            let center = hand.finger_center(side, hand.max_opening);
+            let finger = world.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .pose(grasp.pose(center))
+                    .ccd_enabled(true),
+            );
+            world.insert_collider(
+                ColliderBuilder::cuboid(hx, hy, hz)
+                    .mass(0.1)
+                    .friction(s.friction),
+                Some(finger),
+            );
+            // The joint's coordinate is the finger center's x in the grasp frame: from fully
+            // open to pads touching, driven towards the other finger.
+            let (near, far) = (side * hx, center.x);
+            let joint = PrismaticJointBuilder::new(Vector::X)
+                .local_anchor1(Vector::new(0.0, 0.0, hand.finger_z))
+                .local_anchor2(Vector::ZERO)
+                .limits([near.min(far), near.max(far)])
+                .motor_velocity(-side * 0.1, 1.0e4)
+                .motor_max_force(s.grip_force)
+                .contacts_enabled(false);
+            world.insert_impulse_joint(palm, finger, joint);
+        }
+        let steps = |t: f64| (t / s.dt).round() as usize;
+        for _ in 0..steps(0.6) {
+            world.step();
+        }
+        let before = world.bodies[object].center_of_mass().z;
+        let lift_steps = steps(1.0).max(1);
+        for k in 1..=lift_steps {
+            let up = Vector::Z * (s.lift * k as f64 / lift_steps as f64);
+            if let Some(body) = world.bodies.get_mut(palm) {
+                body.set_next_kinematic_translation(start.translation + up);
+            }
+            world.step();
+        }
+        for _ in 0..steps(s.hold) {
+            world.step();
+        }
+        let risen = world.bodies[object].center_of_mass().z - before;
+        if risen >= 0.8 * s.lift {
+            Outcome::Lifted
+        } else {
+            Outcome::Dropped
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 5 × 5 × 10 cm box standing on the table.
+    fn brick() -> MeshObject {
+        let (x, y, z) = (0.025, 0.025, 0.10);
+        let obj = format!(
+            "v {n} {n2} 0\nv {x} {n2} 0\nv {x} {y} 0\nv {n} {y} 0\n\
+             v {n} {n2} {z}\nv {x} {n2} {z}\nv {x} {y} {z}\nv {n} {y} {z}\n\
+             f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\n\
+             f 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n",
+            n = -x,
+            n2 = -y
+        );
+        MeshObject::from_obj("brick", &obj).expect("a closed box")
+    }
+
+    /// Fingers closing along x, coming in from above (z down), at height `z`.
+    fn top_down(x: f64, z: f64) -> JawGrasp {
+        // Grasp frame: x closes along world x, z approaches downwards, y = z × x.
+        let m = rapier3d_f64::glamx::DMat3::from_cols(
+            Vec3::X,
+            Vec3::new(0.0, -1.0, 0.0),
+            Vec3::new(0.0, 0.0, -1.0),
+        );
+        JawGrasp {
+            position: Vec3::new(x, 0.0, z),
+            rotation: Rotation::from_mat3(&m),
+        }
+    }
+
+    #[test]
+    fn an_antipodal_grasp_on_a_box_lifts_it() {
+        let judged = JudgedObject::new(&brick());
+        let got = judged.judge(
+            &FrankaHand::URDF,
+            &top_down(0.0, 0.08),
+            &JudgeSettings::default(),
+        );
+        assert_eq!(got, Outcome::Lifted);
+    }
+
+    #[test]
+    fn the_same_grasp_ten_centimetres_off_lifts_nothing() {
+        let judged = JudgedObject::new(&brick());
+        let got = judged.judge(
+            &FrankaHand::URDF,
+            &top_down(0.10, 0.08),
+            &JudgeSettings::default(),
+        );
+        assert_eq!(got, Outcome::Dropped);
+    }
+
+    #[test]
+    fn without_friction_the_box_slips_out() {
+        let judged = JudgedObject::new(&brick());
+        let slippery = JudgeSettings {
+            friction: 0.005,
+            ..JudgeSettings::default()
+        };
+        let got = judged.judge(&FrankaHand::URDF, &top_down(0.0, 0.08), &slippery);
+        assert_eq!(got, Outcome::Dropped);
+    }
+
+    #[test]
+    fn a_grasp_that_puts_the_palm_into_the_box_is_a_collision() {
+        let judged = JudgedObject::new(&brick());
+        // The pads at 2 cm above the table: the palm is 4 cm behind them, inside the box.
+        let got = judged.judge(
+            &FrankaHand::URDF,
+            &top_down(0.0, 0.03),
+            &JudgeSettings::default(),
+        );
+        assert_eq!(got, Outcome::HitsObject);
+    }
+
+    #[test]
+    fn a_grasp_whose_fingertips_reach_below_the_table_is_refused() {
+        let judged = JudgedObject::new(&brick());
+        // Side approach along +y at 3 mm: the finger boxes are 21 mm wide about the pads.
+        let m = rapier3d_f64::glamx::DMat3::from_cols(
+            Vec3::X,
+            Vec3::new(0.0, 0.0, -1.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        );
+        let grasp = JawGrasp {
+            position: Vec3::new(0.0, 0.0, 0.003),
+            rotation: Rotation::from_mat3(&m),
+        };
+        let got = judged.judge(&FrankaHand::URDF, &grasp, &JudgeSettings::default());
+        assert_eq!(got, Outcome::HitsTable);
+    }
+}

@@ -210,7 +210,7 @@ fn obstacles_of(object: &CloudInput) -> Result<Obstacles, GeometryError> {
             }
             let n = Vec3::new(p[0], p[1], p[2]);
             let len = n.length();
-            if !(len > 1e-9) {
+            if len.is_nan() || len <= 1e-9 {
                 return Err(invalid(
                     "support.plane",
                     "[nx, ny, nz] is the plane's normal: it cannot be zero",
@@ -305,6 +305,7 @@ fn detect_support(
     }
     match best {
         Some((on, plane)) if on * 10 >= n => {
+            let plane = refit_plane(points, plane);
             let keep = (0..n)
                 .filter(|&i| plane.distance(points[i]) > SUPPORT_INLIER)
                 .collect();
@@ -315,6 +316,38 @@ fn detect_support(
             "\"detect\" found no plane under the object: none holds 10 % of the points with \
              the rest on one side of it (give the plane as {\"plane\": [nx, ny, nz, d]})",
         )),
+    }
+}
+
+/// The least-squares plane (PCA) of the points within [`SUPPORT_INLIER`] of `plane`, its
+/// normal on the same side.
+fn refit_plane(points: &[Vec3], plane: Plane) -> Plane {
+    let inliers: Vec<Vec3> = points
+        .iter()
+        .copied()
+        .filter(|&p| plane.distance(p).abs() <= SUPPORT_INLIER)
+        .collect();
+    if inliers.len() < 3 {
+        return plane;
+    }
+    let c = inliers.iter().copied().sum::<Vec3>() / inliers.len() as f64;
+    let mut m = nalgebra::Matrix3::<f64>::zeros();
+    for p in &inliers {
+        let d = nalgebra::Vector3::new(p.x - c.x, p.y - c.y, p.z - c.z);
+        m += d * d.transpose();
+    }
+    let eig = nalgebra::SymmetricEigen::new(m);
+    let v = eig.eigenvectors.column(eig.eigenvalues.imin());
+    let mut normal = Vec3::new(v[0], v[1], v[2]).normalize();
+    if normal.dot(plane.normal) < 0.0 {
+        normal = -normal;
+    }
+    if !normal.is_finite() {
+        return plane;
+    }
+    Plane {
+        normal,
+        offset: -normal.dot(c),
     }
 }
 
@@ -1793,5 +1826,133 @@ mod tests {
         .unwrap();
         assert_eq!(given.normal(5), Vec3::X);
         assert_eq!(given.normal(6), Vec3::Y);
+    }
+
+    /// A 4 cm cube's upper five faces as a camera above sees them, on a 20 cm table sampled
+    /// every 4 mm around it.
+    fn cube_on_table(rng: &mut SplitMix64) -> Vec<[f64; 3]> {
+        let mut points = Vec::new();
+        let mut jitter = |p: [f64; 3]| p.map(|v| v + rng.range(-0.0003, 0.0003));
+        for a in 0..=20 {
+            for b in 0..=20 {
+                let (u, v) = (a as f64 * 0.002, b as f64 * 0.002);
+                points.push(jitter([u, v, 0.04]));
+                points.push(jitter([u, 0.0, v]));
+                points.push(jitter([0.0, u, v]));
+            }
+        }
+        for a in -25..=35 {
+            for b in -25..=35 {
+                let (x, y) = (a as f64 * 0.004, b as f64 * 0.004);
+                if !(0.0..=0.04).contains(&x) || !(0.0..=0.04).contains(&y) {
+                    points.push(jitter([x, y, 0.0]));
+                }
+            }
+        }
+        points
+    }
+
+    #[test]
+    fn a_detected_support_is_the_table_and_its_points_are_gone() {
+        let mut rng = SplitMix64::new(3);
+        let points = cube_on_table(&mut rng);
+        let table_points = points.iter().filter(|p| p[2].abs() < 0.001).count();
+        let input = CloudInput {
+            points: points.clone(),
+            normals: None,
+            center_of_mass: None,
+            viewpoint: Some([-0.3, -0.3, 0.4]),
+            support: Some(Support::Detect),
+            keep_out: Vec::new(),
+        };
+        let s = CloudSurface::new(
+            &input,
+            &Sampling::Count(100_000),
+            &FeatureSettings::default(),
+            false,
+        )
+        .unwrap();
+        let plane = s.obstacles().support.expect("a plane");
+        assert!(plane.normal.z > 0.999, "{plane:?}");
+        assert!(plane.offset.abs() < 0.001, "{plane:?}");
+        assert!(
+            s.len() <= points.len() - table_points,
+            "{} of {}",
+            s.len(),
+            points.len()
+        );
+        assert!(
+            s.points().iter().all(|p| p.z > SUPPORT_INLIER),
+            "no table point is left"
+        );
+        // The removed points map to nothing; the cube's still map to themselves.
+        let first_table = points
+            .iter()
+            .position(|p| p[2].abs() < 0.001 && p[0] < -0.01)
+            .unwrap();
+        assert_eq!(s.index_of_source(first_table), None);
+        assert!(s.index_of_source(0).is_some());
+        // The cube's top is a plane too, but the table is under everything and the camera
+        // above it: with the camera below the table, no plane qualifies.
+        let under = CloudInput {
+            viewpoint: Some([0.02, 0.02, -0.5]),
+            ..input.clone()
+        };
+        let err = CloudSurface::new(
+            &under,
+            &Sampling::Count(100_000),
+            &FeatureSettings::default(),
+            false,
+        )
+        .unwrap_err();
+        assert_eq!(err.field(), "support");
+    }
+
+    #[test]
+    fn a_given_support_must_have_the_object_on_its_free_side() {
+        let mut rng = SplitMix64::new(4);
+        let points = sphere(200, 0.03, [0.0, 0.0, 0.03], 0.0, &mut rng);
+        let with = |support: Support, keep_out: Vec<[[f64; 3]; 2]>| {
+            CloudSurface::new(
+                &CloudInput {
+                    points: points.clone(),
+                    normals: None,
+                    center_of_mass: None,
+                    viewpoint: None,
+                    support: Some(support),
+                    keep_out,
+                },
+                &Sampling::default(),
+                &FeatureSettings::default(),
+                false,
+            )
+            .map(|s| s.obstacles().clone())
+            .map_err(|e| e.field().to_string())
+        };
+        let up = with(Support::Plane([0.0, 0.0, 2.0, 0.0]), Vec::new()).unwrap();
+        assert_eq!(up.support.unwrap().normal, Vec3::Z);
+        assert_eq!(
+            with(Support::Plane([0.0, 0.0, -1.0, 0.0]), Vec::new()).unwrap_err(),
+            "support.plane"
+        );
+        assert_eq!(
+            with(Support::Plane([0.0, 0.0, 0.0, 1.0]), Vec::new()).unwrap_err(),
+            "support.plane"
+        );
+        assert_eq!(
+            with(Support::Plane([0.0, 0.0, 1.0, f64::NAN]), Vec::new()).unwrap_err(),
+            "support.plane[3]"
+        );
+        assert_eq!(
+            with(
+                Support::Plane([0.0, 0.0, 1.0, 0.0]),
+                vec![
+                    [[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]],
+                    [[1.0, 0.0, 0.0], [0.0, 1.0, 1.0]]
+                ]
+            )
+            .unwrap_err(),
+            "keep_out[1]"
+        );
     }
 }

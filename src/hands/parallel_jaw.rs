@@ -1092,4 +1092,130 @@ mod tests {
         // The cube's points keep their indices: the plate was appended.
         assert!(!hand.reachable(&w, &set), "a jaw inside the plate");
     }
+
+    /// A 4 cm cube standing on z = 0, sampled on a 2 mm grid over its faces.
+    fn cube_points() -> Vec<[f64; 3]> {
+        let mut points = Vec::new();
+        for a in 0..=20 {
+            for b in 0..=20 {
+                let (u, v) = (a as f64 * 0.002, b as f64 * 0.002);
+                for w in [0.0, 0.04] {
+                    points.push([u, v, w]);
+                    points.push([u, w, v]);
+                    points.push([w, u, v]);
+                }
+            }
+        }
+        points
+    }
+
+    /// The cube with obstacles, and its pair across x at mid-height.
+    fn cube_scene(
+        extra: Vec<[f64; 3]>,
+        support: Option<crate::geometry::Support>,
+        keep_out: Vec<[[f64; 3]; 2]>,
+    ) -> (Surface, [usize; 2]) {
+        let mut points = cube_points();
+        points.extend(extra);
+        let cloud = crate::geometry::CloudInput {
+            points,
+            normals: None,
+            center_of_mass: Some([0.02, 0.02, 0.02]),
+            viewpoint: None,
+            support,
+            keep_out,
+        };
+        let s = Surface::from_input(
+            &cloud,
+            &Sampling::Count(100_000),
+            &FeatureSettings::default(),
+        )
+        .unwrap();
+        let set = pair(&s, [0.0, 0.02, 0.02], [0.04, 0.02, 0.02]);
+        (s, set)
+    }
+
+    /// The approach direction (the pose's z axis) of each configuration.
+    fn approaches(hand: &ParallelJaw, s: &Surface, set: &[usize]) -> Vec<[f64; 3]> {
+        hand.configurations(s, set)
+            .iter()
+            .map(|c| {
+                let q = &c.pose.rotation;
+                let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                    q[0], q[1], q[2], q[3],
+                ));
+                let z = q * nalgebra::Vector3::z();
+                [z.x, z.y, z.z]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_palm_is_the_hands_real_body() {
+        // A post 5 cm beyond the cube's side x = 0.04, as tall as three cubes: the jaws'
+        // sweep (to 2 cm past the full opening) misses it, the 20 cm wide palm of a hand
+        // coming from above does not.
+        let mut post = Vec::new();
+        for a in 0..=5 {
+            for b in 0..=75 {
+                let (u, v) = (a as f64 * 0.002, b as f64 * 0.002);
+                post.push([0.09, 0.01 + 2.0 * u, v]);
+                post.push([0.10, 0.01 + 2.0 * u, v]);
+                post.push([0.09 + u, 0.01, v]);
+                post.push([0.09 + u, 0.03, v]);
+            }
+        }
+        let hand = ParallelJaw::new(ParallelJawParams::EXAMPLE_3D).unwrap();
+        let from_above = |dirs: &[[f64; 3]]| dirs.iter().any(|z| z[2] < -0.99);
+        let (free, set) = cube_scene(Vec::new(), None, Vec::new());
+        assert!(from_above(&approaches(&hand, &free, &set)), "free cube");
+        let (s, set) = cube_scene(post, None, Vec::new());
+        let dirs = approaches(&hand, &s, &set);
+        assert!(!from_above(&dirs), "the palm over the post: {dirs:?}");
+        assert!(!dirs.is_empty(), "other approaches stay free");
+        // A palm only as wide as the jaws' reach comes in from above.
+        let slim = ParallelJaw::new(ParallelJawParams {
+            palm_width: 0.08,
+            ..ParallelJawParams::EXAMPLE_3D
+        })
+        .unwrap();
+        assert!(from_above(&approaches(&slim, &s, &set)));
+    }
+
+    #[test]
+    fn no_part_of_the_hand_crosses_the_support_plane() {
+        let hand = ParallelJaw::new(ParallelJawParams::EXAMPLE_3D).unwrap();
+        let (free, set) = cube_scene(Vec::new(), None, Vec::new());
+        let dirs = approaches(&hand, &free, &set);
+        assert!(dirs.iter().any(|z| z[2] > 0.5), "from below: {dirs:?}");
+        let table = crate::geometry::Support::Plane([0.0, 0.0, 1.0, 0.0]);
+        let (s, set) = cube_scene(Vec::new(), Some(table), Vec::new());
+        let dirs = approaches(&hand, &s, &set);
+        assert!(!dirs.is_empty());
+        // Coming in level, the 6.3 cm palm (and the 1 cm pads at 2 cm height) would reach
+        // below the table: only approaches from above are left.
+        for z in &dirs {
+            assert!(z[2] < -0.5, "{dirs:?}");
+        }
+        // The plane as a multiple of itself is the same plane.
+        let scaled = crate::geometry::Support::Plane([0.0, 0.0, 3.0, 0.0]);
+        let (t, set2) = cube_scene(Vec::new(), Some(scaled), Vec::new());
+        assert_eq!(approaches(&hand, &t, &set2), dirs);
+    }
+
+    #[test]
+    fn keep_out_boxes_close_the_approaches_through_them() {
+        let hand = ParallelJaw::new(ParallelJawParams::EXAMPLE_3D).unwrap();
+        // A shelf 2 cm above the cube.
+        let shelf = vec![[[-0.2, -0.2, 0.06], [0.2, 0.2, 0.07]]];
+        let (s, set) = cube_scene(Vec::new(), None, shelf);
+        let dirs = approaches(&hand, &s, &set);
+        assert!(!dirs.is_empty());
+        for z in &dirs {
+            assert!(
+                z[2] > -0.5,
+                "under a shelf nothing comes from above: {dirs:?}"
+            );
+        }
+    }
 }

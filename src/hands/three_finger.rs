@@ -16,8 +16,9 @@
 //! finger's plane (it touches the pad off its centre line). At each of [`PALM_HEIGHTS`]
 //! above the contact plane, one of each finger's two elbow solutions must be within its
 //! limits and put the pad against the surface (pushing within [`PUSH_CONE`] of the inward
-//! normal), and no cloud point may lie inside the palm. Each solution is one configuration.
-//! Links are not collision-checked.
+//! normal), and no cloud point may lie inside the palm; the palm and each finger's base,
+//! elbow and tip must keep to the free side of a support plane and out of keep-out boxes.
+//! Each solution is one configuration. Links are not collision-checked against the cloud.
 //!
 //! The contacts' normals must point away from their centroid (a hand closes on an object
 //! from outside): a cheap test before any of the above.
@@ -388,6 +389,40 @@ impl ThreeFinger {
         blocked
     }
 
+    /// Whether the hand crosses the support plane or enters a keep-out box: its palm (the
+    /// box around the palm disc) and each finger's base, elbow and tip (the links between
+    /// them are not swept).
+    fn crosses_obstacles(
+        &self,
+        s: &CloudSurface,
+        palm: Vec3,
+        axes: [Vec3; 3],
+        spread: f64,
+        joints: &[[f64; 2]; 3],
+    ) -> bool {
+        let obstacles = s.obstacles();
+        if obstacles.is_empty() {
+            return false;
+        }
+        let p = &self.params;
+        let [x, y, z] = axes;
+        let half = [p.palm_radius, p.palm_radius, p.palm_thickness / 2.0];
+        if obstacles.hit_by_box(palm - z * (p.palm_thickness / 2.0), axes, half) {
+            return true;
+        }
+        (0..3).any(|k| {
+            let ([bx, by], [ux, uy]) = self.base_and_direction(k, spread);
+            let base = palm + x * bx + y * by;
+            let u = x * ux + y * uy;
+            let q1 = joints[k][0];
+            let elbow = base + z * (p.link1 * q1.cos()) - u * (p.link1 * q1.sin());
+            let tip = self.fingertip(palm, axes, spread, k, joints[k]);
+            [base, elbow, tip]
+                .iter()
+                .any(|&q| obstacles.hit_by_box(q, axes, [0.0; 3]))
+        })
+    }
+
     /// Every grasp of the contact triple (at most one with `first_only`).
     pub fn solve(
         &self,
@@ -518,7 +553,10 @@ impl ThreeFinger {
                                 None => false,
                             }
                         });
-                        if !ok || self.palm_blocked(s, palm, z) {
+                        if !ok
+                            || self.palm_blocked(s, palm, z)
+                            || self.crosses_obstacles(s, palm, [x, y, z], spread, &joints)
+                        {
                             continue;
                         }
                         out.push(ThreeFingerGrasp {

@@ -77,4 +77,116 @@ async fn a_3d_jaw_learns_from_clouds_and_plans_on_a_new_one() {
         assert!(opening > 0.0 && opening <= 0.08, "{joints}");
         assert!(joints["approach"].as_f64().is_some(), "{joints}");
     }
+
+    // The sphere on a table: no part of the hand is below it, and a shelf above the sphere
+    // keeps the hand under the shelf. The hand's boxes as its parameters' docs describe them
+    // (defaults: 1 cm pads, 2 cm thick fingers reaching 4 cm to the palm, the Franka palm
+    // 20.44 × 6.33 × 9.19 cm), the fingers open to 8 cm.
+    let hand_z_range = |g: &Value| -> (f64, f64) {
+        let f = |v: &Value| v.as_f64().unwrap();
+        let q: Vec<f64> = g["configuration"]["pose"]["rotation"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(f)
+            .collect();
+        let m: Vec<f64> = g["configuration"]["pose"]["position"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(f)
+            .collect();
+        let (w, x, y, z) = (q[0], q[1], q[2], q[3]);
+        // The z components of the rotation's columns (the hand's x, y and z axes).
+        let axes_z = [
+            2.0 * (x * z - w * y),
+            2.0 * (y * z + w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        ];
+        let (fw, fd, fl) = (0.01, 0.02, 0.04);
+        let (pw, pd, ph) = (0.2044, 0.0633, 0.0919);
+        // (center in the hand frame, half extents)
+        let boxes = [
+            ([0.0, 0.0, -(fl + ph / 2.0)], [pw / 2.0, pd / 2.0, ph / 2.0]),
+            (
+                [-(0.04 + fd / 2.0), 0.0, (fw / 2.0 - fl) / 2.0],
+                [fd / 2.0, fw / 2.0, (fw / 2.0 + fl) / 2.0],
+            ),
+            (
+                [0.04 + fd / 2.0, 0.0, (fw / 2.0 - fl) / 2.0],
+                [fd / 2.0, fw / 2.0, (fw / 2.0 + fl) / 2.0],
+            ),
+        ];
+        boxes
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (c, h)| {
+                let cz = m[2] + (0..3).map(|k| c[k] * axes_z[k]).sum::<f64>();
+                let r: f64 = (0..3).map(|k| h[k] * axes_z[k].abs()).sum();
+                (lo.min(cz - r), hi.max(cz + r))
+            })
+    };
+    let plan_of = |object: Value| {
+        let app = &app;
+        async move {
+            let r = app
+                .post_json(
+                    "/v1/hands/jaw3d/grasps",
+                    &json!({"object": object, "top_k": 8}),
+                )
+                .await;
+            assert_eq!(r.status().as_u16(), 200);
+            let plan: Value = r.json().await.unwrap();
+            let grasps = plan["grasps"].as_array().unwrap().clone();
+            assert!(!grasps.is_empty(), "{object}: {plan}");
+            grasps
+        }
+    };
+    // The sphere was placed at random: the table is under its lowest point.
+    let pts = &cloud.input.points;
+    let bottom = pts.iter().map(|p| p[2]).fold(f64::INFINITY, f64::min);
+    let centre = pts
+        .iter()
+        .fold([0.0; 3], |a, p| [a[0] + p[0], a[1] + p[1], a[2] + p[2]])
+        .map(|v| v / pts.len() as f64);
+    let table = json!({"plane": [0.0, 0.0, 1.0, -bottom]});
+    let free = plan_of(json!({"points": cloud.input.points})).await;
+    assert!(
+        free.iter().any(|g| hand_z_range(g).0 < bottom - 1e-6),
+        "without the table some grasp reaches below it: {:?}",
+        free.iter().map(&hand_z_range).collect::<Vec<_>>()
+    );
+    for g in plan_of(json!({"points": cloud.input.points, "support": table})).await {
+        let (lo, _) = hand_z_range(&g);
+        assert!(
+            lo >= bottom - 1e-9,
+            "the hand reaches {lo}, below the table at {bottom}"
+        );
+    }
+    let shelf_z = centre[2] + 0.04;
+    let shelf = json!([[[-1.0, -1.0, shelf_z], [1.0, 1.0, shelf_z + 0.01]]]);
+    assert!(free.iter().any(|g| hand_z_range(g).1 > shelf_z));
+    for g in plan_of(json!({"points": cloud.input.points, "keep_out": shelf})).await {
+        let (_, hi) = hand_z_range(&g);
+        assert!(
+            hi <= shelf_z + 1e-9,
+            "the hand reaches {hi}, over the shelf at {shelf_z}"
+        );
+    }
+    // The table in the cloud, found and removed.
+    let mut with_table = cloud.input.points.clone();
+    for a in -30..=30 {
+        for b in -30..=30 {
+            let (x, y) = (a as f64 * 0.004, b as f64 * 0.004);
+            if x * x + y * y > 0.03 * 0.03 {
+                with_table.push([centre[0] + x, centre[1] + y, bottom]);
+            }
+        }
+    }
+    for g in plan_of(json!({"points": with_table, "support": "detect"})).await {
+        let (lo, _) = hand_z_range(&g);
+        assert!(
+            lo >= -0.028 - 0.002,
+            "the hand reaches {lo} below the detected table"
+        );
+    }
 }

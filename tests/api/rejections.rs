@@ -130,6 +130,13 @@ fn cases() -> Vec<Case> {
         case("POST", "/v1/hands/jaw3d/examples", Json(json!({"object": {"points": cloud, "normals": [[0.0, 0.0, 1.0]]}, "contacts": [8, 9]})), 422, invalid, Some("object.normals")),
         case("POST", "/v1/hands/jaw3d/examples", Json(json!({"object": {"points": &cloud[..6]}, "contacts": [0, 1]})), 422, invalid, Some("object.points")),
         case("POST", "/v1/hands/jaw3d/examples", Json(example.clone()), 422, invalid, Some("object.contour")),
+        // Supports and keep-out boxes: 3D only, and sound.
+        case("POST", ex, Json(json!({"object": {"contour": square, "support": "detect"}, "contacts": [0, 2]})), 422, invalid, Some("object.support")),
+        case("POST", ex, Json(json!({"object": {"contour": square, "keep_out": [[[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]]]}, "contacts": [0, 2]})), 422, invalid, Some("object.keep_out")),
+        case("POST", "/v1/hands/jaw3d/examples", Json(json!({"object": {"points": cloud, "support": {"plane": [0.0, 0.0, 0.0, 1.0]}}, "contacts": [8, 9]})), 422, invalid, Some("object.support.plane")),
+        case("POST", "/v1/hands/jaw3d/examples", Json(json!({"object": {"points": cloud, "support": {"plane": [0.0, 0.0, 1.0, 2.0e6]}}, "contacts": [8, 9]})), 422, invalid, Some("object.support.plane[3]")),
+        case("POST", "/v1/hands/jaw3d/examples", Json(json!({"object": {"points": cloud, "keep_out": [[[1.0, 0.0, 0.0], [0.0, 1.0, 1.0]]]}, "contacts": [8, 9]})), 422, invalid, Some("object.keep_out[0]")),
+        case("POST", "/v1/hands/jaw3d/examples", Json(json!({"object": {"points": cloud, "support": "floor"}, "contacts": [8, 9]})), 422, invalid, Some("object.support")),
         case("DELETE", "/v1/hands/jaw/examples/999999", Body::None, 404, "not_found", None),
         // Batches: all or none.
         case("POST", batch, raw(r#"[{"object": "#), 400, malformed, None),

@@ -162,6 +162,9 @@ pub struct CloudSurface {
     source: Vec<usize>,
     /// Where the hand may not go.
     obstacles: Obstacles,
+    /// Whether the center of mass was estimated from a single view on its support (see
+    /// [`CloudSurface::estimated_center`]) rather than given or the centroid.
+    center_estimated: bool,
     /// For each caller's point, the surface point it went into.
     of_source: Vec<usize>,
     /// Points `0..observed` are the caller's (thinned); the rest are the hidden side,
@@ -538,6 +541,7 @@ impl CloudSurface {
             tree,
             near: OnceLock::new(),
             obstacles,
+            center_estimated: false,
         };
         surface.observed = surface.points.len();
         let base = match normals0 {
@@ -556,7 +560,16 @@ impl CloudSurface {
             }
         };
         surface.normals.push(base);
-        if complete && object.center_of_mass.is_some() {
+        if complete && object.center_of_mass.is_none() && surface.is_one_sided() {
+            let viewpoint = object.viewpoint.as_ref().map(vec3);
+            if let (Some(plane), Some(v)) = (surface.obstacles.support, viewpoint)
+                && let Some(c) = surface.estimated_center(plane, v)
+            {
+                surface.center_of_mass = c;
+                surface.center_estimated = true;
+            }
+        }
+        if complete && (object.center_of_mass.is_some() || surface.center_estimated) {
             surface.mirror_hidden_side()?;
         }
         let l = surface.length_scale();
@@ -582,6 +595,54 @@ impl CloudSurface {
     /// were mirrored onto the hidden side.
     pub fn observed_len(&self) -> usize {
         self.observed
+    }
+
+    /// Whether the center of mass was estimated from a single view standing on its support.
+    pub fn is_center_estimated(&self) -> bool {
+        self.center_estimated
+    }
+
+    /// For a single view of an object standing on `plane`, seen from `viewpoint`, where its
+    /// center probably is: halfway up from the plane to the highest seen point, and across
+    /// the plane at the middle of the seen points' extents along and across the camera's
+    /// horizontal line of sight. A camera above the table sees the
+    /// object's top and both its flanks, so those extents reach nearly across the object;
+    /// the points' centroid, which lies on the seen side, would put the mirrored hidden side
+    /// inside the seen one. `None` when no point is above the plane.
+    fn estimated_center(&self, plane: Plane, viewpoint: Vec3) -> Option<Vec3> {
+        let seen = &self.points[..self.observed];
+        let up = plane.normal;
+        let top = seen
+            .iter()
+            .map(|&p| plane.distance(p))
+            .fold(f64::NEG_INFINITY, f64::max);
+        if top.is_nan() || top <= 0.0 {
+            return None;
+        }
+        let flat = |p: Vec3| p - up * plane.distance(p);
+        let centroid = seen.iter().copied().sum::<Vec3>() / seen.len() as f64;
+        let sight = flat(centroid) - flat(viewpoint);
+        // Looking straight down: any horizontal pair of axes.
+        let along = if sight.length() > 1e-9 {
+            sight.normalize()
+        } else {
+            up.any_orthonormal_vector()
+        };
+        let across = up.cross(along);
+        // The extremes, not percentiles: a box seen across a corner reaches its far corner
+        // with a few points only.
+        let middle = |axis: Vec3| {
+            let (lo, hi) = seen
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &p| {
+                    (lo.min(p.dot(axis)), hi.max(p.dot(axis)))
+                });
+            (lo + hi) / 2.0
+        };
+        let base = flat(centroid);
+        let horizontal = along * (middle(along) - base.dot(along))
+            + across * (middle(across) - base.dot(across));
+        Some(base + horizontal + up * (top / 2.0))
     }
 
     /// Whether point `i` was seen rather than mirrored.
@@ -1954,5 +2015,51 @@ mod tests {
             .unwrap_err(),
             "keep_out[1]"
         );
+    }
+
+    #[test]
+    fn a_single_view_on_a_table_without_a_center_gets_one_and_its_hidden_side() {
+        let mut rng = SplitMix64::new(5);
+        // The cube's three faces a camera above and in front sees, no table points.
+        let points: Vec<[f64; 3]> = cube_on_table(&mut rng)
+            .into_iter()
+            .filter(|p| p[2] > 0.001)
+            .collect();
+        let view = |support: Option<Support>| {
+            CloudSurface::new(
+                &CloudInput {
+                    points: points.clone(),
+                    normals: None,
+                    center_of_mass: None,
+                    viewpoint: Some([-0.3, -0.3, 0.4]),
+                    support,
+                    keep_out: Vec::new(),
+                },
+                &Sampling::Count(100_000),
+                &FeatureSettings::default(),
+                true,
+            )
+            .unwrap()
+        };
+        let s = view(Some(Support::Plane([0.0, 0.0, 1.0, 0.0])));
+        assert!(s.is_center_estimated());
+        let c = s.center_of_mass();
+        assert!((c - Vec3::splat(0.02)).length() < 0.004, "{c:?}");
+        assert!(
+            s.len() > s.observed_len() + s.observed_len() / 2,
+            "the hidden side is added"
+        );
+        // Every mirrored point is on the far faces, within 4 mm of the true cube.
+        for p in &s.points()[s.observed_len()..] {
+            let off = [p.x, p.y, p.z]
+                .iter()
+                .map(|&v| (v - 0.04).abs().min(v.abs()))
+                .fold(f64::INFINITY, f64::min);
+            assert!(off < 0.004 && p.z > -0.004, "{p:?}");
+        }
+        // Without the table it stays a view, centered on its points.
+        let bare = view(None);
+        assert!(!bare.is_center_estimated());
+        assert_eq!(bare.len(), bare.observed_len());
     }
 }

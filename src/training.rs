@@ -251,7 +251,11 @@ pub fn prepare_example(
         let s = surface.index_of_source(c).ok_or_else(|| {
             fail(
                 format!("contacts[{k}]"),
-                format!("{c} is out of range 0..{}", surface.source_len()),
+                if c < surface.source_len() {
+                    format!("point {c} is on the detected support, whose points are removed")
+                } else {
+                    format!("{c} is out of range 0..{}", surface.source_len())
+                },
             )
         })?;
         if samples.contains(&s) {

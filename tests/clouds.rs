@@ -281,3 +281,48 @@ fn a_single_views_normals_face_its_camera_on_thin_walled_real_objects() {
         assert!(with >= 0.95, "{name}: {with:.3} outward");
     }
 }
+
+#[test]
+fn a_grasp_the_planner_vouches_for_never_ranks_below_one_it_does_not() {
+    let hand = ParallelJaw::new(ParallelJawParams::EXAMPLE_3D).unwrap();
+    let examples = scripted_examples_3d(&hand, &[SOLIDS[1], SOLIDS[2]], 8, 1500, 9);
+    let model = train(&hand, "default", &examples, &TrainingSettings::default()).unwrap();
+    let planner = Planner::new(&model, &hand).unwrap();
+    let mut rng = SplitMix64::new(12);
+    // Without `prefer_force_closure` step 4 takes the sets in the nearest example's order
+    // alone: the order of the answer is then the final ranking's doing.
+    let (mut plans, mut mixed) = (0, 0);
+    for (solid, prefer) in SOLIDS
+        .iter()
+        .chain(COMPOUNDS.iter())
+        .flat_map(|s| [(s, true), (s, false)])
+    {
+        let settings = PlannerSettings {
+            top_k: 8,
+            prefer_force_closure: prefer,
+            ..PlannerSettings::default()
+        };
+        for view in [None, Some([0.3, -0.5, 0.8])] {
+            let cloud = sample_cloud(*solid, 1500, 0.0005, view, &mut rng);
+            let Ok(plan) = planner.plan(&cloud.input, &settings) else {
+                continue;
+            };
+            let flags: Vec<bool> = plan
+                .grasps
+                .iter()
+                .map(|g| g.quality.force_closure)
+                .collect();
+            plans += 1;
+            mixed += usize::from(flags.contains(&true) && flags.contains(&false));
+            assert!(
+                flags.windows(2).all(|w| w[0] || !w[1]),
+                "{solid:?} {view:?} prefer {prefer}: {flags:?}"
+            );
+        }
+    }
+    assert!(plans >= 20, "{plans} plans");
+    assert!(
+        mixed >= 2,
+        "only {mixed} plans mix vouched and other grasps"
+    );
+}

@@ -233,6 +233,15 @@ fn each_real_hand_plans_joint_values_within_limits_that_reach_the_contacts() {
             .grasps
             .first()
             .unwrap_or_else(|| panic!("{}: no grasp ({:?})", real.file, plan.reason));
+        // A URDF hand does not keep clear of a support yet: it says so rather than ignore it.
+        let mut on_table = cloud.input.clone();
+        on_table.support = Some(grasp_synth::geometry::Support::Plane([0.0, 0.0, 1.0, 10.0]));
+        let refused = planner
+            .plan(&on_table, &PlannerSettings::default())
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        assert!(refused.contains("support"), "{}: {refused}", real.file);
         eprintln!(
             "{}: {} examples, plan z′ {} reachable {} in {:?} total",
             real.file,

@@ -258,6 +258,10 @@ fn obstacles_of(object: &CloudInput) -> Result<Obstacles, GeometryError> {
 /// Points within this distance of a detected support plane are the plane's, metres.
 pub const SUPPORT_INLIER: f64 = 0.003;
 
+/// Random point triples RANSAC tries: a plane holding a fifth of the points is drawn with
+/// probability 1 − (1 − 0.2³)^1000 > 0.9997 (a tenth: 0.63).
+const SUPPORT_TRIES: usize = 1000;
+
 /// RANSAC: the plane that holds the most points while the rest (the object) lie on one
 /// side of it, the camera's side when the viewpoint is known. Returns the plane, its normal
 /// towards the object, and the indices of the points above it.
@@ -268,7 +272,7 @@ fn detect_support(
     let n = points.len();
     let mut rng = crate::rng::SplitMix64::new(0x5eed ^ n as u64);
     let mut best: Option<(usize, Plane)> = None;
-    for _ in 0..300 {
+    for _ in 0..SUPPORT_TRIES {
         let pick = |rng: &mut crate::rng::SplitMix64| points[rng.below(n)];
         let (a, b, c) = (pick(&mut rng), pick(&mut rng), pick(&mut rng));
         let normal = (b - a).cross(c - a);
@@ -345,7 +349,8 @@ fn refit_plane(points: &[Vec3], plane: Plane) -> Plane {
     if normal.dot(plane.normal) < 0.0 {
         normal = -normal;
     }
-    if !normal.is_finite() {
+    // Inliers along a line leave the normal undetermined: keep RANSAC's then.
+    if !normal.is_finite() || normal.dot(plane.normal) < 5f64.to_radians().cos() {
         return plane;
     }
     Plane {
@@ -390,7 +395,10 @@ impl CloudSurface {
     /// `CloudSurface::camera_test`). The box, cylinder, sphere, ellipsoid
     /// and torus are exactly symmetric so; for others the mirrored side is a guess, and the
     /// plan marks the contacts it puts there (`observed: false`). Without the center the
-    /// points' centroid would lie in front of the hidden side, so nothing is mirrored.
+    /// points' centroid would lie in front of the hidden side, so nothing is mirrored —
+    /// unless the cloud has a `viewpoint` and a support (given or detected): then the
+    /// center is estimated from the view on its support ([`CloudSurface::estimated_center`])
+    /// and the hidden side mirrored through it.
     ///
     /// # Errors
     /// [`GeometryError`] naming the field (`points[3][1]`, `normals[7]`, `center_of_mass[0]`).
@@ -409,7 +417,7 @@ impl CloudSurface {
         for (i, p) in object.points.iter().enumerate() {
             finite("points", Some(i), p, true)?;
         }
-        let distinct = {
+        let mut distinct = {
             let mut keys: Vec<[u64; 3]> = object.points.iter().map(|p| exact_key(*p)).collect();
             keys.sort_unstable();
             keys.dedup();
@@ -468,6 +476,22 @@ impl CloudSurface {
             let (plane, keep) = detect_support(&input, object.viewpoint.as_ref().map(vec3))?;
             obstacles.support = Some(plane);
             input = keep.iter().map(|&i| input[i]).collect();
+            distinct = {
+                let mut keys: Vec<[u64; 3]> =
+                    input.iter().map(|p| exact_key(p.to_array())).collect();
+                keys.sort_unstable();
+                keys.dedup();
+                keys.len()
+            };
+            if distinct < MIN_CLOUD_POINTS {
+                return Err(invalid(
+                    "support",
+                    format!(
+                        "{distinct} distinct points are left above the detected support; a \
+                         cloud needs at least {MIN_CLOUD_POINTS}"
+                    ),
+                ));
+            }
             given_normals = given_normals.map(|n| keep.iter().map(|&i| n[i]).collect());
             kept = Some(keep);
         }
@@ -567,6 +591,11 @@ impl CloudSurface {
             {
                 surface.center_of_mass = c;
                 surface.center_estimated = true;
+                surface.radius = surface
+                    .points
+                    .iter()
+                    .map(|p| (*p - c).length())
+                    .fold(0.0, f64::max);
             }
         }
         if complete && (object.center_of_mass.is_some() || surface.center_estimated) {
@@ -1953,8 +1982,8 @@ mod tests {
             .unwrap();
         assert_eq!(s.index_of_source(first_table), None);
         assert!(s.index_of_source(0).is_some());
-        // The cube's top is a plane too, but the table is under everything and the camera
-        // above it: with the camera below the table, no plane qualifies.
+        // With the camera below the table the table does not qualify (the camera must be on
+        // the object's side); the cube's top, seen from below, holds too few points.
         let under = CloudInput {
             viewpoint: Some([0.02, 0.02, -0.5]),
             ..input.clone()

@@ -122,6 +122,11 @@ pub trait Hand: Send + Sync + std::fmt::Debug {
     fn configurations(&self, surface: &Surface, contacts: &[usize]) -> Vec<Configuration>;
     /// The joints configurations set, with their distance to the fingertip.
     fn joints(&self) -> Vec<JointInfo>;
+    /// 3D: whether its grasps keep clear of a cloud's support plane and keep-out boxes; a
+    /// hand that does not refuses clouds that carry them (422) rather than ignore them.
+    fn avoids_obstacles(&self) -> bool {
+        false
+    }
     /// The hand's own factor on a joint's weight in step 4 (its parameters' `joint_weights`;
     /// 1 by default), on top of a request's.
     fn joint_weight(&self, _joint: &str) -> f64 {
@@ -240,6 +245,28 @@ pub fn dims_mismatch(hand: &dyn Hand, object: ObjectRef<'_>) -> Option<GeometryE
         ObjectRef::Contour(_) => (Dims::Two, "contour"),
         ObjectRef::Cloud(_) => (Dims::Three, "points"),
     };
+    if let ObjectRef::Cloud(c) = object
+        && dims == hand.dims()
+        && !hand.avoids_obstacles()
+    {
+        let field = if c.support.is_some() {
+            Some("support")
+        } else if !c.keep_out.is_empty() {
+            Some("keep_out")
+        } else {
+            None
+        };
+        if let Some(field) = field {
+            return Some(GeometryError::Invalid {
+                field: field.into(),
+                reason: format!(
+                    "the {} hand does not keep clear of supports and keep-out boxes yet: \
+                     leave them out, or filter its grasps yourself",
+                    hand.plugin()
+                ),
+            });
+        }
+    }
     (dims != hand.dims()).then(|| GeometryError::Invalid {
         field: field.into(),
         reason: match hand.dims() {

@@ -657,6 +657,10 @@ impl Hand for ParallelJaw {
         self.params.max_aperture
     }
 
+    fn avoids_obstacles(&self) -> bool {
+        true
+    }
+
     fn contact_patch_radius(&self) -> f64 {
         self.params.finger_width / 2.0
     }
@@ -1192,8 +1196,8 @@ mod tests {
         let (s, set) = cube_scene(Vec::new(), Some(table), Vec::new());
         let dirs = approaches(&hand, &s, &set);
         assert!(!dirs.is_empty());
-        // Coming in level, the 6.3 cm palm (and the 1 cm pads at 2 cm height) would reach
-        // below the table: only approaches from above are left.
+        // Coming in level, the 6.3 cm palm would reach below the table: only approaches
+        // from above are left.
         for z in &dirs {
             assert!(z[2] < -0.5, "{dirs:?}");
         }

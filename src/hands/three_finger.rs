@@ -587,6 +587,10 @@ impl Hand for ThreeFinger {
         3
     }
 
+    fn avoids_obstacles(&self) -> bool {
+        true
+    }
+
     fn dims(&self) -> Dims {
         Dims::Three
     }

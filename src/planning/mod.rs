@@ -1331,6 +1331,9 @@ impl<'a> Planner<'a> {
             });
             taken.push(contacts);
         }
+        // A grasp the planner vouches for as force closure never ranks below one it does
+        // not (stable: each part keeps the rank order).
+        grasps.sort_by_key(|g| !g.quality.force_closure);
         grasps
     }
 

@@ -355,17 +355,13 @@ mod tests {
     #[test]
     fn a_grasp_whose_fingertips_reach_below_the_table_is_refused() {
         let judged = JudgedObject::new(&brick());
-        // Side approach along +y at 3 mm: the finger boxes are 21 mm wide about the pads.
-        let m = rapier3d_f64::glamx::DMat3::from_cols(
-            Vec3::X,
-            Vec3::new(0.0, 0.0, -1.0),
-            Vec3::new(0.0, 1.0, 0.0),
+        // From above, 20 cm beside the brick, the pads' centres 5 mm over the table: the
+        // palm is in the air, the fingertips 7.3 mm beyond the pads' centres are not.
+        let got = judged.judge(
+            &FrankaHand::URDF,
+            &top_down(0.2, 0.005),
+            &JudgeSettings::default(),
         );
-        let grasp = JawGrasp {
-            position: Vec3::new(0.0, 0.0, 0.003),
-            rotation: Rotation::from_mat3(&m),
-        };
-        let got = judged.judge(&FrankaHand::URDF, &grasp, &JudgeSettings::default());
         assert_eq!(got, Outcome::HitsTable);
     }
 }

@@ -185,8 +185,8 @@ async fn a_3d_jaw_learns_from_clouds_and_plans_on_a_new_one() {
     for g in plan_of(json!({"points": with_table, "support": "detect"})).await {
         let (lo, _) = hand_z_range(&g);
         assert!(
-            lo >= -0.028 - 0.002,
-            "the hand reaches {lo} below the detected table"
+            lo >= bottom - 0.003,
+            "the hand reaches {lo}, below the detected table at {bottom}"
         );
     }
 }

@@ -98,6 +98,21 @@ pub struct RealRow {
     /// The jaw: what the physics judge made of each first grasp (a simulated Franka hand
     /// closing on it and lifting the object 10 cm).
     pub physics: Vec<Outcome>,
+    /// The jaw: each judged grasp's pose and contacts with its outcome, to look into.
+    pub judged: Vec<JudgedPose>,
+}
+
+/// A first grasp of the jaw as the physics judge took it.
+#[derive(Debug, Clone, Serialize)]
+pub struct JudgedPose {
+    /// The grasp frame's origin, between the pads.
+    pub position: Vec<f64>,
+    /// Its orientation `[w, x, y, z]` (x closes, z approaches).
+    pub rotation: Vec<f64>,
+    /// The contacts.
+    pub contacts: Vec<[f64; 3]>,
+    /// What the judge made of it.
+    pub outcome: Outcome,
 }
 
 impl RealRow {
@@ -240,6 +255,7 @@ pub fn leave_one_real_object_out(
                     times_ms: Vec::new(),
                     confidences: Vec::new(),
                     physics: Vec::new(),
+                    judged: Vec::new(),
                 };
                 for k in 0..settings.plans {
                     let mut cloud: MeshCloud = match mode {
@@ -294,6 +310,12 @@ pub fn leave_one_real_object_out(
                             },
                         );
                         row.physics.push(outcome);
+                        row.judged.push(JudgedPose {
+                            position: pose.position.clone(),
+                            rotation: pose.rotation.clone(),
+                            contacts: contacts.clone(),
+                            outcome,
+                        });
                     }
                     if g.quality.force_closure {
                         row.flagged += 1;

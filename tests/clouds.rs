@@ -138,11 +138,17 @@ fn the_3d_jaw_trained_on_three_solids_grasps_ones_it_never_saw() {
     assert!(closed >= 5, "{closed} of {total} grasps are force closure");
 }
 
-#[test]
-fn a_single_view_of_a_box_is_grasped_across_its_mirrored_hidden_side() {
+/// The 3D jaw and its model of 8 scripted grasps on each of the box and the cylinder.
+fn jaw_trained_on_box_and_cylinder() -> (ParallelJaw, grasp_synth::training::ModelBundle) {
     let hand = ParallelJaw::new(ParallelJawParams::EXAMPLE_3D).unwrap();
     let examples = scripted_examples_3d(&hand, &[SOLIDS[1], SOLIDS[2]], 8, 1500, 9);
     let model = train(&hand, "default", &examples, &TrainingSettings::default()).unwrap();
+    (hand, model)
+}
+
+#[test]
+fn a_single_view_of_a_box_is_grasped_across_its_mirrored_hidden_side() {
+    let (hand, model) = jaw_trained_on_box_and_cylinder();
     let planner = Planner::new(&model, &hand).unwrap();
     let mut rng = SplitMix64::new(4);
     let box_ = Solid::Cuboid {
@@ -284,9 +290,7 @@ fn a_single_views_normals_face_its_camera_on_thin_walled_real_objects() {
 
 #[test]
 fn a_grasp_the_planner_vouches_for_never_ranks_below_one_it_does_not() {
-    let hand = ParallelJaw::new(ParallelJawParams::EXAMPLE_3D).unwrap();
-    let examples = scripted_examples_3d(&hand, &[SOLIDS[1], SOLIDS[2]], 8, 1500, 9);
-    let model = train(&hand, "default", &examples, &TrainingSettings::default()).unwrap();
+    let (hand, model) = jaw_trained_on_box_and_cylinder();
     let planner = Planner::new(&model, &hand).unwrap();
     let mut rng = SplitMix64::new(12);
     // Without `prefer_force_closure` step 4 takes the sets in the nearest example's order

@@ -95,10 +95,8 @@ pub struct RealRow {
     pub times_ms: Vec<f64>,
     /// Each first grasp's `quality.confidence`, and whether it is force closure on the mesh.
     pub confidences: Vec<(f64, bool)>,
-    /// The jaw: what the physics judge made of each first grasp (a simulated Franka hand
-    /// closing on it and lifting the object 10 cm).
-    pub physics: Vec<Outcome>,
-    /// The jaw: each judged grasp's pose and contacts with its outcome, to look into.
+    /// The jaw: each first grasp's pose and contacts, and what the physics judge made of it
+    /// (a simulated Franka hand closing on it and lifting the object 10 cm).
     pub judged: Vec<JudgedPose>,
 }
 
@@ -118,7 +116,7 @@ pub struct JudgedPose {
 impl RealRow {
     /// First grasps the physics judge lifted.
     pub fn lifted(&self) -> usize {
-        self.physics.iter().filter(|o| o.lifted()).count()
+        self.judged.iter().filter(|j| j.outcome.lifted()).count()
     }
 }
 
@@ -254,7 +252,6 @@ pub fn leave_one_real_object_out(
                     strict: 0,
                     times_ms: Vec::new(),
                     confidences: Vec::new(),
-                    physics: Vec::new(),
                     judged: Vec::new(),
                 };
                 for k in 0..settings.plans {
@@ -309,7 +306,6 @@ pub fn leave_one_real_object_out(
                                 judged.judge(&FrankaHand::URDF, &grasp, &JudgeSettings::default())
                             },
                         );
-                        row.physics.push(outcome);
                         row.judged.push(JudgedPose {
                             position: pose.position.clone(),
                             rotation: pose.rotation.clone(),
@@ -437,11 +433,11 @@ pub fn real_markdown(report: &RealReport) -> String {
             .collect();
         let count = |o: Outcome| {
             rows.iter()
-                .flat_map(|r| r.physics.iter())
-                .filter(|&&x| x == o)
+                .flat_map(|r| r.judged.iter())
+                .filter(|j| j.outcome == o)
                 .count()
         };
-        let ungrasped: usize = rows.iter().map(|r| r.plans - r.physics.len()).sum();
+        let ungrasped: usize = rows.iter().map(|r| r.plans - r.judged.len()).sum();
         out.push_str(&format!(
             "| {mode} | {} | {} | {} | {} | {ungrasped} |\n",
             count(Outcome::Lifted),

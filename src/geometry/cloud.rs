@@ -118,22 +118,18 @@ impl Obstacles {
 fn boxes_overlap(c: Vec3, axes: [Vec3; 3], h: [f64; 3], c2: Vec3, h2: Vec3) -> bool {
     let world = [Vec3::X, Vec3::Y, Vec3::Z];
     let t = c2 - c;
-    let mut candidates: Vec<Vec3> = Vec::with_capacity(15);
-    candidates.extend(axes);
-    candidates.extend(world);
-    for a in axes {
-        for w in world {
-            let x = a.cross(w);
-            if x.length_squared() > 1e-18 {
-                candidates.push(x.normalize());
-            }
-        }
-    }
-    candidates.iter().all(|&l| {
+    // No separating axis among the 15: the box's 3, the world's 3 and their 9 cross
+    // products (a degenerate cross product separates nothing and is skipped).
+    let separates = |l: Vec3| {
         let r1: f64 = axes.iter().zip(h).map(|(a, h)| h * a.dot(l).abs()).sum();
         let r2 = h2.x * l.x.abs() + h2.y * l.y.abs() + h2.z * l.z.abs();
-        t.dot(l).abs() <= r1 + r2
-    })
+        t.dot(l).abs() > r1 + r2
+    };
+    let crossed = axes.iter().flat_map(|&a| world.map(|w| a.cross(w)));
+    !(axes.into_iter().chain(world).any(separates)
+        || crossed
+            .filter(|x| x.length_squared() > 1e-18)
+            .any(|x| separates(x.normalize())))
 }
 
 /// A cloud whose outward unit normals average to at least this length is one-sided (a
@@ -337,20 +333,13 @@ fn refit_plane(points: &[Vec3], plane: Plane) -> Plane {
     if inliers.len() < 3 {
         return plane;
     }
-    let c = inliers.iter().copied().sum::<Vec3>() / inliers.len() as f64;
-    let mut m = nalgebra::Matrix3::<f64>::zeros();
-    for p in &inliers {
-        let d = nalgebra::Vector3::new(p.x - c.x, p.y - c.y, p.z - c.z);
-        m += d * d.transpose();
-    }
-    let eig = nalgebra::SymmetricEigen::new(m);
-    let v = eig.eigenvectors.column(eig.eigenvalues.imin());
-    let mut normal = Vec3::new(v[0], v[1], v[2]).normalize();
+    let fit = plane_fit(inliers.into_iter());
+    let (c, mut normal) = (fit.mean, fit.normal);
     if normal.dot(plane.normal) < 0.0 {
         normal = -normal;
     }
     // Inliers along a line leave the normal undetermined: keep RANSAC's then.
-    if !normal.is_finite() || normal.dot(plane.normal) < 5f64.to_radians().cos() {
+    if normal.dot(plane.normal) < 5f64.to_radians().cos() {
         return plane;
     }
     Plane {
@@ -417,12 +406,7 @@ impl CloudSurface {
         for (i, p) in object.points.iter().enumerate() {
             finite("points", Some(i), p, true)?;
         }
-        let mut distinct = {
-            let mut keys: Vec<[u64; 3]> = object.points.iter().map(|p| exact_key(*p)).collect();
-            keys.sort_unstable();
-            keys.dedup();
-            keys.len()
-        };
+        let mut distinct = distinct_count(object.points.iter().copied());
         if distinct < MIN_CLOUD_POINTS {
             return Err(invalid(
                 "points",
@@ -476,13 +460,7 @@ impl CloudSurface {
             let (plane, keep) = detect_support(&input, object.viewpoint.as_ref().map(vec3))?;
             obstacles.support = Some(plane);
             input = keep.iter().map(|&i| input[i]).collect();
-            distinct = {
-                let mut keys: Vec<[u64; 3]> =
-                    input.iter().map(|p| exact_key(p.to_array())).collect();
-                keys.sort_unstable();
-                keys.dedup();
-                keys.len()
-            };
+            distinct = distinct_count(input.iter().map(|p| p.to_array()));
             if distinct < MIN_CLOUD_POINTS {
                 return Err(invalid(
                     "support",
@@ -1364,6 +1342,14 @@ fn bounds(points: &[Vec3]) -> (Vec3, Vec3) {
 }
 
 /// A point's exact coordinates as a sortable key (−0 and +0 alike).
+/// How many of the points differ (bit for bit, −0 and 0 alike).
+fn distinct_count(points: impl Iterator<Item = [f64; 3]>) -> usize {
+    let mut keys: Vec<[u64; 3]> = points.map(exact_key).collect();
+    keys.sort_unstable();
+    keys.dedup();
+    keys.len()
+}
+
 fn exact_key(p: [f64; 3]) -> [u64; 3] {
     p.map(|v| (v + 0.0).to_bits())
 }

@@ -564,17 +564,16 @@ impl ParallelJaw {
         // Along the closing line: a jaw sweeps from its contact out to the full opening and
         // its thickness.
         let sweep = (p.max_aperture - g.width) / 2.0 + p.finger_depth;
+        let jaw_along = (hw - fl) / 2.0;
+        let jaw_half = [sweep / 2.0, hw, (hw + fl) / 2.0];
+        let palm_half = [p.palm_width / 2.0, p.palm_depth / 2.0, p.palm_height / 2.0];
         let mut blocked = 0u8;
         for (bit, &(cs, sn)) in dirs.iter().enumerate() {
             let u = g.reference * cs + e0 * sn;
-            let lateral = g.d.cross(u);
-            let axes = [g.d, lateral, u];
-            let jaw_along = (hw - fl) / 2.0;
-            let jaw_half = [sweep / 2.0, hw, (hw + fl) / 2.0];
+            let axes = [g.d, g.d.cross(u), u];
             let jaws = [-1.0, 1.0]
                 .map(|side| mid + g.d * (side * (g.width / 2.0 + sweep / 2.0)) + u * jaw_along);
             let palm = mid - u * (fl + p.palm_height / 2.0);
-            let palm_half = [p.palm_width / 2.0, p.palm_depth / 2.0, p.palm_height / 2.0];
             if jaws
                 .iter()
                 .any(|&c| obstacles.hit_by_box(c, axes, jaw_half))
@@ -1009,20 +1008,8 @@ mod tests {
     fn a_3d_jaw_closes_across_a_box_with_a_proper_pose() {
         let hand = ParallelJaw::new(ParallelJawParams::EXAMPLE_3D).unwrap();
         assert_eq!(hand.dims(), Dims::Three);
-        // A 4 cm cube sampled on a 2 mm grid over its faces.
-        let mut points = Vec::new();
-        for a in 0..=20 {
-            for b in 0..=20 {
-                let (u, v) = (a as f64 * 0.002, b as f64 * 0.002);
-                for w in [0.0, 0.04] {
-                    points.push([u, v, w]);
-                    points.push([u, w, v]);
-                    points.push([w, u, v]);
-                }
-            }
-        }
         let cloud = crate::geometry::CloudInput {
-            points,
+            points: cube_points(),
             normals: None,
             center_of_mass: Some([0.02, 0.02, 0.02]),
             viewpoint: None,

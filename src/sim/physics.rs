@@ -19,7 +19,7 @@
 //! 80 % of the lift.
 
 use super::mesh::MeshObject;
-use crate::geometry::Vec3;
+use crate::geometry::{Plane, Vec3};
 use rapier3d_f64::na::Unit;
 use rapier3d_f64::prelude::*;
 
@@ -175,19 +175,14 @@ impl JudgedObject {
             (hand.finger_center(-1.0, open), Vec3::from(hand.finger_half)),
             (hand.finger_center(1.0, open), Vec3::from(hand.finger_half)),
         ];
+        let table = Plane {
+            normal: Vec3::Z,
+            offset: 0.0,
+        };
+        let axes = [Vec3::X, Vec3::Y, Vec3::Z].map(|a| grasp.rotation * a);
         for (center, half) in boxes {
             let at = grasp.pose(center);
-            let lowest = (0..8)
-                .map(|k| {
-                    let corner = Vec3::new(
-                        if k & 1 == 0 { -half.x } else { half.x },
-                        if k & 2 == 0 { -half.y } else { half.y },
-                        if k & 4 == 0 { -half.z } else { half.z },
-                    );
-                    at.transform_point(corner).z
-                })
-                .fold(f64::INFINITY, f64::min);
-            if lowest < 0.0 {
+            if table.box_distance(at.translation, axes, half.to_array()) < 0.0 {
                 return Outcome::HitsTable;
             }
             let cuboid = Cuboid::new(half);
@@ -293,6 +288,11 @@ mod tests {
         MeshObject::from_obj("brick", &obj).expect("a closed box")
     }
 
+    /// What the judge makes of a grasp of the brick.
+    fn judge_brick(grasp: &JawGrasp, settings: &JudgeSettings) -> Outcome {
+        JudgedObject::new(&brick()).judge(&FrankaHand::URDF, grasp, settings)
+    }
+
     /// Fingers closing along x, coming in from above (z down), at height `z`.
     fn top_down(x: f64, z: f64) -> JawGrasp {
         // Grasp frame: x closes along world x, z approaches downwards, y = z × x.
@@ -309,59 +309,39 @@ mod tests {
 
     #[test]
     fn an_antipodal_grasp_on_a_box_lifts_it() {
-        let judged = JudgedObject::new(&brick());
-        let got = judged.judge(
-            &FrankaHand::URDF,
-            &top_down(0.0, 0.08),
-            &JudgeSettings::default(),
-        );
+        let got = judge_brick(&top_down(0.0, 0.08), &JudgeSettings::default());
         assert_eq!(got, Outcome::Lifted);
     }
 
     #[test]
     fn the_same_grasp_ten_centimetres_off_lifts_nothing() {
-        let judged = JudgedObject::new(&brick());
-        let got = judged.judge(
-            &FrankaHand::URDF,
-            &top_down(0.10, 0.08),
-            &JudgeSettings::default(),
-        );
+        let got = judge_brick(&top_down(0.10, 0.08), &JudgeSettings::default());
         assert_eq!(got, Outcome::Dropped);
     }
 
     #[test]
     fn without_friction_the_box_slips_out() {
-        let judged = JudgedObject::new(&brick());
         let slippery = JudgeSettings {
             friction: 0.005,
             ..JudgeSettings::default()
         };
-        let got = judged.judge(&FrankaHand::URDF, &top_down(0.0, 0.08), &slippery);
+        let got = judge_brick(&top_down(0.0, 0.08), &slippery);
         assert_eq!(got, Outcome::Dropped);
     }
 
     #[test]
     fn a_grasp_that_puts_the_palm_into_the_box_is_a_collision() {
-        let judged = JudgedObject::new(&brick());
-        // The pads at 2 cm above the table: the palm is 4 cm behind them, inside the box.
-        let got = judged.judge(
-            &FrankaHand::URDF,
-            &top_down(0.0, 0.03),
-            &JudgeSettings::default(),
-        );
+        // The pads 3 cm above the table: the palm's face, 3.9 cm behind them, is inside
+        // the box.
+        let got = judge_brick(&top_down(0.0, 0.03), &JudgeSettings::default());
         assert_eq!(got, Outcome::HitsObject);
     }
 
     #[test]
     fn a_grasp_whose_fingertips_reach_below_the_table_is_refused() {
-        let judged = JudgedObject::new(&brick());
         // From above, 20 cm beside the brick, the pads' centres 5 mm over the table: the
         // palm is in the air, the fingertips 7.3 mm beyond the pads' centres are not.
-        let got = judged.judge(
-            &FrankaHand::URDF,
-            &top_down(0.2, 0.005),
-            &JudgeSettings::default(),
-        );
+        let got = judge_brick(&top_down(0.2, 0.005), &JudgeSettings::default());
         assert_eq!(got, Outcome::HitsTable);
     }
 }

@@ -1,0 +1,69 @@
+//! Re-judges the jaw grasps the physics judge dropped in a real-mesh report, with more
+//! friction and with a lighter object, to tell a weak hold from a wrong one:
+//! `cargo run --release --example judge_dropped [docs/eval/real-meshes.json]`.
+
+use grasp_synth::sim::mesh::{load_objects, objects_dir};
+use grasp_synth::sim::physics::{FrankaHand, JawGrasp, JudgeSettings, JudgedObject, Outcome};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let path = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "docs/eval/real-meshes.json".into());
+    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path)?)?;
+    let objects = load_objects(&objects_dir())?;
+    let variants = [
+        ("as judged", JudgeSettings::default()),
+        (
+            "μ 1.0",
+            JudgeSettings {
+                friction: 1.0,
+                ..JudgeSettings::default()
+            },
+        ),
+        (
+            "0.05 kg",
+            JudgeSettings {
+                object_mass: 0.05,
+                ..JudgeSettings::default()
+            },
+        ),
+    ];
+    for row in report["rows"].as_array().into_iter().flatten() {
+        let name = row["object"].as_str().unwrap_or_default();
+        let Some(object) = objects.iter().find(|o| o.name == name) else {
+            continue;
+        };
+        let mut judged = None;
+        for g in row["judged"].as_array().into_iter().flatten() {
+            if g["outcome"] != "dropped" {
+                continue;
+            }
+            let numbers = |v: &serde_json::Value| -> Vec<f64> {
+                v.as_array()
+                    .into_iter()
+                    .flatten()
+                    .filter_map(|x| x.as_f64())
+                    .collect()
+            };
+            let Some(grasp) =
+                JawGrasp::from_pose(&numbers(&g["position"]), &numbers(&g["rotation"]))
+            else {
+                continue;
+            };
+            let judged = judged.get_or_insert_with(|| JudgedObject::new(object));
+            let outcomes: Vec<String> = variants
+                .iter()
+                .map(|(label, s)| {
+                    let o: Outcome = judged.judge(&FrankaHand::URDF, &grasp, s);
+                    format!("{label}: {o:?}")
+                })
+                .collect();
+            println!(
+                "{name} ({}): {}",
+                row["mode"].as_str().unwrap_or_default(),
+                outcomes.join(", ")
+            );
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# From outside: the release binary over HTTP, a held-out real mesh seen by one camera on a
+# table, the answer judged on the mesh and by physics (examples/outside.rs).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+dir=$(mktemp -d)
+cargo run --release -q --example outside -- make "$dir"
+./target/release/grasp-synth serve --bind 127.0.0.1:18411 --database "$dir/db.sqlite" >"$dir/log" 2>&1 &
+pid=$!; trap 'kill $pid' EXIT
+for _ in $(seq 50); do curl -sf localhost:18411/healthz >/dev/null && break; sleep 0.2; done
+curl -sf -X POST localhost:18411/v1/hands -H 'content-type: application/json' -d @"$dir/hand.json" >/dev/null
+curl -sf -X POST localhost:18411/v1/hands/franka/examples:batch -H 'content-type: application/x-ndjson' --data-binary @"$dir/examples.ndjson" | jq -c '{stored: (.ids | length)}'
+curl -sf -X POST localhost:18411/v1/hands/franka/train -H 'content-type: application/json' -d '{}' | jq -c '{version}'
+curl -s -X POST localhost:18411/v1/hands/franka/grasps -H 'content-type: application/json' -d @"$dir/plan.json" > "$dir/answer.json"
+jq -c '{grasps: (.grasps | length), points: .stages.points, mirrored: .stages.mirrored_points, ms: .timings_us.total}' "$dir/answer.json"
+cargo run --release -q --example outside -- judge "$dir"

@@ -330,3 +330,120 @@ fn a_grasp_the_planner_vouches_for_never_ranks_below_one_it_does_not() {
         "only {mixed} plans mix vouched and other grasps"
     );
 }
+
+/// A long bar lying on a table (z = 0): `n` points on its five faces off the table with
+/// their normals, its center of mass `com`.
+fn bar_on_a_table(size: [f64; 3], com: [f64; 3], n: usize, rng: &mut SplitMix64) -> CloudInput {
+    let [sx, sy, sz] = size;
+    // Faces as (origin, u edge, v edge, normal); the bottom one rests on the table.
+    let faces: [([f64; 3], [f64; 3], [f64; 3], [f64; 3]); 5] = [
+        (
+            [-sx / 2.0, -sy / 2.0, sz],
+            [sx, 0.0, 0.0],
+            [0.0, sy, 0.0],
+            [0.0, 0.0, 1.0],
+        ),
+        (
+            [-sx / 2.0, -sy / 2.0, 0.0],
+            [sx, 0.0, 0.0],
+            [0.0, 0.0, sz],
+            [0.0, -1.0, 0.0],
+        ),
+        (
+            [-sx / 2.0, sy / 2.0, 0.0],
+            [sx, 0.0, 0.0],
+            [0.0, 0.0, sz],
+            [0.0, 1.0, 0.0],
+        ),
+        (
+            [-sx / 2.0, -sy / 2.0, 0.0],
+            [0.0, sy, 0.0],
+            [0.0, 0.0, sz],
+            [-1.0, 0.0, 0.0],
+        ),
+        (
+            [sx / 2.0, -sy / 2.0, 0.0],
+            [0.0, sy, 0.0],
+            [0.0, 0.0, sz],
+            [1.0, 0.0, 0.0],
+        ),
+    ];
+    let area = |f: &([f64; 3], [f64; 3], [f64; 3], [f64; 3])| {
+        let (u, v) = (f.1, f.2);
+        let c = [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ];
+        (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt()
+    };
+    let total: f64 = faces.iter().map(area).sum();
+    let (mut points, mut normals) = (Vec::new(), Vec::new());
+    for f in &faces {
+        let k = (n as f64 * area(f) / total).round() as usize;
+        for _ in 0..k {
+            let (a, b) = (rng.range(0.0, 1.0), rng.range(0.0, 1.0));
+            points.push([0, 1, 2].map(|i| f.0[i] + a * f.1[i] + b * f.2[i]));
+            normals.push(f.3);
+        }
+    }
+    CloudInput {
+        points,
+        normals: Some(normals),
+        center_of_mass: Some(com),
+        viewpoint: None,
+        support: Some(grasp_synth::geometry::Support::Plane([0.0, 0.0, 1.0, 0.0])),
+        keep_out: Vec::new(),
+    }
+}
+
+#[test]
+fn a_bar_on_a_table_is_taken_within_the_lever_asked() {
+    let (hand, model) = jaw_trained_on_box_and_cylinder();
+    let planner = Planner::new(&model, &hand).unwrap();
+    let mut rng = SplitMix64::new(31);
+    // 24 cm long, its weight a quarter of the way from one end (a hammer's head). The
+    // features already lead the planner near the center of mass; a tight `max_lever` asks
+    // for closer than the nearest example alone gives.
+    let com = [0.06, 0.0, 0.02];
+    let tight = PlannerSettings {
+        max_lever: 0.005,
+        ..PlannerSettings::default()
+    };
+    let free = PlannerSettings {
+        max_lever: 10.0,
+        ..PlannerSettings::default()
+    };
+    let lever = |settings: &PlannerSettings, cloud: &CloudInput| {
+        let plan = planner.plan(cloud, settings).unwrap();
+        let g = plan.grasps.first().expect("a grasp on the bar");
+        assert!(g.quality.force_closure, "{:?}", g.quality);
+        let lever = g
+            .quality
+            .lever
+            .expect("two contacts on a cloud have a lever");
+        // Across the bar the lever is the center's offset along it from the closing line.
+        let mid_x = 0.5 * (g.contacts[0].point[0] + g.contacts[1].point[0]);
+        let across = (g.contacts[0].point[0] - g.contacts[1].point[0]).abs() < 0.01;
+        if across {
+            assert!(
+                (lever - (mid_x - com[0]).abs()).abs() < 0.002,
+                "{lever} at x {mid_x}"
+            );
+        }
+        lever
+    };
+    let (mut within, mut over_when_free) = (0, 0);
+    for _ in 0..3 {
+        let cloud = bar_on_a_table([0.24, 0.04, 0.04], com, 2000, &mut rng);
+        let (t, f) = (lever(&tight, &cloud), lever(&free, &cloud));
+        eprintln!("lever {t:.4} asked, {f:.4} free");
+        within += usize::from(t <= tight.max_lever);
+        over_when_free += usize::from(f > tight.max_lever);
+    }
+    assert_eq!(
+        within, 3,
+        "{within} of 3 first grasps within the lever asked"
+    );
+    assert!(over_when_free >= 1, "the rule changed nothing on this bar");
+}

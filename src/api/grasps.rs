@@ -51,6 +51,12 @@ pub struct GraspRequest {
     #[serde(default = "default_true")]
     #[schema(default = true)]
     pub prefer_force_closure: bool,
+    /// With `prefer_force_closure`, a two-finger grasp on a cloud whose `quality.lever` (how
+    /// far the center of mass lies off its closing line, across gravity) exceeds this many
+    /// metres ranks after those within it: a grasp far from the center lets the object pivot
+    /// out of the pads. Heavier objects or weaker grips want less (default 0.02, in (0, 10]).
+    #[serde(default)]
+    pub max_lever: Option<f64>,
     /// A one-sided cloud (a single view) with a `center_of_mass` gets its hidden side by
     /// symmetry about that center; contacts there say `observed: false` (default true).
     #[serde(default = "default_true")]
@@ -111,6 +117,9 @@ async fn plan_grasps(
         mu: body.mu.unwrap_or(PlannerSettings::default().mu),
         require_force_closure: body.require_force_closure,
         prefer_force_closure: body.prefer_force_closure,
+        max_lever: body
+            .max_lever
+            .unwrap_or(PlannerSettings::default().max_lever),
         mirror_hidden_side: body.mirror_hidden_side,
         relax: body.relax,
         deadline_ms: body.deadline_ms,

@@ -1163,7 +1163,26 @@ impl CloudSurface {
         q.confidence = (known * margin).clamp(0.0, 1.0);
         q.force_closure = contacts.iter().all(|&i| self.is_observed(i))
             && self.robust_force_closure(contacts, mu);
+        q.lever = self.gravity_lever(contacts);
         q
+    }
+
+    /// For two contacts, gravity's lever about the line through them (see
+    /// [`Quality::lever`]): the center of mass's offset from that line along the direction
+    /// perpendicular to both the line and gravity (against the support plane's normal), or
+    /// without a support plane its whole distance from the line. `None` for other than two
+    /// contacts or two contacts at one point.
+    pub fn gravity_lever(&self, contacts: &[usize]) -> Option<f64> {
+        let &[a, b] = contacts else {
+            return None;
+        };
+        let (pa, pb) = (self.points[a], self.points[b]);
+        let axis = (pb - pa).try_normalize()?;
+        let offset = self.center_of_mass - 0.5 * (pa + pb);
+        Some(match self.obstacles.support {
+            Some(plane) => offset.cross(plane.normal).dot(axis).abs(),
+            None => offset.cross(axis).length(),
+        })
     }
 
     /// Whether a contact set stays force closure when each contact's friction cone is

@@ -33,6 +33,13 @@ pub struct Quality {
     /// mirrored, unseen point). A contour's normals are its own: only the margin counts.
     #[serde(default)]
     pub confidence: f64,
+    /// A two-contact grasp on a cloud: gravity's lever about the line through its contacts,
+    /// metres — how far the center of mass lies from that line across the direction of
+    /// gravity (against the `support` plane's normal; without a support, any direction may
+    /// be gravity's and this is the center's distance from the line, the most it can be).
+    /// The pads' torsional friction must hold the object's weight times it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lever: Option<f64>,
 }
 
 /// Radius of a finger pad for the torsional friction of 3D soft contacts, metres.
@@ -80,6 +87,7 @@ pub fn quality_3d(contacts: &[(Vec3, Vec3)], com: Vec3, radius: f64, mu: f64) ->
     let w = wrenches_3d(contacts, com, radius, mu);
     let epsilon = super::wrench::epsilon(&w);
     Quality {
+        lever: None,
         force_closure: epsilon > 0.0,
         epsilon,
         confidence: if epsilon > 0.0 { 1.0 } else { 0.0 },
@@ -182,6 +190,7 @@ pub fn quality_2d(contacts: &[(Vec2, Vec2)], com: Vec2, radius: f64, mu: f64) ->
         epsilon > 0.0
     };
     Quality {
+        lever: None,
         force_closure,
         epsilon,
         confidence: if force_closure { 1.0 } else { 0.0 },

@@ -367,6 +367,15 @@ impl Surface {
         }
     }
 
+    /// Gravity's lever about a two-contact grasp's closing line on a cloud
+    /// ([`CloudSurface::gravity_lever`]); `None` on a contour and for other than two contacts.
+    pub fn gravity_lever(&self, contacts: &[usize]) -> Option<f64> {
+        match self {
+            Self::Contour(_) => None,
+            Self::Cloud(c) => c.gravity_lever(contacts),
+        }
+    }
+
     /// Points within `radius` metres (2D: along the contour; 3D: Euclidean) of point `i`, `i` included.
     pub fn neighbourhood(&self, i: usize, radius: f64) -> Vec<usize> {
         match self {

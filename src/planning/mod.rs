@@ -53,6 +53,14 @@ pub struct PlannerSettings {
     /// `require_force_closure`, which tests every admitted set, and it still answers when
     /// none is.
     pub prefer_force_closure: bool,
+    /// With `prefer_force_closure`, a two-finger grasp on a cloud whose gravity lever
+    /// (`quality.lever`: how far the center of mass lies off its closing line, across
+    /// gravity) exceeds this many metres ranks after those within it in its force-closure
+    /// tier: the pads' torsional friction must hold the weight times the lever, and a grasp
+    /// far from the center lets the object pivot out. The default, 2 cm, is about what two
+    /// rubber pads pressed with 70 N hold for a 0.5 kg object on a few millimetres of contact
+    /// (2 · ⅔ · μ · F · a at μ 0.5, a 3 mm: 0.14 N·m ≈ 4.9 N × 2.9 cm).
+    pub max_lever: f64,
     /// A one-sided cloud (a single view) with a given `center_of_mass` gets its hidden side
     /// by symmetry about that center before planning; contacts on it say `observed: false`
     /// and `stages.mirrored_points` counts the points added. See `CloudSurface::new`.
@@ -89,6 +97,7 @@ impl Default for PlannerSettings {
             point_threshold: 0.3,
             require_force_closure: false,
             prefer_force_closure: true,
+            max_lever: 0.02,
             mirror_hidden_side: true,
             max_sets: 5_000_000,
             diversity: 2.0,
@@ -123,6 +132,12 @@ impl PlannerSettings {
             return Err(bad(
                 "point_threshold",
                 format!("must be in (0, 1], got {}", self.point_threshold),
+            ));
+        }
+        if !(self.max_lever.is_finite() && self.max_lever > 0.0 && self.max_lever <= 10.0) {
+            return Err(bad(
+                "max_lever",
+                format!("must be in (0, 10] metres, got {}", self.max_lever),
             ));
         }
         if self.max_sets == 0 {
@@ -238,7 +253,7 @@ pub struct Explanation {
     /// hand's budget allows, spread over the object).
     pub point_probabilities: Vec<f64>,
     /// The set-tree rule that classified the set (in a relaxed plan the tree is not
-    /// consulted, and this path may end in a "bad" leaf).
+    /// consulted, nor when `stages.beyond_tree`, and this path may end in a "bad" leaf).
     pub set_rule: DecisionPath,
     /// Id of the nearest good example.
     pub nearest_example: i64,
@@ -299,6 +314,12 @@ pub struct StageCounts {
     /// Whether step 2 stopped at the request's deadline.
     #[serde(default)]
     pub timed_out: bool,
+    /// Whether the grasps come from reachable sets ranked without the set tree's admission:
+    /// with `prefer_force_closure`, when none of the admitted sets gave a grasp that is
+    /// robust force closure within `max_lever` and some reachable set did (the
+    /// explanations' `set_rule` may then end in a "bad" leaf).
+    #[serde(default)]
+    pub beyond_tree: bool,
     /// Share of the C(z′, n) sets (in enumeration order, before the span prune) that step 2
     /// went through: 1 unless it was cut short (then a lower bound).
     #[serde(default = "one")]
@@ -742,6 +763,7 @@ impl<'a> Planner<'a> {
             capped: false,
             truncated: false,
             timed_out: false,
+            beyond_tree: false,
             coverage: 1.0,
         };
         let finish = |stages: StageCounts,
@@ -852,11 +874,41 @@ impl<'a> Planner<'a> {
         }
 
         let t = Instant::now();
-        let mut grasps =
-            self.hand_configuration(surface, &filtered, &sets.sets, &selection, settings);
-        if grasps.len() < settings.top_k && !selection.complete {
+        let mut grasps = self.hand_configuration(
+            surface, &filtered, &sets.sets, &selection, settings, deadline,
+        );
+        // Fewer grasps than asked, or (with `prefer_force_closure`, before the deadline) none
+        // of the best tier among those ranked: rank every admitted set and look again, then
+        // every reachable one.
+        let searching = settings.prefer_force_closure && !settings.require_force_closure;
+        let best_tier = |grasps: &[Grasp]| {
+            grasps.iter().any(|g| {
+                let set: Vec<usize> = g.contacts.iter().map(|c| c.index).collect();
+                self.tier(surface, &set, settings) == 0
+            })
+        };
+        let in_time = || !deadline.is_some_and(|d| Instant::now() >= d);
+        if !selection.complete
+            && (grasps.len() < settings.top_k || (searching && in_time() && !best_tier(&grasps)))
+        {
             selection = self.select(surface, &sets.sets, settings, None, use_tree);
-            grasps = self.hand_configuration(surface, &filtered, &sets.sets, &selection, settings);
+            grasps = self.hand_configuration(
+                surface, &filtered, &sets.sets, &selection, settings, deadline,
+            );
+        }
+        if use_tree
+            && searching
+            && selection.admitted < sets.sets.len() / n
+            && in_time()
+            && !best_tier(&grasps)
+        {
+            let all = self.select(surface, &sets.sets, settings, None, false);
+            let wider =
+                self.hand_configuration(surface, &filtered, &sets.sets, &all, settings, deadline);
+            if best_tier(&wider) {
+                grasps = wider;
+                stages.beyond_tree = true;
+            }
         }
         timings.hand_configuration = micros(t);
         let reason = grasps.is_empty().then(|| EmptyReason {
@@ -1238,6 +1290,7 @@ impl<'a> Planner<'a> {
         sets: &[usize],
         selection: &SetSelectionOutput,
         settings: &PlannerSettings,
+        deadline: Option<Instant>,
     ) -> Vec<Grasp> {
         let n = self.hand.fingers();
         let width = self.model.features.local_names().len();
@@ -1245,35 +1298,38 @@ impl<'a> Planner<'a> {
         let mut grasps: Vec<Grasp> = Vec::new();
         let mut taken: Vec<&[usize]> = Vec::new();
         // With `prefer_force_closure`, the force-closure sets among the first ones ranked go
-        // first, each part in rank order (`require_force_closure` kept only those already).
+        // first, each part in rank order (`require_force_closure` kept only those already);
+        // past that window the search goes on, in rank order, for sets of the best tier
+        // until `top_k` of them are found or the deadline passes.
         let mut order: Vec<&RankedSet> = selection.ranked.iter().collect();
         if settings.prefer_force_closure && !settings.require_force_closure {
+            let tier =
+                |c: &RankedSet| self.tier(surface, &sets[c.set * n..(c.set + 1) * n], settings);
             let window = (CANDIDATES_PER_GRASP * settings.top_k).min(order.len());
-            let (head, _) = order.split_at_mut(window);
-            // 0: force closure even with each cone narrowed by the normals' spread around
-            // its contact; 1: force closure; 2: neither.
-            let tier: Vec<u8> = head
-                .iter()
-                .map(|c| {
-                    let set = &sets[c.set * n..(c.set + 1) * n];
-                    if !surface.force_closure(set, settings.mu) {
-                        2
-                    } else if matches!(surface, Surface::Contour(_))
-                        || surface.robust_force_closure(set, settings.mu)
-                    {
-                        0
-                    } else {
-                        1
-                    }
-                })
-                .collect();
-            let mut flagged: Vec<(u8, &RankedSet)> =
-                tier.into_iter().zip(head.iter().copied()).collect();
-            // Stable: within each part the rank order stays.
-            flagged.sort_by_key(|&(tier, _)| tier);
-            for (slot, (_, c)) in head.iter_mut().zip(flagged) {
-                *slot = c;
+            let mut head: Vec<(u8, &RankedSet)> =
+                order[..window].iter().map(|&c| (tier(c), c)).collect();
+            let mut found = head.iter().filter(|h| h.0 == 0).count();
+            let mut best: Vec<&RankedSet> = Vec::new();
+            let mut rest: Vec<&RankedSet> = Vec::new();
+            for (k, &c) in order[window..].iter().enumerate() {
+                let searching = found < settings.top_k
+                    && !(k.is_multiple_of(64) && deadline.is_some_and(|d| Instant::now() >= d));
+                if searching && tier(c) == 0 {
+                    best.push(c);
+                    found += 1;
+                } else {
+                    rest.push(c);
+                }
             }
+            // Stable: within each part the rank order stays.
+            head.sort_by_key(|&(tier, _)| tier);
+            let split = head.partition_point(|h| h.0 == 0);
+            let mut first: Vec<&RankedSet> = head[..split].iter().map(|h| h.1).collect();
+            first.extend(best);
+            first.sort_by(|a, b| a.distance.total_cmp(&b.distance).then(a.set.cmp(&b.set)));
+            first.extend(head[split..].iter().map(|h| h.1));
+            first.extend(rest);
+            order = first;
         }
         for cand in order {
             let contacts = &sets[cand.set * n..(cand.set + 1) * n];
@@ -1335,6 +1391,24 @@ impl<'a> Planner<'a> {
         // not (stable: each part keeps the rank order).
         grasps.sort_by_key(|g| !g.quality.force_closure);
         grasps
+    }
+
+    /// Where step 4 ranks a set with `prefer_force_closure`, best first: 0 force closure
+    /// even with each cone narrowed by the normals' spread around its contact
+    /// ([`Surface::robust_force_closure`]), 2 force closure, 4 neither; one more when a
+    /// two-contact set's gravity lever exceeds `max_lever`.
+    fn tier(&self, surface: &Surface, set: &[usize], settings: &PlannerSettings) -> u8 {
+        let base = if !surface.force_closure(set, settings.mu) {
+            4
+        } else if surface.robust_force_closure(set, settings.mu) {
+            0
+        } else {
+            2
+        };
+        let far = surface
+            .gravity_lever(set)
+            .is_some_and(|l| l > settings.max_lever);
+        base + u8::from(far)
     }
 
     /// Weighted nearest neighbour over joint values: weight `1 / (1 + d / span)` for a joint at

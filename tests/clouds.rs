@@ -336,7 +336,8 @@ fn a_grasp_the_planner_vouches_for_never_ranks_below_one_it_does_not() {
 fn bar_on_a_table(size: [f64; 3], com: [f64; 3], n: usize, rng: &mut SplitMix64) -> CloudInput {
     let [sx, sy, sz] = size;
     // Faces as (origin, u edge, v edge, normal); the bottom one rests on the table.
-    let faces: [([f64; 3], [f64; 3], [f64; 3], [f64; 3]); 5] = [
+    type Face = ([f64; 3], [f64; 3], [f64; 3], [f64; 3]);
+    let faces: [Face; 5] = [
         (
             [-sx / 2.0, -sy / 2.0, sz],
             [sx, 0.0, 0.0],
@@ -368,7 +369,7 @@ fn bar_on_a_table(size: [f64; 3], com: [f64; 3], n: usize, rng: &mut SplitMix64)
             [1.0, 0.0, 0.0],
         ),
     ];
-    let area = |f: &([f64; 3], [f64; 3], [f64; 3], [f64; 3])| {
+    let area = |f: &Face| {
         let (u, v) = (f.1, f.2);
         let c = [
             u[1] * v[2] - u[2] * v[1],

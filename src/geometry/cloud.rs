@@ -1128,7 +1128,7 @@ impl CloudSurface {
     /// its own, at most: how far its normal is to be trusted. A few degrees on a face or a
     /// smooth surface; near a sharp edge up to the angle between the faces (90° on a box),
     /// whose true normal there is either face's. Within one neighbourhood of such an edge a
-    /// contact's cone in [`CloudSurface::robust_force_closure`] narrows to nothing.
+    /// contact's cone in [`CloudSurface::robust_force_closure`] narrows to nothing, and the set fails.
     pub fn normal_spread(&self, i: usize) -> f64 {
         let n = self.normals[0][i];
         self.nearest(self.points[i], NORMAL_NEIGHBOURS)
@@ -1142,6 +1142,7 @@ impl CloudSurface {
     /// [`Quality::confidence`]).
     pub fn vouched_quality(&self, contacts: &[usize], mu: f64) -> Quality {
         let mut q = self.quality(contacts, mu);
+        q.lever = self.gravity_lever(contacts);
         if !q.force_closure {
             q.confidence = 0.0;
             return q;
@@ -1163,7 +1164,6 @@ impl CloudSurface {
         q.confidence = (known * margin).clamp(0.0, 1.0);
         q.force_closure = contacts.iter().all(|&i| self.is_observed(i))
             && self.robust_force_closure(contacts, mu);
-        q.lever = self.gravity_lever(contacts);
         q
     }
 
@@ -1186,14 +1186,20 @@ impl CloudSurface {
     }
 
     /// Whether a contact set stays force closure when each contact's friction cone is
-    /// narrowed by its [`CloudSurface::normal_spread`]: half-angle `atan μ − spread`, no
-    /// friction when that is ≤ 0. A set on faces passes as [`CloudSurface::force_closure`]
-    /// does; a set relying on an edge's averaged normal fails.
+    /// narrowed by its [`CloudSurface::normal_spread`]: half-angle `atan μ − spread`. A
+    /// contact whose spread reaches `atan μ` fails the set: its true normal may lie anywhere
+    /// within that spread, so neither a frictionless push along the estimated normal nor any
+    /// friction can be counted on there. A set on faces passes as
+    /// [`CloudSurface::force_closure`] does; a set relying on an edge's averaged normal fails.
     pub fn robust_force_closure(&self, contacts: &[usize], mu: f64) -> bool {
-        let narrowed: Vec<f64> = contacts
-            .iter()
-            .map(|&i| (mu.atan() - self.normal_spread(i)).max(0.0).tan())
-            .collect();
+        let mut narrowed = Vec::with_capacity(contacts.len());
+        for &i in contacts {
+            let half_angle = mu.atan() - self.normal_spread(i);
+            if half_angle <= 0.0 {
+                return false;
+            }
+            narrowed.push(half_angle.tan());
+        }
         let w = super::quality::wrenches_3d_each(
             &self.contacts(contacts),
             self.center_of_mass,

@@ -887,7 +887,7 @@ impl<'a> Planner<'a> {
                 self.tier(surface, &set, settings) == 0
             })
         };
-        let in_time = || !deadline.is_some_and(|d| Instant::now() >= d);
+        let in_time = || deadline.is_none_or(|d| Instant::now() < d);
         if !selection.complete
             && (grasps.len() < settings.top_k || (searching && in_time() && !best_tier(&grasps)))
         {

@@ -12,5 +12,5 @@ curl -sf -X POST localhost:18411/v1/hands -H 'content-type: application/json' -d
 curl -sf -X POST localhost:18411/v1/hands/franka/examples:batch -H 'content-type: application/x-ndjson' --data-binary @"$dir/examples.ndjson" | jq -c '{stored: (.ids | length)}'
 curl -sf -X POST localhost:18411/v1/hands/franka/train -H 'content-type: application/json' -d '{}' | jq -c '{version}'
 curl -s -X POST localhost:18411/v1/hands/franka/grasps -H 'content-type: application/json' -d @"$dir/plan.json" > "$dir/answer.json"
-jq -c '{grasps: (.grasps | length), points: .stages.points, mirrored: .stages.mirrored_points, ms: .timings_us.total}' "$dir/answer.json"
+jq -c '{grasps: (.grasps | length), points: .stages.points, mirrored: .stages.mirrored_points, ms: (.timings_us.total / 1000 | floor)}' "$dir/answer.json"
 cargo run --release -q --example outside -- judge "$dir"

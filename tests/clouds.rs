@@ -331,62 +331,19 @@ fn a_grasp_the_planner_vouches_for_never_ranks_below_one_it_does_not() {
     );
 }
 
-/// A long bar lying on a table (z = 0): `n` points on its five faces off the table with
-/// their normals, its center of mass `com`.
+/// A long bar lying on a table (z = 0): `n` points on its faces off the table with their
+/// normals, its center of mass `com`.
 fn bar_on_a_table(size: [f64; 3], com: [f64; 3], n: usize, rng: &mut SplitMix64) -> CloudInput {
-    let [sx, sy, sz] = size;
-    // Faces as (origin, u edge, v edge, normal); the bottom one rests on the table.
-    type Face = ([f64; 3], [f64; 3], [f64; 3], [f64; 3]);
-    let faces: [Face; 5] = [
-        (
-            [-sx / 2.0, -sy / 2.0, sz],
-            [sx, 0.0, 0.0],
-            [0.0, sy, 0.0],
-            [0.0, 0.0, 1.0],
-        ),
-        (
-            [-sx / 2.0, -sy / 2.0, 0.0],
-            [sx, 0.0, 0.0],
-            [0.0, 0.0, sz],
-            [0.0, -1.0, 0.0],
-        ),
-        (
-            [-sx / 2.0, sy / 2.0, 0.0],
-            [sx, 0.0, 0.0],
-            [0.0, 0.0, sz],
-            [0.0, 1.0, 0.0],
-        ),
-        (
-            [-sx / 2.0, -sy / 2.0, 0.0],
-            [0.0, sy, 0.0],
-            [0.0, 0.0, sz],
-            [-1.0, 0.0, 0.0],
-        ),
-        (
-            [sx / 2.0, -sy / 2.0, 0.0],
-            [0.0, sy, 0.0],
-            [0.0, 0.0, sz],
-            [1.0, 0.0, 0.0],
-        ),
-    ];
-    let area = |f: &Face| {
-        let (u, v) = (f.1, f.2);
-        let c = [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ];
-        (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt()
-    };
-    let total: f64 = faces.iter().map(area).sum();
-    let (mut points, mut normals) = (Vec::new(), Vec::new());
-    for f in &faces {
-        let k = (n as f64 * area(f) / total).round() as usize;
-        for _ in 0..k {
-            let (a, b) = (rng.range(0.0, 1.0), rng.range(0.0, 1.0));
-            points.push([0, 1, 2].map(|i| f.0[i] + a * f.1[i] + b * f.2[i]));
-            normals.push(f.3);
+    let bar = Solid::Cuboid { size };
+    let (mut points, mut normals) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    while points.len() < n {
+        let (p, normal) = bar.sample(rng);
+        // The bottom face rests on the table.
+        if normal.z < -0.5 {
+            continue;
         }
+        points.push([p.x, p.y, p.z + size[2] / 2.0]);
+        normals.push([normal.x, normal.y, normal.z]);
     }
     CloudInput {
         points,
@@ -425,7 +382,8 @@ fn a_bar_on_a_table_is_taken_within_the_lever_asked() {
             .expect("two contacts on a cloud have a lever");
         // Across the bar the lever is the center's offset along it from the closing line.
         let mid_x = 0.5 * (g.contacts[0].point[0] + g.contacts[1].point[0]);
-        let across = (g.contacts[0].point[0] - g.contacts[1].point[0]).abs() < 0.01;
+        // (Straight across: a skewed line turns the offset by its angle.)
+        let across = (g.contacts[0].point[0] - g.contacts[1].point[0]).abs() < 0.002;
         if across {
             assert!(
                 (lever - (mid_x - com[0]).abs()).abs() < 0.002,

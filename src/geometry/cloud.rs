@@ -1128,7 +1128,8 @@ impl CloudSurface {
     /// its own, at most: how far its normal is to be trusted. A few degrees on a face or a
     /// smooth surface; near a sharp edge up to the angle between the faces (90° on a box),
     /// whose true normal there is either face's. Within one neighbourhood of such an edge a
-    /// contact's cone in [`CloudSurface::robust_force_closure`] narrows to nothing, and the set fails.
+    /// contact's cone in [`CloudSurface::robust_force_closure`] narrows to nothing, and the
+    /// set fails.
     pub fn normal_spread(&self, i: usize) -> f64 {
         let n = self.normals[0][i];
         self.nearest(self.points[i], NORMAL_NEIGHBOURS)

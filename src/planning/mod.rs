@@ -874,38 +874,32 @@ impl<'a> Planner<'a> {
         }
 
         let t = Instant::now();
-        let mut grasps = self.hand_configuration(
+        let (mut grasps, mut first_tier) = self.hand_configuration(
             surface, &filtered, &sets.sets, &selection, settings, deadline,
         );
         // Fewer grasps than asked, or (with `prefer_force_closure`, before the deadline) none
         // of the best tier among those ranked: rank every admitted set and look again, then
         // every reachable one.
         let searching = settings.prefer_force_closure && !settings.require_force_closure;
-        let best_tier = |grasps: &[Grasp]| {
-            grasps.iter().any(|g| {
-                let set: Vec<usize> = g.contacts.iter().map(|c| c.index).collect();
-                self.tier(surface, &set, settings) == 0
-            })
-        };
         let in_time = || deadline.is_none_or(|d| Instant::now() < d);
         if !selection.complete
-            && (grasps.len() < settings.top_k || (searching && in_time() && !best_tier(&grasps)))
+            && (grasps.len() < settings.top_k || (searching && in_time() && first_tier == 0))
         {
             selection = self.select(surface, &sets.sets, settings, None, use_tree);
-            grasps = self.hand_configuration(
+            (grasps, first_tier) = self.hand_configuration(
                 surface, &filtered, &sets.sets, &selection, settings, deadline,
             );
         }
         if use_tree
             && searching
-            && selection.admitted < sets.sets.len() / n
+            && selection.admitted < stages.reachable_sets
             && in_time()
-            && !best_tier(&grasps)
+            && first_tier == 0
         {
             let all = self.select(surface, &sets.sets, settings, None, false);
-            let wider =
+            let (wider, wider_first) =
                 self.hand_configuration(surface, &filtered, &sets.sets, &all, settings, deadline);
-            if best_tier(&wider) {
+            if wider_first > 0 {
                 grasps = wider;
                 stages.beyond_tree = true;
             }
@@ -1282,7 +1276,9 @@ impl<'a> Planner<'a> {
     }
 
     /// Step 4: for the best distinct sets, the hand's configurations, the one nearest (joint
-    /// weighted) to the nearest example's joint values, its quality and explanation.
+    /// weighted) to the nearest example's joint values, its quality and explanation; and,
+    /// with `prefer_force_closure`, how many of the grasps are of the first tier
+    /// ([`Planner::tier`] 0).
     pub fn hand_configuration(
         &self,
         surface: &Surface,
@@ -1291,7 +1287,7 @@ impl<'a> Planner<'a> {
         selection: &SetSelectionOutput,
         settings: &PlannerSettings,
         deadline: Option<Instant>,
-    ) -> Vec<Grasp> {
+    ) -> (Vec<Grasp>, usize) {
         let n = self.hand.fingers();
         let width = self.model.features.local_names().len();
         let min_separation = settings.diversity * self.hand.contact_patch_radius();
@@ -1300,38 +1296,36 @@ impl<'a> Planner<'a> {
         // With `prefer_force_closure`, the force-closure sets among the first ones ranked go
         // first, each part in rank order (`require_force_closure` kept only those already);
         // past that window the search goes on, in rank order, for sets of the best tier
-        // until `top_k` of them are found or the deadline passes.
-        let mut order: Vec<&RankedSet> = selection.ranked.iter().collect();
-        if settings.prefer_force_closure && !settings.require_force_closure {
-            let tier =
-                |c: &RankedSet| self.tier(surface, &sets[c.set * n..(c.set + 1) * n], settings);
+        // until `top_k` of them are found or the deadline passes. Each set goes with its tier
+        // where it was computed (`None` where the search did not look).
+        let searching = settings.prefer_force_closure && !settings.require_force_closure;
+        let tier = |c: &RankedSet| self.tier(surface, &sets[c.set * n..(c.set + 1) * n], settings);
+        let mut order: Vec<(Option<u8>, &RankedSet)> =
+            selection.ranked.iter().map(|c| (None, c)).collect();
+        if searching {
             let window = (CANDIDATES_PER_GRASP * settings.top_k).min(order.len());
-            let mut head: Vec<(u8, &RankedSet)> =
-                order[..window].iter().map(|&c| (tier(c), c)).collect();
-            let mut found = head.iter().filter(|h| h.0 == 0).count();
-            let mut best: Vec<&RankedSet> = Vec::new();
-            let mut rest: Vec<&RankedSet> = Vec::new();
-            for (k, &c) in order[window..].iter().enumerate() {
-                let searching = found < settings.top_k
-                    && !(k.is_multiple_of(64) && deadline.is_some_and(|d| Instant::now() >= d));
-                if searching && tier(c) == 0 {
-                    best.push(c);
+            let (head, tail) = order.split_at_mut(window);
+            for slot in head.iter_mut() {
+                slot.0 = Some(tier(slot.1));
+            }
+            let mut found = head.iter().filter(|h| h.0 == Some(0)).count();
+            for (k, slot) in tail.iter_mut().enumerate() {
+                if found >= settings.top_k
+                    || (k.is_multiple_of(64) && deadline.is_some_and(|d| Instant::now() >= d))
+                {
+                    break;
+                }
+                if tier(slot.1) == 0 {
+                    slot.0 = Some(0);
                     found += 1;
-                } else {
-                    rest.push(c);
                 }
             }
-            // Stable: within each part the rank order stays.
-            head.sort_by_key(|&(tier, _)| tier);
-            let split = head.partition_point(|h| h.0 == 0);
-            let mut first: Vec<&RankedSet> = head[..split].iter().map(|h| h.1).collect();
-            first.extend(best);
-            first.sort_by(|a, b| a.distance.total_cmp(&b.distance).then(a.set.cmp(&b.set)));
-            first.extend(head[split..].iter().map(|h| h.1));
-            first.extend(rest);
-            order = first;
+            // The first tier (window and past it) in rank order, then the window's other
+            // tiers, then the rest in rank order (stable).
+            order.sort_by_key(|slot| slot.0.unwrap_or(u8::MAX));
         }
-        for cand in order {
+        let mut first_tier = 0;
+        for (known, cand) in order {
             let contacts = &sets[cand.set * n..(cand.set + 1) * n];
             if grasps.len() >= settings.top_k {
                 break;
@@ -1386,11 +1380,14 @@ impl<'a> Planner<'a> {
                 },
             });
             taken.push(contacts);
+            if searching && known.unwrap_or_else(|| tier(cand)) == 0 {
+                first_tier += 1;
+            }
         }
         // A grasp the planner vouches for as force closure never ranks below one it does
         // not (stable: each part keeps the rank order).
         grasps.sort_by_key(|g| !g.quality.force_closure);
-        grasps
+        (grasps, first_tier)
     }
 
     /// Where step 4 ranks a set with `prefer_force_closure`, best first: 0 force closure
@@ -1400,7 +1397,10 @@ impl<'a> Planner<'a> {
     fn tier(&self, surface: &Surface, set: &[usize], settings: &PlannerSettings) -> u8 {
         let base = if !surface.force_closure(set, settings.mu) {
             4
-        } else if surface.robust_force_closure(set, settings.mu) {
+        } else if matches!(surface, Surface::Contour(_))
+            || surface.robust_force_closure(set, settings.mu)
+        {
+            // A contour's normals are its own: force closure is robust there.
             0
         } else {
             2

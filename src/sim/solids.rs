@@ -62,8 +62,9 @@ impl Solid {
         }
     }
 
-    /// A random surface point with its outward normal, area-uniform.
-    fn sample(&self, rng: &mut SplitMix64) -> (Vec3, Vec3) {
+    /// A random surface point with its outward normal, area-uniform, in the solid's own frame
+    /// (centered at the origin).
+    pub fn sample(&self, rng: &mut SplitMix64) -> (Vec3, Vec3) {
         match *self {
             Self::Sphere { r } => {
                 let n = random_unit(rng);

@@ -484,12 +484,14 @@ impl CloudSurface {
         let (points, normals0, source, of_source) = match voxel {
             Some(v) => {
                 let lo = bounds(&input).0;
-                group(&input, given_normals.as_deref(), |p| voxel_key(p - lo, v))
+                let keys = layered_voxel_keys(&input, lo, v);
+                group(&input, given_normals.as_deref(), &keys)
             }
             // Exact duplicates become one point (PCA cannot tell a direction from copies).
-            None if distinct < input.len() => group(&input, given_normals.as_deref(), |p| {
-                exact_key(p.to_array())
-            }),
+            None if distinct < input.len() => {
+                let keys: Vec<[u64; 3]> = input.iter().map(|p| exact_key(p.to_array())).collect();
+                group(&input, given_normals.as_deref(), &keys)
+            }
             None => (
                 input.clone(),
                 given_normals,
@@ -928,22 +930,77 @@ impl CloudSurface {
                 }
             })
             .collect();
-        orient(&self.points, &mut normals, &near, self.center_of_mass);
+        let floor = SHIFT_RMS_FLOOR * self.radius;
+        let sheets: Vec<Option<Sheets>> = (0..self.points.len())
+            .into_par_iter()
+            .map(|i| {
+                // One sheet, flat or gently curved, fits a plane closely.
+                if fits[i].variation < SHEET_VARIATION {
+                    return None;
+                }
+                let at: Vec<Vec3> = near[i].iter().map(|&j| self.points[j as usize]).collect();
+                two_sheets(self.points[i], &at, normals[i], floor)
+            })
+            .collect();
+        // Again from the sheets' normal of the first neighbours that saw sheets, where the
+        // point's own fit was tilted too far to start from.
+        let sheets: Vec<Option<Sheets>> = (0..self.points.len())
+            .into_par_iter()
+            .map(|i| {
+                if sheets[i].is_some() || fits[i].variation < SHEET_VARIATION {
+                    return sheets[i];
+                }
+                let at: Vec<Vec3> = near[i].iter().map(|&j| self.points[j as usize]).collect();
+                near[i]
+                    .iter()
+                    .filter_map(|&j| sheets[j as usize])
+                    .take(3)
+                    .find_map(|sh| two_sheets(self.points[i], &at, sh.normal, floor))
+            })
+            .collect();
+        // On two sheets the refit normal is the sheets': the fit through both tilts.
+        for ((n, sh), &p) in normals.iter_mut().zip(&sheets).zip(&self.points) {
+            if let Some(sh) = sh {
+                let r = sh.normal;
+                *n = if r.dot(p - self.center_of_mass) < 0.0 {
+                    -r
+                } else {
+                    r
+                };
+            }
+        }
+        // Flat around, or on sheets once refit: where a patch of `orient` may grow.
+        let clean: Vec<bool> = fits
+            .iter()
+            .zip(&sheets)
+            .map(|(f, sh)| f.variation <= SHIFT_VARIATION || sh.is_some())
+            .collect();
+        orient(
+            &self.points,
+            &mut normals,
+            &near,
+            &sheets,
+            &clean,
+            self.center_of_mass,
+        );
         normals
             .par_iter()
             .enumerate()
             .map(|(i, &smooth)| {
                 let p = self.points[i];
                 let own = &fits[i];
-                if own.variation <= SHIFT_VARIATION {
-                    // Smooth here: the point's own neighbourhood is the best.
+                if own.variation <= SHIFT_VARIATION || sheets[i].is_some() {
+                    // Smooth here, or on two sheets (their normal, refit): the point's own
+                    // neighbourhood is the best.
                     return smooth;
                 }
                 let mut best = own;
                 for &j in &near[i] {
                     for &k in &near[j as usize] {
                         let f = &fits[k as usize];
-                        if f.variation < best.variation
+                        // A neighbourhood on two sheets is flat only once refit.
+                        if sheets[k as usize].is_none()
+                            && f.variation < best.variation
                             && f.variation <= 0.5 * own.variation
                             && f.normal.dot(p - f.mean).abs()
                                 <= 3.0 * f.rms.max(SHIFT_RMS_FLOOR * self.radius)
@@ -1211,71 +1268,211 @@ impl CloudSurface {
     }
 }
 
-/// Orients unoriented normals consistently along the surface, as Hoppe et al. do
-/// ("Surface reconstruction from unorganized points", SIGGRAPH 1992): from the point farthest
-/// from the center of mass (whose outward normal points away from it on any shape), the
-/// orientation spreads to neighbours along a maximum spanning tree of |nᵢ · nⱼ|, so through
-/// smooth regions first. "Away from the center of mass" alone fails where the surface faces
-/// the center: a torus's inner ring, a mug's inside. Two neighbours are joined only on the
-/// same sheet, where the step between them lies within 30° of the tangent plane: across a
-/// thin wall (a pan's two faces a few millimetres apart) the step runs along the normal and
-/// would flip one side. A part the tree does not reach starts again from its own farthest
-/// point; every point keeps "away from the center" until reached.
-fn orient(points: &[Vec3], normals: &mut [Vec3], near: &[Vec<u32>], com: Vec3) {
-    use std::collections::BinaryHeap;
-    #[derive(PartialEq)]
-    struct Edge(f64, u32, u32);
-    impl Eq for Edge {}
-    impl PartialOrd for Edge {
-        fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-            Some(self.cmp(other))
-        }
-    }
-    impl Ord for Edge {
-        fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-            self.0.total_cmp(&other.0).then(other.2.cmp(&self.2))
-        }
-    }
+/// Orients unoriented normals consistently along the surface, with a union-find that keeps
+/// each member's sign relative to its root (so that a later, weaker edge that disagrees with
+/// the forest is dropped), as Hoppe et al. orient along a spanning tree ("Surface
+/// reconstruction from unorganized points", SIGGRAPH 1992):
+/// 1. **patches**, a maximum spanning forest (Kruskal) of the neighbours joined where the
+///    surface is smooth between them, weighted |nᵢ · nⱼ|: both points flat around or on
+///    sheets (see [`two_sheets`]), normals within 18°, the step within 8.6° of both tangent
+///    planes (across a wall a few millimetres thick the step runs along the normal), and
+///    neither point seeing the other off its own sheet (on a 1 mm wall both faces, and a rim
+///    between them, lie within one neighbourhood);
+/// 2. **between patches**, every other pair of neighbours votes, and the votes are summed
+///    per pair of groups; in rounds as in Borůvka's method each group joins the one its
+///    summed votes tie it to most, so that a strip of points beside an edge joins a face by
+///    all its votes and a few wrong ones (at a corner where no sheets are seen) are outvoted:
+///    - across two sheets (both faces of a thin wall, two parts across a narrow gap), weight
+///      1, for opposed normals: along any line a closed surface is entered and left in turn,
+///      so the next sheet faces the other way, across a wall (both face out) as across a
+///      gap (both face in);
+///    - along a sheet (normals within 37°, the step within 30° of the tangent plane),
+///      weight |nᵢ · nⱼ|, for normals on the same side;
+///    - across a fold (normals turned further), weight half its sharpness: each point lies
+///      below the other's tangent plane where the fold is convex, above where it is concave,
+///      so the two heights agree in sign once both normals face out.
+///
+/// Each tree then takes the sign that makes Σ n · (p − c) positive: on a closed surface
+/// sampled evenly that is 3 × its volume over the area per point (the divergence theorem),
+/// whatever the shape; on one point, "away from the center".
+fn orient(
+    points: &[Vec3],
+    normals: &mut [Vec3],
+    near: &[Vec<u32>],
+    sheets: &[Option<Sheets>],
+    clean: &[bool],
+    com: Vec3,
+) {
+    use std::collections::HashMap;
     let z = points.len();
-    let mut order: Vec<usize> = (0..z).collect();
-    order.sort_by(|&a, &b| {
-        (points[b] - com)
-            .length_squared()
-            .total_cmp(&(points[a] - com).length_squared())
-    });
-    let mut reached = vec![false; z];
-    let mut heap = BinaryHeap::new();
-    let push = |heap: &mut BinaryHeap<Edge>, reached: &[bool], normals: &[Vec3], i: usize| {
-        for &j in &near[i] {
-            let j = j as usize;
-            if reached[j] || j == i {
-                continue;
-            }
-            let step = points[j] - points[i];
-            let len = step.length();
-            // Off the tangent plane by more than 30°: across a wall, not along the surface.
-            if len == 0.0 || step.dot(normals[i]).abs() > 0.5 * len {
-                continue;
-            }
-            heap.push(Edge(normals[i].dot(normals[j]).abs(), i as u32, j as u32));
+    // Seen from a point on two sheets (i's view first): j on the same sheet, the other, or
+    // between them.
+    let across = |i: usize, j: usize| {
+        let step = points[j] - points[i];
+        match (sheets[i], sheets[j]) {
+            (Some(sh), _) => sh.side(step.dot(sh.normal)),
+            (None, Some(sh)) => sh.side(-step.dot(sh.normal)),
+            (None, None) => Some(false),
         }
     };
-    for &seed in &order {
-        if reached[seed] {
-            continue;
+    let pairs = || {
+        (0..z).flat_map(move |i| {
+            near[i]
+                .iter()
+                .map(move |&j| (i, j as usize))
+                .filter(|&(i, j)| i != j)
+        })
+    };
+    // 1. Patches.
+    let mut edges: Vec<(f64, usize, usize, bool)> = Vec::new();
+    for (i, j) in pairs() {
+        let step = points[j] - points[i];
+        let (len, dot) = (step.length(), normals[i].dot(normals[j]));
+        if len > 0.0
+            && clean[i]
+            && clean[j]
+            && dot.abs() >= PATCH_TURN
+            && step.dot(normals[i]).abs() <= PATCH_STEP * len
+            && step.dot(normals[j]).abs() <= PATCH_STEP * len
+            && across(i, j) == Some(false)
+            && across(j, i) == Some(false)
+        {
+            edges.push((dot.abs(), i, j, dot < 0.0));
         }
-        reached[seed] = true;
-        push(&mut heap, &reached, normals, seed);
-        while let Some(Edge(_, from, to)) = heap.pop() {
-            let (from, to) = (from as usize, to as usize);
-            if reached[to] {
+    }
+    let mut patches = SignedForest::new(z);
+    patches.join_all(&mut edges);
+    let mut patch_of = vec![0usize; z];
+    for i in 0..z {
+        let (root, flip) = patches.find(i);
+        if flip {
+            normals[i] = -normals[i];
+        }
+        patch_of[i] = root;
+    }
+    // 2. Votes between patches: positive for the same sign as the normals now are.
+    let vote = |normals: &[Vec3], i: usize, j: usize| -> Option<f64> {
+        let step = points[j] - points[i];
+        let (len, dot) = (step.length(), normals[i].dot(normals[j]));
+        if len == 0.0 {
+            return None;
+        }
+        let sheet = (across(i, j), across(j, i));
+        if dot.abs() < SHEET_TURN {
+            let (h_i, h_j) = (step.dot(normals[i]), -step.dot(normals[j]));
+            let sharp = h_i.abs().min(h_j.abs()) / len;
+            (sharp >= FOLD_SHARPNESS).then(|| 0.5 * sharp * (h_i * h_j).signum())
+        } else if dot.abs() >= SHEET_COS && matches!(sheet, (Some(true), _) | (_, Some(true))) {
+            Some(-dot.signum())
+        } else if sheet == (Some(false), Some(false)) && step.dot(normals[i]).abs() <= 0.5 * len {
+            Some(dot)
+        } else {
+            None
+        }
+    };
+    // Rounds as in Borůvka's method: each group joins the one its votes tie it to most, then
+    // the votes are summed again between the larger groups, so that a strip of points beside
+    // an edge joins a face by all its votes, not by its strongest single point's.
+    // Each pair's vote on the normals as they are now; a flip of either end turns it.
+    let ballots: Vec<(u32, u32, f64)> = pairs()
+        .filter(|&(i, j)| patch_of[i] != patch_of[j])
+        .filter_map(|(i, j)| vote(normals, i, j).map(|v| (i as u32, j as u32, v)))
+        .collect();
+    let mut flipped = vec![false; z];
+    let mut group = patch_of;
+    loop {
+        let mut votes: HashMap<(usize, usize), f64> = HashMap::new();
+        for &(i, j, v) in &ballots {
+            let (i, j) = (i as usize, j as usize);
+            let (a, b) = (group[i], group[j]);
+            if a == b {
                 continue;
             }
-            reached[to] = true;
-            if normals[to].dot(normals[from]) < 0.0 {
-                normals[to] = -normals[to];
+            let v = if flipped[i] != flipped[j] { -v } else { v };
+            *votes.entry((a.min(b), a.max(b))).or_insert(0.0) += v;
+        }
+        let mut best: HashMap<usize, (f64, usize, usize, bool)> = HashMap::new();
+        for (&(a, b), &v) in &votes {
+            let edge = (v.abs(), a, b, v < 0.0);
+            for g in [a, b] {
+                let e = best.entry(g).or_insert(edge);
+                if edge.0 > e.0 || (edge.0 == e.0 && (a, b) < (e.1, e.2)) {
+                    *e = edge;
+                }
             }
-            push(&mut heap, &reached, normals, to);
+        }
+        let mut edges: Vec<(f64, usize, usize, bool)> = best.into_values().collect();
+        edges.sort_by(|x, y| x.1.cmp(&y.1).then(x.2.cmp(&y.2)));
+        edges.dedup_by(|x, y| (x.1, x.2) == (y.1, y.2));
+        if edges.is_empty() {
+            break;
+        }
+        let mut joined = SignedForest::new(z);
+        joined.join_all(&mut edges);
+        for i in 0..z {
+            let (root, flip) = joined.find(group[i]);
+            if flip {
+                normals[i] = -normals[i];
+                flipped[i] = !flipped[i];
+            }
+            group[i] = root;
+        }
+    }
+    let mut outward = vec![0.0; z];
+    for i in 0..z {
+        outward[group[i]] += normals[i].dot(points[i] - com);
+    }
+    for i in 0..z {
+        if outward[group[i]] < 0.0 {
+            normals[i] = -normals[i];
+        }
+    }
+}
+
+/// A union-find whose members each know whether their sign differs from their root's.
+struct SignedForest {
+    parent: Vec<usize>,
+    /// Whether a member's sign differs from its parent's.
+    differs: Vec<bool>,
+}
+
+impl SignedForest {
+    fn new(n: usize) -> Self {
+        Self {
+            parent: (0..n).collect(),
+            differs: vec![false; n],
+        }
+    }
+
+    /// The root of `i`'s tree and whether `i`'s sign differs from it (paths compressed).
+    fn find(&mut self, i: usize) -> (usize, bool) {
+        let mut path = Vec::new();
+        let mut at = i;
+        while self.parent[at] != at {
+            path.push(at);
+            at = self.parent[at];
+        }
+        let root = at;
+        let mut flip = false;
+        for &k in path.iter().rev() {
+            flip ^= self.differs[k];
+            self.differs[k] = flip;
+            self.parent[k] = root;
+        }
+        (root, i != root && self.differs[i])
+    }
+
+    /// Joins along `edges` (weight, a, b, whether a's and b's signs differ), the heaviest
+    /// first; an edge within one tree is dropped.
+    fn join_all(&mut self, edges: &mut [(f64, usize, usize, bool)]) {
+        edges.sort_by(|x, y| y.0.total_cmp(&x.0));
+        for &(_, a, b, differ) in edges.iter() {
+            let (ra, fa) = self.find(a);
+            let (rb, fb) = self.find(b);
+            if ra != rb {
+                self.parent[rb] = ra;
+                self.differs[rb] = fa ^ fb ^ differ;
+            }
         }
     }
 }
@@ -1286,6 +1483,337 @@ pub(crate) fn angle3(a: Vec3, b: Vec3) -> f64 {
         return 0.0;
     }
     a.cross(b).length().atan2(a.dot(b))
+}
+
+/// Whether `points` near `center` lie on parallel sheets, two or more (both faces of a thin
+/// wall, two parts across a narrow gap, a plate's far face beyond), and if so their common
+/// normal and the sheets' offsets along it from `center`. From `normal`, three rounds of:
+/// split the offsets into sheets ([`levels`]) or else in two, refit the normal to the points
+/// each taken from its sheet's mean, as if the sheets were one (a plane fit through two
+/// sheets tilts by up to 25° where their points lie apart along them). The sheets must hold
+/// [`SHEET_SHARE`] of the points (a rim between them may hold the rest).
+fn two_sheets(center: Vec3, points: &[Vec3], normal: Vec3, floor: f64) -> Option<Sheets> {
+    if points.len() < 2 * SHEET_POINTS {
+        return None;
+    }
+    let reach = points
+        .iter()
+        .map(|&q| (q - center).length())
+        .fold(0.0, f64::max);
+    let offsets = |n: Vec3| -> (Vec<usize>, Vec<f64>) {
+        let d: Vec<f64> = points.iter().map(|&q| (q - center).dot(n)).collect();
+        let mut order: Vec<usize> = (0..points.len()).collect();
+        order.sort_by(|&a, &b| d[a].total_cmp(&d[b]));
+        let sorted = order.iter().map(|&k| d[k]).collect();
+        (order, sorted)
+    };
+    let mut n = normal;
+    for round in 0..3 {
+        let (order, d) = offsets(n);
+        let mut parts = levels(&d, floor, reach);
+        if parts.len() < 2 {
+            let k = two_means_least(&d, SHEET_POINTS)?;
+            // No hint of two sheets along the first normal (parts less than twice their
+            // spread apart): one sheet, without the refits (most points of most clouds).
+            let (lo, hi) = d.split_at(k);
+            let spread = robust_spread(lo).max(robust_spread(hi)).max(floor);
+            if round == 0 && hi[hi.len() / 2] - lo[lo.len() / 2] < 2.0 * spread {
+                return None;
+            }
+            parts = vec![0..k, k..d.len()];
+        }
+        let mut cov = nalgebra::Matrix3::<f64>::zeros();
+        for part in parts {
+            let ids = &order[part];
+            let m = ids.iter().map(|&j| points[j]).sum::<Vec3>() / ids.len() as f64;
+            for &j in ids {
+                let e = points[j] - m;
+                let v = nalgebra::Vector3::new(e.x, e.y, e.z);
+                cov += v * v.transpose();
+            }
+        }
+        let eig = nalgebra::SymmetricEigen::new(cov);
+        let c = eig.eigenvectors.column(eig.eigenvalues.imin());
+        let refit = Vec3::new(c[0], c[1], c[2]).normalize_or_zero();
+        if refit == Vec3::ZERO {
+            return None;
+        }
+        n = if refit.dot(n) < 0.0 { -refit } else { refit };
+    }
+    let (_, d) = offsets(n);
+    let parts = levels(&d, floor, reach);
+    if parts.len() < 2 {
+        return None;
+    }
+    let all: Vec<f64> = parts.iter().map(|r| d[(r.start + r.end) / 2]).collect();
+    // The point's own sheet and up to two on either side.
+    let own = (0..all.len())
+        .min_by(|&a, &b| all[a].abs().total_cmp(&all[b].abs()))
+        .unwrap_or(0);
+    // The own sheet must be one: two smeared together (a normal still tilted) spread wider.
+    if robust_spread(&d[parts[own].clone()]) > SHEET_SMEAR * reach {
+        return None;
+    }
+    let lo = own.saturating_sub(2);
+    let hi = (own + 3).min(all.len());
+    let mut sheets = Sheets {
+        normal: n,
+        offsets: [f64::NAN; 5],
+        count: hi - lo,
+        own: own - lo,
+    };
+    sheets.offsets[..hi - lo].copy_from_slice(&all[lo..hi]);
+    let beside = d.iter().filter(|&&x| sheets.level(x).is_some()).count();
+    (beside as f64 >= SHEET_SHARE * d.len() as f64).then_some(sheets)
+}
+
+/// Sorted offsets split into sheets: split in two (least squares) while the two parts lie
+/// more than [`LAYER_RATIO`] times their larger spread apart (σ, robustly: 1.4826 × the
+/// median absolute deviation, so that a rim's few points between them do not widen it; at
+/// least `floor`, as a noise-free plane has none) and their medians more than
+/// [`SHEET_LEAST`] of `reach`, each with [`SHEET_POINTS`] or more. The index ranges of the
+/// sheets, in order.
+fn levels(d: &[f64], floor: f64, reach: f64) -> Vec<std::ops::Range<usize>> {
+    fn split(d: &[f64], at: usize, floor: f64, reach: f64, out: &mut Vec<std::ops::Range<usize>>) {
+        let whole = at..at + d.len();
+        let Some(k) = two_means_least(d, SHEET_POINTS) else {
+            out.push(whole);
+            return;
+        };
+        let (lo, hi) = d.split_at(k);
+        let gap = hi[hi.len() / 2] - lo[lo.len() / 2];
+        let spread = robust_spread(lo).max(robust_spread(hi));
+        if gap > LAYER_RATIO * spread.max(floor) && gap > SHEET_LEAST * reach {
+            split(lo, at, floor, reach, out);
+            split(hi, at + k, floor, reach, out);
+        } else {
+            out.push(whole);
+        }
+    }
+    let mut out = Vec::new();
+    split(d, 0, floor, reach, &mut out);
+    out
+}
+
+/// The spread of sorted values, robustly: 1.4826 × their median absolute deviation (σ of a
+/// normal law).
+fn robust_spread(sorted: &[f64]) -> f64 {
+    if sorted.is_empty() {
+        return 0.0;
+    }
+    let median = sorted[sorted.len() / 2];
+    let mut dev: Vec<f64> = sorted.iter().map(|x| (x - median).abs()).collect();
+    dev.sort_by(f64::total_cmp);
+    1.4826 * dev[dev.len() / 2]
+}
+
+/// Parallel sheets found by [`two_sheets`]: the point's own and up to two on either side,
+/// as offsets along `normal` from the point.
+#[derive(Debug, Clone, Copy)]
+struct Sheets {
+    normal: Vec3,
+    /// The sheets' median offsets, in order; the first `count` are set.
+    offsets: [f64; 5],
+    count: usize,
+    /// Which of them is the point's own.
+    own: usize,
+}
+
+impl Sheets {
+    /// The sheet an offset lies on: within a quarter of the distance to the next sheet of
+    /// its nearest sheet's median; `None` between sheets.
+    fn level(&self, d: f64) -> Option<usize> {
+        let o = &self.offsets[..self.count];
+        let l = (0..o.len()).min_by(|&a, &b| (d - o[a]).abs().total_cmp(&(d - o[b]).abs()))?;
+        let next = [l.checked_sub(1), (l + 1 < o.len()).then_some(l + 1)]
+            .into_iter()
+            .flatten()
+            .map(|m| (o[m] - o[l]).abs())
+            .fold(f64::INFINITY, f64::min);
+        ((d - o[l]).abs() <= 0.25 * next).then_some(l)
+    }
+
+    /// Where a neighbour at offset `d` lies, seen from the point: on its sheet
+    /// (`Some(false)`), on the next sheet on either side (`Some(true)`), or elsewhere,
+    /// between sheets or farther (`None`).
+    fn side(&self, d: f64) -> Option<bool> {
+        match self.level(d)? {
+            l if l == self.own => Some(false),
+            l if l.abs_diff(self.own) == 1 => Some(true),
+            _ => None,
+        }
+    }
+}
+
+/// Where sorted values split in two with the least sum of squares about the two means: the
+/// index of the first value of the upper part (`None` for fewer than two values).
+fn two_means(sorted: &[f64]) -> Option<usize> {
+    two_means_least(sorted, 1)
+}
+
+/// [`two_means`] with at least `least` values in each part (`None` when there are fewer
+/// than twice as many).
+fn two_means_least(sorted: &[f64], least: usize) -> Option<usize> {
+    let n = sorted.len();
+    let least = least.max(1);
+    if n < 2 * least {
+        return None;
+    }
+    let (mut s1, mut s2) = (vec![0.0; n + 1], vec![0.0; n + 1]);
+    for k in 0..n {
+        s1[k + 1] = s1[k] + sorted[k];
+        s2[k + 1] = s2[k] + sorted[k] * sorted[k];
+    }
+    let ss = |a: usize, b: usize| {
+        let m = (b - a) as f64;
+        (s2[b] - s2[a]) - (s1[b] - s1[a]).powi(2) / m
+    };
+    (least..=n - least).min_by(|&a, &b| (ss(0, a) + ss(a, n)).total_cmp(&(ss(0, b) + ss(b, n))))
+}
+
+/// Surface variation (see [`PlaneFit`]) below which a point's neighbourhood is taken for one
+/// sheet without looking for more: 0.2 mm of noise on a plane sampled 1.5 mm apart stays
+/// near 0.01; two sheets 1 mm apart in a neighbourhood 3 mm across are above 0.04.
+const SHEET_VARIATION: f64 = 0.02;
+
+/// The least share of a neighbourhood's offsets on its sheets (within a quarter of the
+/// distance to the next of a sheet's mean) for [`two_sheets`] to see sheets: a rim between
+/// them may hold the rest.
+const SHEET_SHARE: f64 = 0.75;
+
+/// The fewest points on each sheet for [`levels`] to part them.
+const SHEET_POINTS: usize = 3;
+
+/// The least distance between two sheets, as a share of the neighbourhood's reach, for
+/// [`levels`] to part them (0.45 mm in a neighbourhood of 3 mm). At a tenth, a sphere of
+/// 5 cm sampled 3 mm apart with 0.2 mm of noise showed two sheets here and there.
+const SHEET_LEAST: f64 = 0.15;
+
+/// The largest spread of a point's own sheet, as a share of the neighbourhood's reach, for
+/// [`two_sheets`] to see sheets: two sheets smeared into one by a normal still tilted
+/// spread wider.
+const SHEET_SMEAR: f64 = 0.05;
+
+/// |cos| of the largest turn between neighbours' normals within one patch of [`orient`]
+/// (18°).
+const PATCH_TURN: f64 = 0.95;
+
+/// Largest |sin| of the angle between a step within one patch of [`orient`] and either
+/// tangent plane (8.6°).
+const PATCH_STEP: f64 = 0.15;
+
+/// |cos| of the largest turn between two neighbours' normals that [`orient`] counts as along
+/// a sheet (37°); beyond, as a fold.
+const SHEET_TURN: f64 = 0.8;
+
+/// The least height of each of two neighbours over the other's tangent plane, per unit of
+/// their distance, for [`orient`] to read a fold between them.
+const FOLD_SHARPNESS: f64 = 0.25;
+
+/// |cos| of the largest angle between the normals of two points that [`orient`] counts as on
+/// facing sheets (25°).
+const SHEET_COS: f64 = 0.906;
+
+/// How far apart along the normal, as a share of the voxel, a voxel's points must lie for
+/// thinning to look for sheets among them (and at least [`LAYER_RATIO`] times the noise).
+const VOXEL_PART: f64 = 0.3;
+
+/// How many times wider than the spread on either side a gap between two sheets must be
+/// (see [`levels`]).
+const LAYER_RATIO: f64 = 5.0;
+
+/// Voxel keys for thinning, a voxel's points on two sheets (both faces of a wall thinner than
+/// the voxel, two parts across a narrow gap) told apart by their sheet: the points of the
+/// voxel and its six face neighbours lie on two sheets or more (see [`two_sheets`]). Averaged
+/// together they would make one point in the wall's middle, with no side of its own.
+fn layered_voxel_keys(points: &[Vec3], lo: Vec3, v: f64) -> Vec<([i64; 3], u8)> {
+    use rayon::prelude::*;
+    use std::collections::HashMap;
+    let voxels: Vec<[i64; 3]> = points.iter().map(|&p| voxel_key(p - lo, v)).collect();
+    let mut members: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+    for (i, key) in voxels.iter().enumerate() {
+        members.entry(*key).or_default().push(i as u32);
+    }
+    let floor = SHIFT_RMS_FLOOR * v;
+    // Each voxel of two points or more with the plane through it and its six face
+    // neighbours.
+    let blocks: Vec<(&Vec<u32>, Vec<Vec3>, PlaneFit)> = members
+        .par_iter()
+        .filter(|(_, own)| own.len() >= 2)
+        .map(|(key, own)| {
+            let mut block: Vec<Vec3> = Vec::new();
+            for (axis, step) in [(0, 0), (0, -1), (0, 1), (1, -1), (1, 1), (2, -1), (2, 1)] {
+                let mut k = *key;
+                k[axis] += step;
+                if let Some(m) = members.get(&k) {
+                    block.extend(m.iter().map(|&i| points[i as usize]));
+                }
+            }
+            let fit = plane_fit(block.iter().copied());
+            (own, block, fit)
+        })
+        .collect();
+    // The sensor's noise: the median residual of the blocks that lie flat on one sheet.
+    let mut flat: Vec<f64> = blocks
+        .iter()
+        .filter(|(_, _, f)| f.variation <= SHIFT_VARIATION)
+        .map(|(_, _, f)| f.rms)
+        .collect();
+    flat.sort_by(f64::total_cmp);
+    let noise = flat.get(flat.len() / 2).copied().unwrap_or(0.0);
+    let apart = (VOXEL_PART * v).max(LAYER_RATIO * noise);
+    let layers: Vec<(u32, u8)> = blocks
+        .par_iter()
+        .flat_map_iter(|(own, block, fit)| {
+            let offset = |i: u32, n: Vec3| (points[i as usize] - fit.mean).dot(n);
+            let d: Vec<f64> = own.iter().map(|&i| offset(i, fit.normal)).collect();
+            let (lo, hi) = d
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+                    (lo.min(x), hi.max(x))
+                });
+            // The voxel's points close along the block's normal, or the block flat: one
+            // sheet, averaged.
+            if hi - lo <= apart || fit.variation <= SHIFT_VARIATION {
+                return Vec::new();
+            }
+            match two_sheets(fit.mean, block, fit.normal, floor) {
+                // Between sheets: a rim's point, kept apart from both.
+                Some(sh) => own
+                    .iter()
+                    .map(|&i| {
+                        (
+                            i,
+                            sh.level(offset(i, sh.normal)).map_or(u8::MAX, |l| l as u8),
+                        )
+                    })
+                    .collect(),
+                // Beside an edge the block holds more than the sheets (a 1 mm wall's side):
+                // the voxel's own points still part when they lie farther apart along the
+                // block's normal than noise would put them.
+                None => {
+                    let mut sorted = d.clone();
+                    sorted.sort_by(f64::total_cmp);
+                    let Some(k) = two_means(&sorted) else {
+                        return Vec::new();
+                    };
+                    let cut = 0.5 * (sorted[k - 1] + sorted[k]);
+                    if sorted[k] - sorted[k - 1] <= apart {
+                        return Vec::new();
+                    }
+                    own.iter()
+                        .zip(&d)
+                        .map(|(&i, &x)| (i, u8::from(x > cut)))
+                        .collect()
+                }
+            }
+        })
+        .collect();
+    let mut keys: Vec<([i64; 3], u8)> = voxels.into_iter().map(|k| (k, 0)).collect();
+    for (i, layer) in layers {
+        keys[i as usize].1 = layer;
+    }
+    keys
 }
 
 /// Surface variation above which a point's normal is taken from a shifted neighbourhood
@@ -1411,14 +1939,10 @@ fn occupied(points: &[Vec3], lo: Vec3, extent: f64, v: f64) -> usize {
 
 type Downsampled = (Vec<Vec3>, Option<Vec<Vec3>>, Vec<usize>, Vec<usize>);
 
-/// One point per group of points with the same key (a voxel, or the exact coordinates): the
+/// One point per group of points with the same key (a voxel's sheet, or the exact
+/// coordinates): the
 /// mean of its points (and of their normals), with maps to and from the caller's points.
-fn group<K: Ord + Copy>(
-    points: &[Vec3],
-    normals: Option<&[Vec3]>,
-    key: impl Fn(Vec3) -> K,
-) -> Downsampled {
-    let keys: Vec<K> = points.iter().map(|&p| key(p)).collect();
+fn group<K: Ord + Copy>(points: &[Vec3], normals: Option<&[Vec3]>, keys: &[K]) -> Downsampled {
     let mut order: Vec<usize> = (0..points.len()).collect();
     order.sort_by_key(|&i| keys[i]);
     let mut out = Vec::new();
@@ -2102,5 +2626,175 @@ mod tests {
         let bare = view(None);
         assert!(!bare.is_center_estimated());
         assert_eq!(bare.len(), bare.observed_len());
+    }
+
+    /// OBJ text of quads, each wound so that its normal points along its `out` direction.
+    fn obj_of(quads: &[([Vec3; 4], Vec3)]) -> String {
+        let mut vertices: Vec<Vec3> = Vec::new();
+        let mut faces = String::new();
+        for (q, out) in quads {
+            let n = (q[1] - q[0]).cross(q[2] - q[0]);
+            let order: [usize; 4] = if n.dot(*out) >= 0.0 {
+                [0, 1, 2, 3]
+            } else {
+                [3, 2, 1, 0]
+            };
+            faces.push('f');
+            for k in order {
+                let id = match vertices.iter().position(|v| (*v - q[k]).length() < 1e-12) {
+                    Some(id) => id,
+                    None => {
+                        vertices.push(q[k]);
+                        vertices.len() - 1
+                    }
+                };
+                faces.push_str(&format!(" {}", id + 1));
+            }
+            faces.push('\n');
+        }
+        let mut text: String = vertices
+            .iter()
+            .map(|v| format!("v {} {} {}\n", v.x, v.y, v.z))
+            .collect();
+        text.push_str(&faces);
+        text
+    }
+
+    /// The six faces of the box `lo`–`hi`.
+    fn box_quads(lo: Vec3, hi: Vec3) -> Vec<([Vec3; 4], Vec3)> {
+        let at = |i: usize, j: usize, k: usize| {
+            Vec3::new([lo.x, hi.x][i], [lo.y, hi.y][j], [lo.z, hi.z][k])
+        };
+        vec![
+            (
+                [at(0, 0, 0), at(0, 1, 0), at(0, 1, 1), at(0, 0, 1)],
+                Vec3::NEG_X,
+            ),
+            (
+                [at(1, 0, 0), at(1, 1, 0), at(1, 1, 1), at(1, 0, 1)],
+                Vec3::X,
+            ),
+            (
+                [at(0, 0, 0), at(1, 0, 0), at(1, 0, 1), at(0, 0, 1)],
+                Vec3::NEG_Y,
+            ),
+            (
+                [at(0, 1, 0), at(1, 1, 0), at(1, 1, 1), at(0, 1, 1)],
+                Vec3::Y,
+            ),
+            (
+                [at(0, 0, 0), at(1, 0, 0), at(1, 1, 0), at(0, 1, 0)],
+                Vec3::NEG_Z,
+            ),
+            (
+                [at(0, 0, 1), at(1, 0, 1), at(1, 1, 1), at(0, 1, 1)],
+                Vec3::Z,
+            ),
+        ]
+    }
+
+    /// A hollow brick: a rectangular tube `outer` wide (x, y) and `height` tall, walls
+    /// `wall` thick, open at both ends; its inner faces look into the hole, at the center of
+    /// mass.
+    fn tube_quads(outer: [f64; 2], height: f64, wall: f64) -> Vec<([Vec3; 4], Vec3)> {
+        let ring = |half: [f64; 2], z: f64| {
+            [
+                Vec3::new(-half[0], -half[1], z),
+                Vec3::new(half[0], -half[1], z),
+                Vec3::new(half[0], half[1], z),
+                Vec3::new(-half[0], half[1], z),
+            ]
+        };
+        let (ho, hi) = (
+            [outer[0] / 2.0, outer[1] / 2.0],
+            [outer[0] / 2.0 - wall, outer[1] / 2.0 - wall],
+        );
+        let (o0, o1, i0, i1) = (
+            ring(ho, 0.0),
+            ring(ho, height),
+            ring(hi, 0.0),
+            ring(hi, height),
+        );
+        let sides = [Vec3::NEG_Y, Vec3::X, Vec3::Y, Vec3::NEG_X];
+        let mut quads = Vec::new();
+        for k in 0..4 {
+            let m = (k + 1) % 4;
+            quads.push(([o0[k], o0[m], o1[m], o1[k]], sides[k]));
+            quads.push(([i0[k], i0[m], i1[m], i1[k]], -sides[k]));
+            quads.push(([o1[k], o1[m], i1[m], i1[k]], Vec3::Z));
+            quads.push(([o0[k], o0[m], i0[m], i0[k]], Vec3::NEG_Z));
+        }
+        quads
+    }
+
+    #[test]
+    fn thin_walls_and_facing_sheets_keep_their_own_sides() {
+        use crate::sim::mesh::MeshObject;
+        let mm = 0.001;
+        let plates = [
+            box_quads(
+                Vec3::new(-0.03, -0.02, 0.0),
+                Vec3::new(0.03, 0.02, 3.0 * mm),
+            ),
+            box_quads(
+                Vec3::new(-0.03, -0.02, 4.0 * mm),
+                Vec3::new(0.03, 0.02, 7.0 * mm),
+            ),
+        ]
+        .concat();
+        let objects = [
+            (
+                "hollow brick, 2 mm walls",
+                tube_quads([0.06, 0.04], 0.03, 2.0 * mm),
+            ),
+            (
+                "1 mm wall",
+                box_quads(Vec3::new(-0.03, -0.02, 0.0), Vec3::new(0.03, 0.02, mm)),
+            ),
+            ("two plates 1 mm apart", plates),
+        ];
+        for (name, quads) in objects {
+            let mesh = MeshObject::from_obj(name, &obj_of(&quads)).unwrap();
+            assert!(mesh.is_closed(), "{name}");
+            for seed in [1, 2] {
+                let mut rng = SplitMix64::new(seed);
+                // A good sensor: 0.1 mm per axis, a tenth of the thinnest gap.
+                let cloud = mesh.full_cloud(4000, 0.0001, false, &mut rng);
+                let s = CloudSurface::new(
+                    &cloud.input,
+                    &Sampling::default(),
+                    &FeatureSettings::default(),
+                    false,
+                )
+                .unwrap();
+                // Per face (its outward normal, and whether it faces the center: a brick's
+                // outer and inner faces): how many of its points' normals face out.
+                let mut faces: std::collections::BTreeMap<([i32; 3], bool), (usize, usize)> =
+                    std::collections::BTreeMap::new();
+                for i in 0..s.len() {
+                    let truth = vec3(&cloud.normals[s.source_index(i)]);
+                    let inward = truth.dot(s.points()[i] - s.center_of_mass()) < 0.0;
+                    let face = truth.to_array().map(|x| x.round() as i32);
+                    let e = faces.entry((face, inward)).or_default();
+                    e.1 += 1;
+                    if s.normal(i).dot(truth) > 0.0 {
+                        e.0 += 1;
+                    }
+                }
+                let agree: usize = faces.values().map(|f| f.0).sum();
+                assert!(
+                    agree * 100 >= s.len() * 93,
+                    "{name}, seed {seed}: {agree} of {} normals outward",
+                    s.len()
+                );
+                // No face of a tenth of the points or more turned inside out.
+                for (face, (out, all)) in faces.iter().filter(|(_, f)| f.1 * 10 >= s.len()) {
+                    assert!(
+                        out * 10 >= all * 9,
+                        "{name}, seed {seed}: face {face:?} has {out} of {all} outward"
+                    );
+                }
+            }
+        }
     }
 }

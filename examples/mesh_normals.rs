@@ -3,7 +3,8 @@
 //! axis (as `grasp-synth eval --real` samples them), downsampled as a plan would. Per object:
 //! the share of normals facing out (within 90° of the true one), the share more than 20°
 //! off, and the median time of `CloudSurface::new` over five clouds.
-//! `cargo run --release --example mesh_normals [noise_mm]`.
+//! `cargo run --release --example mesh_normals [noise_mm] [sheets]` (`sheets`: with
+//! `FeatureSettings::sheets`).
 
 use grasp_synth::geometry::{CloudSurface, FeatureSettings, Sampling, Vec3};
 use grasp_synth::rng::SplitMix64;
@@ -16,6 +17,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .and_then(|a| a.parse::<f64>().ok())
         .unwrap_or(0.5)
         / 1000.0;
+    let features = FeatureSettings {
+        sheets: std::env::args().nth(2).is_some_and(|a| a == "sheets"),
+        ..FeatureSettings::default()
+    };
     let objects = load_objects(&objects_dir())?;
     let mut rng = SplitMix64::new(1);
     let (mut out_all, mut off_all, mut n_all) = (0usize, 0usize, 0usize);
@@ -27,12 +32,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for _ in 0..5 {
             let cloud = object.full_cloud(4000, noise, false, &mut rng);
             let t = Instant::now();
-            let s = CloudSurface::new(
-                &cloud.input,
-                &Sampling::default(),
-                &FeatureSettings::default(),
-                false,
-            )?;
+            let s = CloudSurface::new(&cloud.input, &Sampling::default(), &features, false)?;
             times.push(t.elapsed().as_secs_f64() * 1e3);
             for i in 0..s.len() {
                 let truth = Vec3::from(cloud.normals[s.source_index(i)]);

@@ -65,6 +65,10 @@ enum Command {
         /// With `--real`: leave out only these objects (comma-separated names).
         #[arg(long, value_delimiter = ',')]
         only: Option<Vec<String>>,
+        /// With `--real`: train and plan with sheets looked for (both faces of thin walls
+        /// kept apart on clouds without a viewpoint; off by default).
+        #[arg(long)]
+        sheets: bool,
     },
 }
 
@@ -104,11 +108,13 @@ fn eval_real(
     seed: u64,
     objects_dir: &std::path::Path,
     only: Option<Vec<String>>,
+    sheets: bool,
 ) -> anyhow::Result<()> {
     use grasp_synth::eval::real::{RealSettings, leave_one_real_object_out, real_markdown};
     let objects = grasp_synth::sim::mesh::load_objects(objects_dir)?;
     let settings = RealSettings {
         objects: only,
+        sheets,
         ..RealSettings::full(seed)
     };
     let report = with_progress(|p| leave_one_real_object_out(&objects, &settings, p))?;
@@ -202,9 +208,10 @@ async fn main() -> anyhow::Result<()> {
             real,
             objects_dir,
             only,
+            sheets,
         } => {
             if real {
-                eval_real(&out, seed, &objects_dir, only)?;
+                eval_real(&out, seed, &objects_dir, only, sheets)?;
             } else {
                 eval(&out, quick, seed)?;
             }

@@ -49,6 +49,8 @@ pub struct RealSettings {
     pub objects: Option<Vec<String>>,
     /// The three-finger hand as well as the 3D jaw.
     pub three_finger: bool,
+    /// Train (and so plan) with [`crate::geometry::FeatureSettings::sheets`].
+    pub sheets: bool,
 }
 
 impl RealSettings {
@@ -64,6 +66,7 @@ impl RealSettings {
             noise: 0.0005,
             objects: None,
             three_finger: true,
+            sheets: false,
         }
     }
 }
@@ -234,7 +237,9 @@ pub fn leave_one_real_object_out(
             for (i, e) in examples.iter_mut().enumerate() {
                 e.id = i as i64 + 1;
             }
-            let model = train(hand, "default", &examples, &TrainingSettings::default())?;
+            let mut training = TrainingSettings::default();
+            training.features.sheets = settings.sheets;
+            let model = train(hand, "default", &examples, &training)?;
             let planner = Planner::new(&model, hand)?;
             let object = &objects[target];
             let judged = (hand.plugin() == "parallel_jaw").then(|| JudgedObject::new(object));

@@ -484,7 +484,11 @@ impl CloudSurface {
         let (points, normals0, source, of_source) = match voxel {
             Some(v) => {
                 let lo = bounds(&input).0;
-                let keys = layered_voxel_keys(&input, lo, v);
+                let keys: Vec<([i64; 3], u8)> = if settings.sheets && object.viewpoint.is_none() {
+                    layered_voxel_keys(&input, lo, v)
+                } else {
+                    input.iter().map(|&p| (voxel_key(p - lo, v), 0)).collect()
+                };
                 group(&input, given_normals.as_deref(), &keys)
             }
             // Exact duplicates become one point (PCA cannot tell a direction from copies).
@@ -551,7 +555,9 @@ impl CloudSurface {
         let base = match normals0 {
             Some(n) => n,
             None => {
-                let mut n = surface.pca_normals();
+                // One camera sees one face of a wall: sheets are looked for in clouds
+                // without a viewpoint (merged views, scans).
+                let mut n = surface.pca_normals(settings.sheets && object.viewpoint.is_none());
                 if let Some(v) = &object.viewpoint {
                     let v = vec3(v);
                     for (n, &p) in n.iter_mut().zip(&surface.points) {
@@ -905,7 +911,11 @@ impl CloudSurface {
     /// through the point (within 3 × that plane's RMS residual). Beside an edge that is the
     /// normal of the face the point lies on. On a 5,000-point box ×1.8 (seed 3 of
     /// `examples/normals.rs`) it leaves 57 of 2,037 normals more than 20° off.
-    fn pca_normals(&self) -> Vec<Vec3> {
+    ///
+    /// With `look_for_sheets`, a point whose neighbours lie on two parallel sheets or more
+    /// (both faces of a thin wall, two parts across a narrow gap: see [`two_sheets`]) takes
+    /// the sheets' normal, refit, and [`orient`] keeps each sheet on its own side.
+    fn pca_normals(&self, look_for_sheets: bool) -> Vec<Vec3> {
         use rayon::prelude::*;
         let (fits, near): (Vec<PlaneFit>, Vec<Vec<u32>>) = self
             .points
@@ -935,7 +945,7 @@ impl CloudSurface {
             .into_par_iter()
             .map(|i| {
                 // One sheet, flat or gently curved, fits a plane closely.
-                if fits[i].variation < SHEET_VARIATION {
+                if !look_for_sheets || fits[i].variation < SHEET_VARIATION {
                     return None;
                 }
                 let at: Vec<Vec3> = near[i].iter().map(|&j| self.points[j as usize]).collect();
@@ -975,14 +985,18 @@ impl CloudSurface {
             .zip(&sheets)
             .map(|(f, sh)| f.variation <= SHIFT_VARIATION || sh.is_some())
             .collect();
-        orient(
-            &self.points,
-            &mut normals,
-            &near,
-            &sheets,
-            &clean,
-            self.center_of_mass,
-        );
+        if look_for_sheets {
+            orient(
+                &self.points,
+                &mut normals,
+                &near,
+                &sheets,
+                &clean,
+                self.center_of_mass,
+            );
+        } else {
+            orient_along_tree(&self.points, &mut normals, &near, self.center_of_mass);
+        }
         normals
             .par_iter()
             .enumerate()
@@ -1265,6 +1279,76 @@ impl CloudSurface {
             |k| narrowed[k],
         );
         super::wrench::force_closure(&w)
+    }
+}
+
+/// Orients unoriented normals consistently along the surface (the default; with
+/// [`FeatureSettings::sheets`], [`orient`] does), as Hoppe et al. do ("Surface
+/// reconstruction from unorganized points", SIGGRAPH 1992): from the point farthest
+/// from the center of mass (whose outward normal points away from it on any shape), the
+/// orientation spreads to neighbours along a maximum spanning tree of |nᵢ · nⱼ|, so through
+/// smooth regions first. "Away from the center of mass" alone fails where the surface faces
+/// the center: a torus's inner ring, a mug's inside. Two neighbours are joined only on the
+/// same sheet, where the step between them lies within 30° of the tangent plane: across a
+/// thin wall (a pan's two faces a few millimetres apart) the step runs along the normal and
+/// would flip one side. A part the tree does not reach starts again from its own farthest
+/// point; every point keeps "away from the center" until reached.
+fn orient_along_tree(points: &[Vec3], normals: &mut [Vec3], near: &[Vec<u32>], com: Vec3) {
+    use std::collections::BinaryHeap;
+    #[derive(PartialEq)]
+    struct Edge(f64, u32, u32);
+    impl Eq for Edge {}
+    impl PartialOrd for Edge {
+        fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+            Some(self.cmp(other))
+        }
+    }
+    impl Ord for Edge {
+        fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+            self.0.total_cmp(&other.0).then(other.2.cmp(&self.2))
+        }
+    }
+    let z = points.len();
+    let mut order: Vec<usize> = (0..z).collect();
+    order.sort_by(|&a, &b| {
+        (points[b] - com)
+            .length_squared()
+            .total_cmp(&(points[a] - com).length_squared())
+    });
+    let mut reached = vec![false; z];
+    let mut heap = BinaryHeap::new();
+    let push = |heap: &mut BinaryHeap<Edge>, reached: &[bool], normals: &[Vec3], i: usize| {
+        for &j in &near[i] {
+            let j = j as usize;
+            if reached[j] || j == i {
+                continue;
+            }
+            let step = points[j] - points[i];
+            let len = step.length();
+            // Off the tangent plane by more than 30°: across a wall, not along the surface.
+            if len == 0.0 || step.dot(normals[i]).abs() > 0.5 * len {
+                continue;
+            }
+            heap.push(Edge(normals[i].dot(normals[j]).abs(), i as u32, j as u32));
+        }
+    };
+    for &seed in &order {
+        if reached[seed] {
+            continue;
+        }
+        reached[seed] = true;
+        push(&mut heap, &reached, normals, seed);
+        while let Some(Edge(_, from, to)) = heap.pop() {
+            let (from, to) = (from as usize, to as usize);
+            if reached[to] {
+                continue;
+            }
+            reached[to] = true;
+            if normals[to].dot(normals[from]) < 0.0 {
+                normals[to] = -normals[to];
+            }
+            push(&mut heap, &reached, normals, to);
+        }
     }
 }
 
@@ -2760,13 +2844,12 @@ mod tests {
                 let mut rng = SplitMix64::new(seed);
                 // A good sensor: 0.1 mm per axis, a tenth of the thinnest gap.
                 let cloud = mesh.full_cloud(4000, 0.0001, false, &mut rng);
-                let s = CloudSurface::new(
-                    &cloud.input,
-                    &Sampling::default(),
-                    &FeatureSettings::default(),
-                    false,
-                )
-                .unwrap();
+                let sheets = FeatureSettings {
+                    sheets: true,
+                    ..FeatureSettings::default()
+                };
+                let s =
+                    CloudSurface::new(&cloud.input, &Sampling::default(), &sheets, false).unwrap();
                 // Per face (its outward normal, and whether it faces the center: a brick's
                 // outer and inner faces): how many of its points' normals face out.
                 let mut faces: std::collections::BTreeMap<([i32; 3], bool), (usize, usize)> =

@@ -16,6 +16,13 @@ pub struct FeatureSettings {
     /// (over π) between the inward normal at scale s and the direction to the center of mass.
     #[serde(default)]
     pub extended: bool,
+    /// Beyond the paper, on clouds without a `viewpoint` and without given normals: look for
+    /// parallel sheets in each neighbourhood (both faces of a thin wall, two parts across a
+    /// narrow gap), keep them apart when thinning, and orient the normals so that each sheet
+    /// keeps its own side (see `CloudSurface`). Off by default: on the real-mesh eval it
+    /// raises force closure on full clouds but lowers the physics judge's lifts.
+    #[serde(default)]
+    pub sheets: bool,
 }
 
 impl Default for FeatureSettings {
@@ -23,6 +30,7 @@ impl Default for FeatureSettings {
         Self {
             scales: vec![1.0 / 64.0, 1.0 / 32.0, 1.0 / 16.0, 1.0 / 8.0],
             extended: true,
+            sheets: false,
         }
     }
 }

@@ -484,12 +484,13 @@ impl CloudSurface {
         let (points, normals0, source, of_source) = match voxel {
             Some(v) => {
                 let lo = bounds(&input).0;
-                let keys: Vec<([i64; 3], u8)> = if settings.sheets && object.viewpoint.is_none() {
-                    layered_voxel_keys(&input, lo, v)
+                if settings.sheets && object.viewpoint.is_none() {
+                    let keys = layered_voxel_keys(&input, lo, v);
+                    group(&input, given_normals.as_deref(), &keys)
                 } else {
-                    input.iter().map(|&p| (voxel_key(p - lo, v), 0)).collect()
-                };
-                group(&input, given_normals.as_deref(), &keys)
+                    let keys: Vec<[i64; 3]> = input.iter().map(|&p| voxel_key(p - lo, v)).collect();
+                    group(&input, given_normals.as_deref(), &keys)
+                }
             }
             // Exact duplicates become one point (PCA cannot tell a direction from copies).
             None if distinct < input.len() => {
@@ -901,7 +902,7 @@ impl CloudSurface {
     }
 
     /// Normals by PCA of the nearest neighbours (the eigenvector of the smallest eigenvalue of
-    /// their covariance), oriented consistently along the surface (see [`orient`]).
+    /// their covariance), oriented consistently along the surface (see [`orient_along_tree`]).
     ///
     /// Near an edge a point's own neighbourhood spans two faces and its PCA normal averages
     /// them (45° off on a box's edge). A point whose surface variation is above
@@ -941,11 +942,15 @@ impl CloudSurface {
             })
             .collect();
         let floor = SHIFT_RMS_FLOOR * self.radius;
+        if !look_for_sheets {
+            orient_along_tree(&self.points, &mut normals, &near, self.center_of_mass);
+            return self.shifted_normals(normals, &fits, &near, &vec![None; fits.len()]);
+        }
         let sheets: Vec<Option<Sheets>> = (0..self.points.len())
             .into_par_iter()
             .map(|i| {
                 // One sheet, flat or gently curved, fits a plane closely.
-                if !look_for_sheets || fits[i].variation < SHEET_VARIATION {
+                if fits[i].variation < SHEET_VARIATION {
                     return None;
                 }
                 let at: Vec<Vec3> = near[i].iter().map(|&j| self.points[j as usize]).collect();
@@ -985,18 +990,28 @@ impl CloudSurface {
             .zip(&sheets)
             .map(|(f, sh)| f.variation <= SHIFT_VARIATION || sh.is_some())
             .collect();
-        if look_for_sheets {
-            orient(
-                &self.points,
-                &mut normals,
-                &near,
-                &sheets,
-                &clean,
-                self.center_of_mass,
-            );
-        } else {
-            orient_along_tree(&self.points, &mut normals, &near, self.center_of_mass);
-        }
+        orient(
+            &self.points,
+            &mut normals,
+            &near,
+            &sheets,
+            &clean,
+            self.center_of_mass,
+        );
+        self.shifted_normals(normals, &fits, &near, &sheets)
+    }
+
+    /// The oriented normals, with a point beside an edge (surface variation above
+    /// [`SHIFT_VARIATION`]) given the normal of a shifted neighbourhood (see
+    /// [`CloudSurface::pca_normals`]), its sign kept.
+    fn shifted_normals(
+        &self,
+        normals: Vec<Vec3>,
+        fits: &[PlaneFit],
+        near: &[Vec<u32>],
+        sheets: &[Option<Sheets>],
+    ) -> Vec<Vec3> {
+        use rayon::prelude::*;
         normals
             .par_iter()
             .enumerate()
@@ -1476,7 +1491,8 @@ fn orient(
             *votes.entry((a.min(b), a.max(b))).or_insert(0.0) += v;
         }
         let mut best: HashMap<usize, (f64, usize, usize, bool)> = HashMap::new();
-        for (&(a, b), &v) in &votes {
+        // Votes that cancel say nothing: no join on them.
+        for (&(a, b), &v) in votes.iter().filter(|(_, v)| v.abs() > 1e-9) {
             let edge = (v.abs(), a, b, v < 0.0);
             for g in [a, b] {
                 let e = best.entry(g).or_insert(edge);
@@ -1691,8 +1707,8 @@ fn robust_spread(sorted: &[f64]) -> f64 {
     1.4826 * dev[dev.len() / 2]
 }
 
-/// Parallel sheets found by [`two_sheets`]: the point's own and up to two on either side,
-/// as offsets along `normal` from the point.
+/// Parallel sheets found by [`two_sheets`]: the center's own and up to two on either side,
+/// as offsets along `normal` from the center given (a point, or a voxel block's mean).
 #[derive(Debug, Clone, Copy)]
 struct Sheets {
     normal: Vec3,
@@ -1761,7 +1777,7 @@ fn two_means_least(sorted: &[f64], least: usize) -> Option<usize> {
 const SHEET_VARIATION: f64 = 0.02;
 
 /// The least share of a neighbourhood's offsets on its sheets (within a quarter of the
-/// distance to the next of a sheet's mean) for [`two_sheets`] to see sheets: a rim between
+/// distance to the next of a sheet's median) for [`two_sheets`] to see sheets: a rim between
 /// them may hold the rest.
 const SHEET_SHARE: f64 = 0.75;
 
@@ -1769,7 +1785,7 @@ const SHEET_SHARE: f64 = 0.75;
 const SHEET_POINTS: usize = 3;
 
 /// The least distance between two sheets, as a share of the neighbourhood's reach, for
-/// [`levels`] to part them (0.45 mm in a neighbourhood of 3 mm). At a tenth, a sphere of
+/// [`levels`] to part them (0.45 mm in a neighbourhood reaching 3 mm). At a tenth, a sphere of
 /// 5 cm sampled 3 mm apart with 0.2 mm of noise showed two sheets here and there.
 const SHEET_LEAST: f64 = 0.15;
 
@@ -1828,7 +1844,7 @@ fn layered_voxel_keys(points: &[Vec3], lo: Vec3, v: f64) -> Vec<([i64; 3], u8)> 
             let mut block: Vec<Vec3> = Vec::new();
             for (axis, step) in [(0, 0), (0, -1), (0, 1), (1, -1), (1, 1), (2, -1), (2, 1)] {
                 let mut k = *key;
-                k[axis] += step;
+                k[axis] = k[axis].wrapping_add(step);
                 if let Some(m) = members.get(&k) {
                     block.extend(m.iter().map(|&i| points[i as usize]));
                 }
@@ -2023,9 +2039,9 @@ fn occupied(points: &[Vec3], lo: Vec3, extent: f64, v: f64) -> usize {
 
 type Downsampled = (Vec<Vec3>, Option<Vec<Vec3>>, Vec<usize>, Vec<usize>);
 
-/// One point per group of points with the same key (a voxel's sheet, or the exact
-/// coordinates): the
-/// mean of its points (and of their normals), with maps to and from the caller's points.
+/// One point per group of points with the same key (a voxel, a voxel's sheet, or the exact
+/// coordinates): the mean of its points (and of their normals), with maps to and from the
+/// caller's points.
 fn group<K: Ord + Copy>(points: &[Vec3], normals: Option<&[Vec3]>, keys: &[K]) -> Downsampled {
     let mut order: Vec<usize> = (0..points.len()).collect();
     order.sort_by_key(|&i| keys[i]);

@@ -16,11 +16,13 @@ pub struct FeatureSettings {
     /// (over π) between the inward normal at scale s and the direction to the center of mass.
     #[serde(default)]
     pub extended: bool,
-    /// Beyond the paper, on clouds without a `viewpoint` and without given normals: look for
-    /// parallel sheets in each neighbourhood (both faces of a thin wall, two parts across a
-    /// narrow gap), keep them apart when thinning, and orient the normals so that each sheet
-    /// keeps its own side (see `CloudSurface`). Off by default: on the real-mesh eval it
-    /// raises force closure on full clouds but lowers the physics judge's lifts.
+    /// Beyond the paper, on clouds without a `viewpoint`: look for parallel sheets in each
+    /// neighbourhood (both faces of a thin wall, two parts across a narrow gap), keep them
+    /// apart when thinning (so a thinned cloud may hold a few more points than the cap: a
+    /// voxel on two sheets gives a point on each), and, where the normals are estimated,
+    /// orient them so that each sheet keeps its own side (see `CloudSurface`). Off by
+    /// default: on the real-mesh eval it raises force closure on full clouds but not the
+    /// physics judge's lifts.
     #[serde(default)]
     pub sheets: bool,
 }

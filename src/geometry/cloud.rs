@@ -941,11 +941,11 @@ impl CloudSurface {
                 }
             })
             .collect();
-        let floor = SHIFT_RMS_FLOOR * self.radius;
         if !look_for_sheets {
             orient_along_tree(&self.points, &mut normals, &near, self.center_of_mass);
-            return self.shifted_normals(normals, &fits, &near, &vec![None; fits.len()]);
+            return self.shifted_normals(normals, &fits, &near, &[]);
         }
+        let floor = SHIFT_RMS_FLOOR * self.radius;
         let sheets: Vec<Option<Sheets>> = (0..self.points.len())
             .into_par_iter()
             .map(|i| {
@@ -973,15 +973,11 @@ impl CloudSurface {
                     .find_map(|sh| two_sheets(self.points[i], &at, sh.normal, floor))
             })
             .collect();
-        // On two sheets the refit normal is the sheets': the fit through both tilts.
-        for ((n, sh), &p) in normals.iter_mut().zip(&sheets).zip(&self.points) {
+        // On two sheets the refit normal is the sheets': the fit through both tilts. Its
+        // sign is `orient`'s to set.
+        for (n, sh) in normals.iter_mut().zip(&sheets) {
             if let Some(sh) = sh {
-                let r = sh.normal;
-                *n = if r.dot(p - self.center_of_mass) < 0.0 {
-                    -r
-                } else {
-                    r
-                };
+                *n = sh.normal;
             }
         }
         // Flat around, or on sheets once refit: where a patch of `orient` may grow.
@@ -1003,7 +999,8 @@ impl CloudSurface {
 
     /// The oriented normals, with a point beside an edge (surface variation above
     /// [`SHIFT_VARIATION`]) given the normal of a shifted neighbourhood (see
-    /// [`CloudSurface::pca_normals`]), its sign kept.
+    /// [`CloudSurface::pca_normals`]), its sign kept. `sheets`: each point's, or empty when
+    /// none were looked for.
     fn shifted_normals(
         &self,
         normals: Vec<Vec3>,
@@ -1018,7 +1015,8 @@ impl CloudSurface {
             .map(|(i, &smooth)| {
                 let p = self.points[i];
                 let own = &fits[i];
-                if own.variation <= SHIFT_VARIATION || sheets[i].is_some() {
+                let on_sheets = |k: usize| sheets.get(k).is_some_and(Option::is_some);
+                if own.variation <= SHIFT_VARIATION || on_sheets(i) {
                     // Smooth here, or on two sheets (their normal, refit): the point's own
                     // neighbourhood is the best.
                     return smooth;
@@ -1028,7 +1026,7 @@ impl CloudSurface {
                     for &k in &near[j as usize] {
                         let f = &fits[k as usize];
                         // A neighbourhood on two sheets is flat only once refit.
-                        if sheets[k as usize].is_none()
+                        if !on_sheets(k as usize)
                             && f.variation < best.variation
                             && f.variation <= 0.5 * own.variation
                             && f.normal.dot(p - f.mean).abs()
@@ -2866,6 +2864,25 @@ mod tests {
                 };
                 let s =
                     CloudSurface::new(&cloud.input, &Sampling::default(), &sheets, false).unwrap();
+                let default = CloudSurface::new(
+                    &cloud.input,
+                    &Sampling::default(),
+                    &FeatureSettings::default(),
+                    false,
+                )
+                .unwrap();
+                let outward = |s: &CloudSurface| {
+                    let out = (0..s.len())
+                        .filter(|&i| s.normal(i).dot(vec3(&cloud.normals[s.source_index(i)])) > 0.0)
+                        .count();
+                    100.0 * out as f64 / s.len() as f64
+                };
+                // The README's figures: `cargo test --lib thin_walls -- --nocapture`.
+                eprintln!(
+                    "{name}, seed {seed}: {:.1} % of normals outward with sheets, {:.1} % without",
+                    outward(&s),
+                    outward(&default)
+                );
                 // Per face (its outward normal, and whether it faces the center: a brick's
                 // outer and inner faces): how many of its points' normals face out.
                 let mut faces: std::collections::BTreeMap<([i32; 3], bool), (usize, usize)> =

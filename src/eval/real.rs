@@ -22,6 +22,7 @@ use crate::hands::{Hand, ParallelJaw, ParallelJawParams, ThreeFinger, ThreeFinge
 use crate::planning::{Planner, PlannerSettings};
 use crate::rng::SplitMix64;
 use crate::sim::mesh::{MeshCloud, MeshObject};
+use crate::sim::oracle::{Search, SearchSettings, search};
 use crate::sim::physics::{FrankaHand, JawGrasp, JudgeSettings, JudgedObject, Outcome};
 use crate::sim::scripted_grasp_on;
 use crate::training::{Label, TrainingExample, TrainingSettings, train};
@@ -123,11 +124,23 @@ impl RealRow {
     }
 }
 
+/// Whether any grasp of the Franka hand lifts an object: the planner-free search of
+/// [`crate::sim::oracle`] on its true mesh, judged by physics.
+#[derive(Debug, Clone, Serialize)]
+pub struct OracleRow {
+    /// The object.
+    pub object: String,
+    /// What the search found.
+    pub search: Search,
+}
+
 /// The real-mesh part's results.
 #[derive(Debug, Clone, Serialize)]
 pub struct RealReport {
     /// Every row.
     pub rows: Vec<RealRow>,
+    /// For each object left out, whether a grasp of the Franka hand lifts it at all.
+    pub oracle: Vec<OracleRow>,
     /// Wall time, seconds.
     pub seconds: f64,
 }
@@ -175,6 +188,7 @@ pub fn leave_one_real_object_out(
     let started = Instant::now();
     let mut rng = SplitMix64::new(settings.seed);
     let mut rows = Vec::new();
+    let mut oracle = Vec::new();
     if let Some(names) = &settings.objects
         && let Some(unknown) = names
             .iter()
@@ -243,6 +257,20 @@ pub fn leave_one_real_object_out(
             let planner = Planner::new(&model, hand)?;
             let object = &objects[target];
             let judged = (hand.plugin() == "parallel_jaw").then(|| JudgedObject::new(object));
+            if let Some(judged) = &judged {
+                // Its own draws, so that the plans' clouds do not depend on it.
+                let mut draws = SplitMix64::new(settings.seed ^ ((target as u64 + 1) << 32));
+                oracle.push(OracleRow {
+                    object: object.name.clone(),
+                    search: search(
+                        object,
+                        judged,
+                        &FrankaHand::URDF,
+                        &SearchSettings::default(),
+                        &mut draws,
+                    ),
+                });
+            }
             for mode in ["full", "view+com", "view"] {
                 let mut row = RealRow {
                     hand: hand.plugin().to_string(),
@@ -334,6 +362,7 @@ pub fn leave_one_real_object_out(
     }
     Ok(RealReport {
         rows,
+        oracle,
         seconds: started.elapsed().as_secs_f64(),
     })
 }
@@ -346,6 +375,15 @@ fn quantile(times: &[f64], q: f64) -> f64 {
     let mut t = times.to_vec();
     t.sort_by(f64::total_cmp);
     t[((q * t.len() as f64).ceil() as usize).clamp(1, t.len()) - 1]
+}
+
+/// `a` of `b` as a whole percentage, "—" of none.
+fn percent(a: usize, b: usize) -> String {
+    if b == 0 {
+        "—".to_string()
+    } else {
+        format!("{:.0} %", 100.0 * a as f64 / b as f64)
+    }
 }
 
 /// The report as Markdown: one table per hand (a row per object and mode), then the totals
@@ -400,13 +438,7 @@ pub fn real_markdown(report: &RealReport) -> String {
                 .iter()
                 .flat_map(|r| r.times_ms.iter().copied())
                 .collect();
-            let pct = |a: usize, b: usize| {
-                if b == 0 {
-                    "—".to_string()
-                } else {
-                    format!("{:.0} %", 100.0 * a as f64 / b as f64)
-                }
-            };
+            let pct = percent;
             let lifted = if hand == "parallel_jaw" {
                 format!(
                     "{} ({})",
@@ -429,7 +461,13 @@ pub fn real_markdown(report: &RealReport) -> String {
             ));
         }
     }
-    out.push_str("\n## Physics\n\nWhat the physics judge made of the jaw's first grasps: a Franka hand (the boxes of `franka_hand.urdf`) placed where the plan says, fingers closed with 70 N, lifted 10 cm in 1 s and held 1 s, the object a V-HACD decomposition of its mesh on the table (friction 0.5, 0.3 kg).\n\n| mode | lifted | dropped | open hand hits the object | hand below the table | no grasp |\n|---|---|---|---|---|---|\n");
+    let liftable = |object: &str| {
+        report
+            .oracle
+            .iter()
+            .any(|o| o.object == object && o.search.graspable())
+    };
+    out.push_str("\n## Physics\n\nWhat the physics judge made of the jaw's first grasps: a Franka hand (the boxes of `franka_hand.urdf`) placed where the plan says, fingers closed with 70 N, lifted 10 cm in 1 s and held 1 s, the object a V-HACD decomposition of its mesh on the table (friction 0.5, 0.3 kg). `liftable`: the plans on objects that some grasp of the hand lifts (see below), and of those, how many the first grasp lifted and how many got no grasp.\n\n| mode | lifted | dropped | open hand hits the object | hand below the table | no grasp | liftable | lifted of liftable | no grasp, though one lifts |\n|---|---|---|---|---|---|---|---|---|\n");
     for mode in ["full", "view+com", "view"] {
         let rows: Vec<&RealRow> = report
             .rows
@@ -443,13 +481,31 @@ pub fn real_markdown(report: &RealReport) -> String {
                 .count()
         };
         let ungrasped: usize = rows.iter().map(|r| r.plans - r.judged.len()).sum();
+        let can: Vec<&&RealRow> = rows.iter().filter(|r| liftable(&r.object)).collect();
+        let can_plans: usize = can.iter().map(|r| r.plans).sum();
+        let can_lifted: usize = can.iter().map(|r| r.lifted()).sum();
+        let missed: usize = can.iter().map(|r| r.plans - r.judged.len()).sum();
         out.push_str(&format!(
-            "| {mode} | {} | {} | {} | {} | {ungrasped} |\n",
+            "| {mode} | {} | {} | {} | {} | {ungrasped} | {can_plans} | {can_lifted} ({}) | {missed} |\n",
             count(Outcome::Lifted),
             count(Outcome::Dropped),
             count(Outcome::HitsObject),
-            count(Outcome::HitsTable)
+            count(Outcome::HitsTable),
+            percent(can_lifted, can_plans),
         ));
+    }
+    if !report.oracle.is_empty() {
+        out.push_str("\n## Can the hand lift it at all?\n\nA search that does not use the planner (`sim::oracle`): pairs of points on the true mesh facing each other across less than the opening minus 5 mm (the second normal within the friction cone of μ 0.5), the hand turned about their line in 8 steps at 4 depths, kept when the open hand fits, then simulated as above, the smallest gravity lever first, until one lifts (at most 48; a pose within 5 mm and 20° of one simulated is skipped). `no` means none of them lifted: as far as this search can tell, no grasp of the Franka hand lifts the object.\n\n| object | pairs | poses that fit | simulated | a grasp lifts it |\n|---|---|---|---|---|\n");
+        for o in &report.oracle {
+            out.push_str(&format!(
+                "| {} | {} | {} | {} | {} |\n",
+                o.object,
+                o.search.pairs,
+                o.search.fitting,
+                o.search.simulated,
+                if o.search.graspable() { "yes" } else { "no" }
+            ));
+        }
     }
     out.push_str("\n## Confidence\n\nFirst grasps by their `quality.confidence`, and the share of them force closure on the mesh.\n\n| hand | confidence | grasps | force closure |\n|---|---|---|---|\n");
     let mut hands: Vec<&str> = report.rows.iter().map(|r| r.hand.as_str()).collect();

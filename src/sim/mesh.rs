@@ -371,6 +371,19 @@ impl MeshObject {
         }
     }
 
+    /// The first surface a ray from `origin` along the unit `dir` meets within `max`
+    /// metres (the ray starts outside or inside, and a surface it starts on counts only past
+    /// 10 µm): the distance and that triangle's outward normal.
+    pub fn cast(&self, origin: Vec3, dir: Vec3, max: f64) -> Option<(f64, Vec3)> {
+        let skip = 1e-5;
+        let ray = Ray::new(origin + dir * skip, dir);
+        let hit = self
+            .mesh
+            .cast_local_ray_and_get_normal(&ray, max - skip, false)?;
+        let normal = self.normals.get(hit.subshape as usize).copied()?;
+        Some((hit.time_of_impact + skip, normal))
+    }
+
     /// The point of the mesh nearest to `p`, with the outward normal of its triangle.
     pub fn nearest(&self, p: Vec3) -> (Vec3, Vec3) {
         let (projection, (triangle, _)) = self.mesh.project_local_point_and_get_location(p, false);

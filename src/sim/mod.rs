@@ -6,6 +6,7 @@ pub mod compound;
 pub mod library;
 pub mod mesh;
 pub mod operator;
+pub mod oracle;
 pub mod physics;
 pub mod shapes;
 pub mod solids;

@@ -169,6 +169,18 @@ impl JudgedObject {
 
     /// Judges a grasp of the Franka hand.
     pub fn judge(&self, hand: &FrankaHand, grasp: &JawGrasp, settings: &JudgeSettings) -> Outcome {
+        match self.fit(hand, grasp) {
+            Err(refused) => refused,
+            Ok(()) => self.simulate(hand, grasp, settings),
+        }
+    }
+
+    /// Whether the open hand fits where `grasp` puts it: no box below the table
+    /// ([`Outcome::HitsTable`]) nor overlapping the object ([`Outcome::HitsObject`]).
+    ///
+    /// # Errors
+    /// The outcome of a hand that does not fit.
+    pub fn fit(&self, hand: &FrankaHand, grasp: &JawGrasp) -> Result<(), Outcome> {
         let open = hand.max_opening;
         let boxes = [
             (Vec3::from(hand.palm_center), Vec3::from(hand.palm_half)),
@@ -183,16 +195,16 @@ impl JudgedObject {
         for (center, half) in boxes {
             let at = grasp.pose(center);
             if table.box_distance(at.translation, axes, half.to_array()) < 0.0 {
-                return Outcome::HitsTable;
+                return Err(Outcome::HitsTable);
             }
             let cuboid = Cuboid::new(half);
             if parry3d_f64::query::intersection_test(&at, &cuboid, &Pose::IDENTITY, &*self.shape)
                 .is_ok_and(|hit| hit.intersecting)
             {
-                return Outcome::HitsObject;
+                return Err(Outcome::HitsObject);
             }
         }
-        self.simulate(hand, grasp, settings)
+        Ok(())
     }
 
     fn simulate(&self, hand: &FrankaHand, grasp: &JawGrasp, s: &JudgeSettings) -> Outcome {

@@ -16,7 +16,8 @@
 //!    [`JudgeSettings::hold`] (1 s).
 //!
 //! The grasp lifts the object when, at the end, the object's center has risen by at least
-//! 80 % of the lift.
+//! 80 % of the lift. Contacts are stiff ([`JudgeSettings::contact_hz`]): with the engine's
+//! soft defaults the fingers sank 15–20 mm into the object under 70 N.
 
 use super::mesh::MeshObject;
 use crate::geometry::{Plane, Vec3};
@@ -78,6 +79,9 @@ pub struct JudgeSettings {
     pub object_mass: f64,
     /// Time step, s.
     pub dt: f64,
+    /// Natural frequency of the contacts' softness, Hz (damping ratio 1). A soft contact
+    /// sinks F / (m ω²) under a steady force F between bodies of effective mass m.
+    pub contact_hz: f64,
 }
 
 impl Default for JudgeSettings {
@@ -89,6 +93,7 @@ impl Default for JudgeSettings {
             friction: 0.5,
             object_mass: 0.3,
             dt: 1.0 / 240.0,
+            contact_hz: 240.0,
         }
     }
 }
@@ -112,6 +117,20 @@ impl Outcome {
     pub fn lifted(self) -> bool {
         self == Self::Lifted
     }
+}
+
+/// One step of a simulated grasp ([`JudgedObject::trace`]).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct TraceStep {
+    /// Seconds from the start of the closing.
+    pub t: f64,
+    /// The object's center of mass.
+    pub center: [f64; 3],
+    /// How far the object has turned since the start, radians.
+    pub turned: f64,
+    /// The opening between the pads (the distance between the fingers' inner faces along
+    /// their centers' line).
+    pub opening: f64,
 }
 
 /// A grasp as the judge takes it: where the grasp frame is, and how it is turned.
@@ -167,12 +186,43 @@ impl JudgedObject {
         Self { shape }
     }
 
+    /// The convex parts' bounding boxes (lowest and highest corner), for a look at how the
+    /// decomposition covers the mesh.
+    pub fn parts(&self) -> Vec<([f64; 3], [f64; 3])> {
+        self.shape
+            .as_compound()
+            .map(|c| {
+                c.shapes()
+                    .iter()
+                    .map(|(pose, part)| {
+                        let b = part.compute_aabb(pose);
+                        (b.mins.to_array(), b.maxs.to_array())
+                    })
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+
     /// Judges a grasp of the Franka hand.
     pub fn judge(&self, hand: &FrankaHand, grasp: &JawGrasp, settings: &JudgeSettings) -> Outcome {
         match self.fit(hand, grasp) {
             Err(refused) => refused,
-            Ok(()) => self.simulate(hand, grasp, settings),
+            Ok(()) => self.simulate(hand, grasp, settings, &mut |_| {}),
         }
+    }
+
+    /// [`JudgedObject::judge`]'s simulation of a hand that fits, step by step: what became of
+    /// the grasp, and at every step the time, the object's center of mass and how far its
+    /// orientation has turned from the start (radians), and the opening between the pads.
+    pub fn trace(
+        &self,
+        hand: &FrankaHand,
+        grasp: &JawGrasp,
+        settings: &JudgeSettings,
+    ) -> (Outcome, Vec<TraceStep>) {
+        let mut steps = Vec::new();
+        let outcome = self.simulate(hand, grasp, settings, &mut |step| steps.push(step));
+        (outcome, steps)
     }
 
     /// Whether the open hand fits where `grasp` puts it: no box below the table
@@ -207,10 +257,22 @@ impl JudgedObject {
         Ok(())
     }
 
-    fn simulate(&self, hand: &FrankaHand, grasp: &JawGrasp, s: &JudgeSettings) -> Outcome {
+    fn simulate(
+        &self,
+        hand: &FrankaHand,
+        grasp: &JawGrasp,
+        s: &JudgeSettings,
+        record: &mut dyn FnMut(TraceStep),
+    ) -> Outcome {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -9.81);
         world.integration_parameters.dt = s.dt;
+        // Stiff contacts: the engine's default (30 Hz, ζ 10, made for piles) lets a 0.1 kg
+        // finger pushed with 70 N sink F / (m ω²) ≈ 20 mm into the object; at 240 Hz, ζ 1 it
+        // stops within 0.3 mm of the surface (a test).
+        let contact = SpringCoefficients::new(s.contact_hz, 1.0);
+        world.integration_parameters.contact_softness = contact;
+        world.integration_parameters.static_contact_softness = contact;
         let table = world.insert_body(RigidBodyBuilder::fixed());
         world.insert_collider(
             ColliderBuilder::halfspace(Unit::new_unchecked(Vector::Z)).friction(s.friction),
@@ -232,6 +294,7 @@ impl JudgedObject {
             Some(palm),
         );
         let [hx, hy, hz] = hand.finger_half;
+        let mut fingers = Vec::new();
         for side in [-1.0, 1.0] {
             let center = hand.finger_center(side, hand.max_opening);
             let finger = world.insert_body(
@@ -245,6 +308,7 @@ impl JudgedObject {
                     .friction(s.friction),
                 Some(finger),
             );
+            fingers.push(finger);
             // The joint's coordinate is the finger center's x in the grasp frame: from fully
             // open to pads touching, driven towards the other finger.
             let (near, far) = (side * hx, center.x);
@@ -258,8 +322,31 @@ impl JudgedObject {
             world.insert_impulse_joint(palm, finger, joint);
         }
         let steps = |t: f64| (t / s.dt).round() as usize;
-        for _ in 0..steps(0.6) {
+        let start_rotation = *world.bodies[object].rotation();
+        let mut step = 0usize;
+        let mut advance = |world: &mut PhysicsWorld| {
             world.step();
+            step += 1;
+            let body = &world.bodies[object];
+            let gap = match fingers.as_slice() {
+                [a, b] => {
+                    let (pa, pb) = (
+                        world.bodies[*a].translation(),
+                        world.bodies[*b].translation(),
+                    );
+                    (pb - pa).length() - 2.0 * hx
+                }
+                _ => f64::NAN,
+            };
+            record(TraceStep {
+                t: step as f64 * s.dt,
+                center: body.center_of_mass().to_array(),
+                turned: start_rotation.angle_between(*body.rotation()),
+                opening: gap,
+            });
+        };
+        for _ in 0..steps(0.6) {
+            advance(&mut world);
         }
         let before = world.bodies[object].center_of_mass().z;
         let lift_steps = steps(1.0).max(1);
@@ -268,10 +355,10 @@ impl JudgedObject {
             if let Some(body) = world.bodies.get_mut(palm) {
                 body.set_next_kinematic_translation(start.translation + up);
             }
-            world.step();
+            advance(&mut world);
         }
         for _ in 0..steps(s.hold) {
-            world.step();
+            advance(&mut world);
         }
         let risen = world.bodies[object].center_of_mass().z - before;
         if risen >= 0.8 * s.lift {
@@ -323,6 +410,24 @@ mod tests {
     fn an_antipodal_grasp_on_a_box_lifts_it() {
         let got = judge_brick(&top_down(0.0, 0.08), &JudgeSettings::default());
         assert_eq!(got, Outcome::Lifted);
+    }
+
+    #[test]
+    fn the_pads_stop_on_the_box_and_hold_it_at_its_width() {
+        let judged = JudgedObject::new(&brick());
+        let (outcome, steps) = judged.trace(
+            &FrankaHand::URDF,
+            &top_down(0.0, 0.08),
+            &JudgeSettings::default(),
+        );
+        assert_eq!(outcome, Outcome::Lifted);
+        let last = steps.last().expect("steps");
+        eprintln!(
+            "opening {:.2} mm, turned {:.1}°",
+            last.opening * 1e3,
+            last.turned.to_degrees()
+        );
+        assert!((last.opening - 0.05).abs() < 0.002, "{last:?}");
     }
 
     #[test]

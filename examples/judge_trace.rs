@@ -1,0 +1,75 @@
+//! How the physics judge saw one grasp of a real-mesh report, every 0.05 s: the object's
+//! center, how far it turned, the opening between the pads.
+//! `cargo run --release --example judge_trace -- lemon [full] [0] [docs/eval/real-meshes.json]`
+//! (object, mode, which of its judged grasps).
+use grasp_synth::sim::mesh::{load_objects, objects_dir};
+use grasp_synth::sim::physics::{FrankaHand, JawGrasp, JudgeSettings, JudgedObject};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let name = args.first().cloned().unwrap_or_else(|| "lemon".into());
+    let mode = args.get(1).cloned().unwrap_or_else(|| "full".into());
+    let index: usize = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(0);
+    let path = args
+        .get(3)
+        .cloned()
+        .unwrap_or_else(|| "docs/eval/real-meshes.json".into());
+    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path)?)?;
+    let objects = load_objects(&objects_dir())?;
+    let object = objects
+        .iter()
+        .find(|o| o.name == name)
+        .ok_or("no such object")?;
+    let row = report["rows"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .find(|r| {
+            r["object"] == name.as_str()
+                && r["mode"] == mode.as_str()
+                && r["hand"] == "parallel_jaw"
+        })
+        .ok_or("no such row")?;
+    let g = &row["judged"][index];
+    let numbers = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array()
+            .into_iter()
+            .flatten()
+            .filter_map(|x| x.as_f64())
+            .collect()
+    };
+    let grasp = JawGrasp::from_pose(&numbers(&g["position"]), &numbers(&g["rotation"]))
+        .ok_or("not a pose")?;
+    println!("{name} {mode} #{index}: reported {}", g["outcome"]);
+    let judged = JudgedObject::new(object);
+    let (lo, hi) = object.bounds();
+    println!(
+        "mesh bounds {:.1?} .. {:.1?} mm",
+        (lo * 1e3).to_array(),
+        (hi * 1e3).to_array()
+    );
+    for (lo, hi) in judged.parts() {
+        println!(
+            "part {:.1?} .. {:.1?} mm",
+            lo.map(|v| v * 1e3),
+            hi.map(|v| v * 1e3)
+        );
+    }
+    let contacts = &g["contacts"];
+    println!("contacts {contacts}");
+    let (outcome, steps) = judged.trace(&FrankaHand::URDF, &grasp, &JudgeSettings::default());
+    println!("judged again: {outcome:?}");
+    println!("t s | center mm | turned ° | opening mm");
+    for s in steps.iter().step_by(12) {
+        println!(
+            "{:.2} | {:.1} {:.1} {:.1} | {:.1} | {:.1}",
+            s.t,
+            s.center[0] * 1e3,
+            s.center[1] * 1e3,
+            s.center[2] * 1e3,
+            s.turned.to_degrees(),
+            s.opening * 1e3
+        );
+    }
+    Ok(())
+}

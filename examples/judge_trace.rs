@@ -56,11 +56,34 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
     }
     let contacts = &g["contacts"];
-    println!("contacts {contacts}");
-    let (outcome, steps) = judged.trace(&FrankaHand::URDF, &grasp, &JudgeSettings::default());
+    for c in contacts.as_array().into_iter().flatten() {
+        let c = numbers(c);
+        if let [x, y, z] = c[..] {
+            let p = grasp_synth::geometry::Vec3::new(x, y, z);
+            let (on, _) = object.nearest(p);
+            println!(
+                "contact {:.1?} mm: {:.2} mm from the mesh, {:.2} mm from the decomposition (its mesh point {:.2} mm)",
+                [x * 1e3, y * 1e3, z * 1e3],
+                (on - p).length() * 1e3,
+                judged.distance(p) * 1e3,
+                judged.distance(on) * 1e3
+            );
+        }
+    }
+    let mut settings = JudgeSettings::default();
+    if let Some(hz) = std::env::var("STEP_HZ")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+    {
+        settings.dt = 1.0 / hz;
+    }
+    let (outcome, steps) = judged.trace(&FrankaHand::URDF, &grasp, &settings);
     println!("judged again: {outcome:?}");
     println!("t s | center mm | turned ° | opening mm");
-    for s in steps.iter().step_by(12) {
+    for s in steps
+        .iter()
+        .step_by(((0.05 / settings.dt).round() as usize).max(1))
+    {
         println!(
             "{:.2} | {:.1} {:.1} {:.1} | {:.1} | {:.1}",
             s.t,

@@ -203,6 +203,11 @@ impl JudgedObject {
             .unwrap_or_default()
     }
 
+    /// Distance from `p` to the decomposition (0 inside a part).
+    pub fn distance(&self, p: Vec3) -> f64 {
+        self.shape.distance_to_local_point(p, true)
+    }
+
     /// Judges a grasp of the Franka hand.
     pub fn judge(&self, hand: &FrankaHand, grasp: &JawGrasp, settings: &JudgeSettings) -> Outcome {
         match self.fit(hand, grasp) {

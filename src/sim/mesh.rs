@@ -66,6 +66,21 @@ pub struct MeshCloud {
 }
 
 impl MeshObject {
+    /// A box `size` metres across (x, y, z), standing on the table z = 0, centred on
+    /// x = y = 0: for tests of the judges.
+    pub fn cuboid(name: &str, size: [f64; 3]) -> Self {
+        let [x, y, z] = [size[0] / 2.0, size[1] / 2.0, size[2]];
+        let obj = format!(
+            "v {n} {n2} 0\nv {x} {n2} 0\nv {x} {y} 0\nv {n} {y} 0\n\
+             v {n} {n2} {z}\nv {x} {n2} {z}\nv {x} {y} {z}\nv {n} {y} {z}\n\
+             f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\n\
+             f 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n",
+            n = -x,
+            n2 = -y
+        );
+        Self::from_obj(name, &obj).expect("a box's OBJ text parses")
+    }
+
     /// Parses OBJ text: `v x y z` and `f a b c …` lines (1-based indices, `a/t/n` forms, fans
     /// for polygons); everything else is ignored.
     ///

@@ -183,21 +183,8 @@ pub fn search(
 mod tests {
     use super::*;
 
-    fn box_mesh(name: &str, x: f64, y: f64, z: f64) -> MeshObject {
-        let (x, y) = (x / 2.0, y / 2.0);
-        let obj = format!(
-            "v {n} {n2} 0\nv {x} {n2} 0\nv {x} {y} 0\nv {n} {y} 0\n\
-             v {n} {n2} {z}\nv {x} {n2} {z}\nv {x} {y} {z}\nv {n} {y} {z}\n\
-             f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\n\
-             f 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n",
-            n = -x,
-            n2 = -y
-        );
-        MeshObject::from_obj(name, &obj).expect("a closed box")
-    }
-
     fn search_box(x: f64, y: f64, z: f64) -> Search {
-        let object = box_mesh("box", x, y, z);
+        let object = MeshObject::cuboid("box", [x, y, z]);
         let judged = JudgedObject::new(&object);
         search(
             &object,
@@ -215,7 +202,7 @@ mod tests {
         // The lifting pose really lifts.
         let (p, r) = found.lifted.expect("found");
         let grasp = JawGrasp::from_pose(&p, &r).expect("a pose");
-        let object = box_mesh("box", 0.05, 0.05, 0.10);
+        let object = MeshObject::cuboid("box", [0.05, 0.05, 0.10]);
         let outcome =
             JudgedObject::new(&object).judge(&FrankaHand::URDF, &grasp, &JudgeSettings::default());
         assert!(outcome.lifted(), "{outcome:?}");

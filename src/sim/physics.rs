@@ -380,16 +380,7 @@ mod tests {
 
     /// A 5 × 5 × 10 cm box standing on the table.
     fn brick() -> MeshObject {
-        let (x, y, z) = (0.025, 0.025, 0.10);
-        let obj = format!(
-            "v {n} {n2} 0\nv {x} {n2} 0\nv {x} {y} 0\nv {n} {y} 0\n\
-             v {n} {n2} {z}\nv {x} {n2} {z}\nv {x} {y} {z}\nv {n} {y} {z}\n\
-             f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\n\
-             f 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n",
-            n = -x,
-            n2 = -y
-        );
-        MeshObject::from_obj("brick", &obj).expect("a closed box")
+        MeshObject::cuboid("brick", [0.05, 0.05, 0.10])
     }
 
     /// What the judge makes of a grasp of the brick.

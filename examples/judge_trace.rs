@@ -77,6 +77,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     {
         settings.dt = 1.0 / hz;
     }
+    if let Err(refused) = judged.fit(&FrankaHand::URDF, &grasp) {
+        println!("judged again: {refused:?} (the open hand does not fit; nothing simulated)");
+        return Ok(());
+    }
     let (outcome, steps) = judged.trace(&FrankaHand::URDF, &grasp, &settings);
     println!("judged again: {outcome:?}");
     println!("t s | center mm | turned ° | opening mm");

@@ -1,5 +1,6 @@
 //! Which real objects a Franka hand can lift at all, by the antipodal search of
-//! `sim::oracle` judged by physics: `cargo run --release --example oracle`.
+//! `sim::oracle` judged by physics, with the draws of `eval --real` at seed 1: `cargo run
+//! --release --example oracle`.
 
 use grasp_synth::rng::SplitMix64;
 use grasp_synth::sim::mesh::{load_objects, objects_dir};
@@ -12,7 +13,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let settings = SearchSettings::default();
     println!("| object | pairs | fitting | simulated | lifts | ms |");
     println!("|---|---|---|---|---|---|");
-    for object in &objects {
+    for (k, object) in objects.iter().enumerate() {
         let t = Instant::now();
         let judged = JudgedObject::new(object);
         let found = search(
@@ -20,7 +21,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             &judged,
             &FrankaHand::URDF,
             &settings,
-            &mut SplitMix64::new(1),
+            // The real-mesh eval's draws for this object at seed 1.
+            &mut SplitMix64::new(1 ^ ((k as u64 + 1) << 32)),
         );
         println!(
             "| {} | {} | {} | {} | {} | {:.0} |",

@@ -461,13 +461,18 @@ pub fn real_markdown(report: &RealReport) -> String {
             ));
         }
     }
+    // Liftable: the oracle found a lifting grasp, or a planned one lifted it.
     let liftable = |object: &str| {
         report
             .oracle
             .iter()
             .any(|o| o.object == object && o.search.graspable())
+            || report
+                .rows
+                .iter()
+                .any(|r| r.object == object && r.lifted() > 0)
     };
-    out.push_str("\n## Physics\n\nWhat the physics judge made of the jaw's first grasps: a Franka hand (the boxes of `franka_hand.urdf`) placed where the plan says, fingers closed with 70 N, lifted 10 cm in 1 s and held 1 s, the object a V-HACD decomposition of its mesh on the table (friction 0.5, 0.3 kg). `liftable`: the plans on objects that some grasp of the hand lifts (see below), and of those, how many the first grasp lifted and how many got no grasp.\n\n| mode | lifted | dropped | open hand hits the object | hand below the table | no grasp | liftable | lifted of liftable | no grasp, though one lifts |\n|---|---|---|---|---|---|---|---|---|\n");
+    out.push_str("\n## Physics\n\nWhat the physics judge made of the jaw's first grasps: a Franka hand (the boxes of `franka_hand.urdf`) placed where the plan says, fingers closed with 70 N, lifted 10 cm in 1 s and held 1 s, the object a V-HACD decomposition of its mesh on the table (friction 0.5, 0.3 kg). `liftable`: the plans on objects that some grasp of the hand lifts (the search below found one, or a planned grasp lifted it), and of those, how many the first grasp lifted and how many got no grasp.\n\n| mode | lifted | dropped | open hand hits the object | hand below the table | no grasp | liftable | lifted of liftable | no grasp, though one lifts |\n|---|---|---|---|---|---|---|---|---|\n");
     for mode in ["full", "view+com", "view"] {
         let rows: Vec<&RealRow> = report
             .rows
@@ -495,7 +500,7 @@ pub fn real_markdown(report: &RealReport) -> String {
         ));
     }
     if !report.oracle.is_empty() {
-        out.push_str("\n## Can the hand lift it at all?\n\nA search that does not use the planner (`sim::oracle`): pairs of points on the true mesh facing each other across less than the opening minus 5 mm (the second normal within the friction cone of μ 0.5), the hand turned about their line in 8 steps at 4 depths, kept when the open hand fits, then simulated as above, the smallest gravity lever first, until one lifts (at most 48; a pose within 5 mm and 20° of one simulated is skipped). `no` means none of them lifted: as far as this search can tell, no grasp of the Franka hand lifts the object.\n\n| object | pairs | poses that fit | simulated | a grasp lifts it |\n|---|---|---|---|---|\n");
+        out.push_str("\n## Can the hand lift it at all?\n\nA search that does not use the planner (`sim::oracle`): pairs of points on the true mesh facing each other across less than the opening minus 5 mm (the second normal within the friction cone of μ 0.5), the hand turned about their line in 8 steps at 4 depths, kept when the open hand fits, then simulated as above, the smallest gravity lever first, until one lifts (at most 48, at most 4 per pair; a pose within 5 mm of one simulated, its approach and closing line within 20°, is skipped). `no` means none of them lifted: as far as this search can tell, no grasp of the Franka hand lifts the object.\n\n| object | pairs | poses that fit | simulated | a grasp lifts it |\n|---|---|---|---|---|\n");
         for o in &report.oracle {
             out.push_str(&format!(
                 "| {} | {} | {} | {} | {} |\n",

@@ -68,7 +68,14 @@ pub struct MeshCloud {
 impl MeshObject {
     /// A box `size` metres across (x, y, z), standing on the table z = 0, centred on
     /// x = y = 0: for tests of the judges.
+    ///
+    /// # Panics
+    /// When a size is not positive.
     pub fn cuboid(name: &str, size: [f64; 3]) -> Self {
+        assert!(
+            size.iter().all(|s| *s > 0.0),
+            "a box's sizes must be positive"
+        );
         let [x, y, z] = [size[0] / 2.0, size[1] / 2.0, size[2]];
         let obj = format!(
             "v {n} {n2} 0\nv {x} {n2} 0\nv {x} {y} 0\nv {n} {y} 0\n\

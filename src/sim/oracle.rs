@@ -6,7 +6,8 @@
 //! its inward normal leaves the object, kept when that normal is within the friction cone
 //! of the line between them. For each pair, hands turned about that line and pushed to a
 //! few depths, kept when the open hand fits (no box in the object or below the table);
-//! then simulated, the smallest gravity lever first and near-repeats (within 5 mm and 20°) skipped, until one
+//! then simulated, the smallest gravity lever first, at most 4 poses per pair and near-repeats
+//! (within 5 mm, approach and closing line within 20°) skipped, until one
 //! lifts or the budget is spent. When none lifts, no grasp of this hand lifts the object as
 //! far as the search can tell: that tells "no grasp exists" from "the planner found none".
 
@@ -78,6 +79,8 @@ impl Search {
 /// A fitting pose and how promising it is.
 struct Candidate {
     grasp: JawGrasp,
+    /// Which pair it is on.
+    pair_index: usize,
     pair: [Vec3; 2],
     approach: Vec3,
     lever: f64,
@@ -135,6 +138,7 @@ pub fn search(
                 if judged.fit(hand, &grasp).is_ok() {
                     candidates.push(Candidate {
                         grasp,
+                        pair_index: pairs,
                         pair: [p, p + inward * width],
                         approach: z,
                         lever,
@@ -148,17 +152,24 @@ pub fn search(
     let mut tried: Vec<&Candidate> = Vec::new();
     let mut lifted = None;
     let mut contacts = None;
+    // At most this many poses per pair, so that the budget spreads over several pairs.
+    const PER_PAIR: usize = 4;
+    let mut per_pair = vec![0usize; pairs + 1];
+    let closing = |c: &Candidate| c.grasp.rotation * Vec3::X;
     for c in &candidates {
         if tried.len() >= settings.simulations {
             break;
         }
-        let repeat = tried.iter().any(|t| {
-            (t.grasp.position - c.grasp.position).length() < 0.005
-                && t.approach.dot(c.approach) > 0.94
-        });
+        let repeat = per_pair[c.pair_index] >= PER_PAIR
+            || tried.iter().any(|t| {
+                (t.grasp.position - c.grasp.position).length() < 0.005
+                    && t.approach.dot(c.approach) > 0.94
+                    && closing(t).dot(closing(c)).abs() > 0.94
+            });
         if repeat {
             continue;
         }
+        per_pair[c.pair_index] += 1;
         tried.push(c);
         if judged.judge(hand, &c.grasp, &settings.judge).lifted() {
             let r = c.grasp.rotation;

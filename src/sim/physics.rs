@@ -216,7 +216,8 @@ impl JudgedObject {
         }
     }
 
-    /// [`JudgedObject::judge`]'s simulation of a hand that fits, step by step: what became of
+    /// [`JudgedObject::judge`]'s simulation, step by step, without its fit check (call
+    /// [`JudgedObject::fit`] first): what became of
     /// the grasp, and at every step the time, the object's center of mass and how far its
     /// orientation has turned from the start (radians), and the opening between the pads.
     pub fn trace(
@@ -274,7 +275,8 @@ impl JudgedObject {
         world.integration_parameters.dt = s.dt;
         // Stiff contacts: the engine's default (30 Hz, ζ 10, made for piles) lets a 0.1 kg
         // finger pushed with 70 N sink F / (m ω²) ≈ 20 mm into the object; at 240 Hz, ζ 1 it
-        // stops within 0.3 mm of the surface (a test).
+        // stops within 0.3 mm of the surface (the pads of a test end 0.6 mm inside a box's
+        // 5 cm, whose test asks within 1 mm).
         let contact = SpringCoefficients::new(s.contact_hz, 1.0);
         world.integration_parameters.contact_softness = contact;
         world.integration_parameters.static_contact_softness = contact;
@@ -423,7 +425,7 @@ mod tests {
             last.opening * 1e3,
             last.turned.to_degrees()
         );
-        assert!((last.opening - 0.05).abs() < 0.002, "{last:?}");
+        assert!((last.opening - 0.05).abs() < 0.001, "{last:?}");
     }
 
     #[test]

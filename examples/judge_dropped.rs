@@ -2,14 +2,15 @@
 //! friction and with a lighter object, to tell a weak hold from a wrong one:
 //! `cargo run --release --example judge_dropped [docs/eval/real-meshes.json]`.
 
+use grasp_synth::eval::real::RealReport;
 use grasp_synth::sim::mesh::{load_objects, objects_dir};
-use grasp_synth::sim::physics::{FrankaHand, JawGrasp, JudgeSettings, JudgedObject, Outcome};
+use grasp_synth::sim::physics::{FrankaHand, JudgeSettings, JudgedObject, Outcome};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let path = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "docs/eval/real-meshes.json".into());
-    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path)?)?;
+    let report: RealReport = serde_json::from_str(&std::fs::read_to_string(&path)?)?;
     let objects = load_objects(&objects_dir())?;
     let variants = [
         ("as judged", JudgeSettings::default()),
@@ -28,26 +29,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             },
         ),
     ];
-    for row in report["rows"].as_array().into_iter().flatten() {
-        let name = row["object"].as_str().unwrap_or_default();
-        let Some(object) = objects.iter().find(|o| o.name == name) else {
+    for row in &report.rows {
+        let Some(object) = objects.iter().find(|o| o.name == row.object) else {
             continue;
         };
         let mut judged = None;
-        for g in row["judged"].as_array().into_iter().flatten() {
-            if g["outcome"] != "dropped" {
-                continue;
-            }
-            let numbers = |v: &serde_json::Value| -> Vec<f64> {
-                v.as_array()
-                    .into_iter()
-                    .flatten()
-                    .filter_map(|x| x.as_f64())
-                    .collect()
-            };
-            let Some(grasp) =
-                JawGrasp::from_pose(&numbers(&g["position"]), &numbers(&g["rotation"]))
-            else {
+        for g in row.judged.iter().filter(|g| g.outcome == Outcome::Dropped) {
+            let Some(grasp) = g.grasp() else {
                 continue;
             };
             let judged = judged.get_or_insert_with(|| JudgedObject::new(object));
@@ -58,11 +46,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     format!("{label}: {o:?}")
                 })
                 .collect();
-            println!(
-                "{name} ({}): {}",
-                row["mode"].as_str().unwrap_or_default(),
-                outcomes.join(", ")
-            );
+            println!("{} ({}): {}", row.object, row.mode, outcomes.join(", "));
         }
     }
     Ok(())

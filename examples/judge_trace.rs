@@ -2,8 +2,9 @@
 //! center, how far it turned, the opening between the pads.
 //! `cargo run --release --example judge_trace -- lemon [full] [0] [docs/eval/real-meshes.json]`
 //! (object, mode, which of its judged grasps).
+use grasp_synth::eval::real::RealReport;
 use grasp_synth::sim::mesh::{load_objects, objects_dir};
-use grasp_synth::sim::physics::{FrankaHand, JawGrasp, JudgeSettings, JudgedObject};
+use grasp_synth::sim::physics::{FrankaHand, JudgeSettings, JudgedObject};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -14,33 +15,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .get(3)
         .cloned()
         .unwrap_or_else(|| "docs/eval/real-meshes.json".into());
-    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path)?)?;
+    let report: RealReport = serde_json::from_str(&std::fs::read_to_string(&path)?)?;
     let objects = load_objects(&objects_dir())?;
     let object = objects
         .iter()
         .find(|o| o.name == name)
         .ok_or("no such object")?;
-    let row = report["rows"]
-        .as_array()
-        .into_iter()
-        .flatten()
-        .find(|r| {
-            r["object"] == name.as_str()
-                && r["mode"] == mode.as_str()
-                && r["hand"] == "parallel_jaw"
-        })
+    let row = report
+        .rows
+        .iter()
+        .find(|r| r.object == name && r.mode == mode && r.hand == "parallel_jaw")
         .ok_or("no such row")?;
-    let g = &row["judged"][index];
-    let numbers = |v: &serde_json::Value| -> Vec<f64> {
-        v.as_array()
-            .into_iter()
-            .flatten()
-            .filter_map(|x| x.as_f64())
-            .collect()
-    };
-    let grasp = JawGrasp::from_pose(&numbers(&g["position"]), &numbers(&g["rotation"]))
-        .ok_or("not a pose")?;
-    println!("{name} {mode} #{index}: reported {}", g["outcome"]);
+    let g = row.judged.get(index).ok_or("no such judged grasp")?;
+    let grasp = g.grasp().ok_or("not a pose")?;
+    println!("{name} {mode} #{index}: reported {:?}", g.outcome);
     let judged = JudgedObject::new(object);
     let (lo, hi) = object.bounds();
     println!(
@@ -55,20 +43,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             hi.map(|v| v * 1e3)
         );
     }
-    let contacts = &g["contacts"];
-    for c in contacts.as_array().into_iter().flatten() {
-        let c = numbers(c);
-        if let [x, y, z] = c[..] {
-            let p = grasp_synth::geometry::Vec3::new(x, y, z);
-            let (on, _) = object.nearest(p);
-            println!(
-                "contact {:.1?} mm: {:.2} mm from the mesh, {:.2} mm from the decomposition (its mesh point {:.2} mm)",
-                [x * 1e3, y * 1e3, z * 1e3],
-                (on - p).length() * 1e3,
-                judged.distance(p) * 1e3,
-                judged.distance(on) * 1e3
-            );
-        }
+    for &c in &g.contacts {
+        let p = grasp_synth::geometry::Vec3::from(c);
+        let (on, _) = object.nearest(p);
+        println!(
+            "contact {:.1?} mm: {:.2} mm from the mesh, {:.2} mm from the decomposition (its mesh point {:.2} mm)",
+            c.map(|v| v * 1e3),
+            (on - p).length() * 1e3,
+            judged.distance(p) * 1e3,
+            judged.distance(on) * 1e3
+        );
     }
     let mut settings = JudgeSettings::default();
     if let Some(hz) = std::env::var("STEP_HZ")

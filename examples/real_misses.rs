@@ -2,13 +2,13 @@
 //! on the other objects' operator grasps) for the objects named, printing each plan's stage
 //! counts and reason, and the same cloud planned without the point filter.
 //! `cargo run --release --example real_misses -- gso_white_bowl,mug [seed]`.
-use grasp_synth::geometry::{Object, Support};
-use grasp_synth::hands::{Hand, ParallelJaw, ParallelJawParams};
+use grasp_synth::eval::real::{RealSettings, leave_out, operator_examples};
+use grasp_synth::geometry::Support;
+use grasp_synth::hands::{ParallelJaw, ParallelJawParams};
 use grasp_synth::planning::{Planner, PlannerSettings};
 use grasp_synth::rng::SplitMix64;
 use grasp_synth::sim::mesh::{load_objects, objects_dir};
-use grasp_synth::sim::scripted_grasp_on;
-use grasp_synth::training::{Label, TrainingExample, TrainingSettings, train};
+use grasp_synth::training::{TrainingSettings, train};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -21,25 +21,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let hand = ParallelJaw::new(ParallelJawParams::FRANKA)?;
     let table = Support::Plane([0.0, 0.0, 1.0, 0.0]);
     let mut rng = SplitMix64::new(seed);
+    let settings = RealSettings::full(seed);
     let mut shown = Vec::new();
     for object in &objects {
-        let mut mine = Vec::new();
-        for _ in 0..4 {
-            let mut cloud = object.full_cloud(4000, 0.0005, false, &mut rng);
-            cloud.input.support = Some(table);
-            if let Some(contacts) =
-                scripted_grasp_on(&hand, &cloud.input, &cloud.normals, 0.5, 1000, &mut rng)
-            {
-                mine.push(TrainingExample {
-                    id: 0,
-                    object: Object::Cloud(cloud.input),
-                    contacts,
-                    joints: None,
-                    label: Label::Good,
-                    task: "default".into(),
-                });
-            }
-        }
+        let mine = operator_examples(&hand, object, &settings, &mut rng);
         println!("{}: {} operator examples", object.name, mine.len());
         shown.push(mine);
     }
@@ -47,19 +32,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if !names.contains(&object.name.as_str()) {
             continue;
         }
-        let mut examples: Vec<TrainingExample> = shown
-            .iter()
-            .enumerate()
-            .filter(|&(k, _)| k != target)
-            .flat_map(|(_, e)| e.iter().cloned())
-            .collect();
-        for (i, e) in examples.iter_mut().enumerate() {
-            e.id = i as i64 + 1;
-        }
+        let examples = leave_out(&shown, target);
         let model = train(&hand, "default", &examples, &TrainingSettings::default())?;
         let planner = Planner::new(&model, &hand)?;
         for k in 0..3 {
-            let mut cloud = object.full_cloud(4000, 0.0005, false, &mut rng);
+            let mut cloud =
+                object.full_cloud(settings.full_points, settings.noise, false, &mut rng);
             cloud.input.support = Some(table);
             for (label, filter) in [("learned", true), ("no filter", false)] {
                 let settings = PlannerSettings {
@@ -98,6 +76,5 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
         }
     }
-    let _ = hand.plugin();
     Ok(())
 }

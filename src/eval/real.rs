@@ -26,7 +26,7 @@ use crate::sim::oracle::{Search, SearchSettings, search};
 use crate::sim::physics::{FrankaHand, JawGrasp, JudgeSettings, JudgedObject, Outcome};
 use crate::sim::scripted_grasp_on;
 use crate::training::{Label, TrainingExample, TrainingSettings, train};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
 /// How much of the real-mesh part to run.
@@ -73,7 +73,7 @@ impl RealSettings {
 }
 
 /// One hand, one left-out object, one way of seeing it.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RealRow {
     /// The hand's plugin.
     pub hand: String,
@@ -105,7 +105,7 @@ pub struct RealRow {
 }
 
 /// A first grasp of the jaw as the physics judge took it.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct JudgedPose {
     /// The grasp frame's origin, between the pads.
     pub position: Vec<f64>,
@@ -117,6 +117,13 @@ pub struct JudgedPose {
     pub outcome: Outcome,
 }
 
+impl JudgedPose {
+    /// The pose as the judge takes it (`None` when it is not one).
+    pub fn grasp(&self) -> Option<JawGrasp> {
+        JawGrasp::from_pose(&self.position, &self.rotation)
+    }
+}
+
 impl RealRow {
     /// First grasps the physics judge lifted.
     pub fn lifted(&self) -> usize {
@@ -126,7 +133,7 @@ impl RealRow {
 
 /// Whether any grasp of the Franka hand lifts an object: the planner-free search of
 /// [`crate::sim::oracle`] on its true mesh, judged by physics.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct OracleRow {
     /// The object.
     pub object: String,
@@ -135,11 +142,12 @@ pub struct OracleRow {
 }
 
 /// The real-mesh part's results.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RealReport {
     /// Every row.
     pub rows: Vec<RealRow>,
     /// For each object left out, whether a grasp of the Franka hand lifts it at all.
+    #[serde(default)]
     pub oracle: Vec<OracleRow>,
     /// Wall time, seconds.
     pub seconds: f64,
@@ -174,6 +182,49 @@ fn hands(settings: &RealSettings) -> Vec<Box<dyn Hand>> {
         ));
     }
     out
+}
+
+/// What the operator shows on `object`: `examples_per_object` full clouds on the table, each
+/// with the best scripted grasp of 1,000 tries judged with the true normals (none when no
+/// try is reachable and force closure).
+pub fn operator_examples(
+    hand: &dyn Hand,
+    object: &MeshObject,
+    settings: &RealSettings,
+    rng: &mut SplitMix64,
+) -> Vec<TrainingExample> {
+    let mut mine = Vec::new();
+    for _ in 0..settings.examples_per_object {
+        let mut cloud = object.full_cloud(settings.full_points, settings.noise, false, rng);
+        cloud.input.support = Some(TABLE);
+        if let Some(contacts) =
+            scripted_grasp_on(hand, &cloud.input, &cloud.normals, 0.5, 1000, rng)
+        {
+            mine.push(TrainingExample {
+                id: 0,
+                object: Object::Cloud(cloud.input),
+                contacts,
+                joints: None,
+                label: Label::Good,
+                task: "default".into(),
+            });
+        }
+    }
+    mine
+}
+
+/// The examples shown on every object but `target`, numbered from 1.
+pub fn leave_out(shown: &[Vec<TrainingExample>], target: usize) -> Vec<TrainingExample> {
+    let mut examples: Vec<TrainingExample> = shown
+        .iter()
+        .enumerate()
+        .filter(|&(k, _)| k != target)
+        .flat_map(|(_, e)| e.iter().cloned())
+        .collect();
+    for (i, e) in examples.iter_mut().enumerate() {
+        e.id = i as i64 + 1;
+    }
+    examples
 }
 
 /// Runs the part on `objects`.
@@ -216,24 +267,7 @@ pub fn leave_one_real_object_out(
         // The operator's grasps on every object, once: each model takes the others'.
         let mut shown: Vec<Vec<TrainingExample>> = Vec::with_capacity(objects.len());
         for (k, object) in objects.iter().enumerate() {
-            let mut mine = Vec::new();
-            for _ in 0..settings.examples_per_object {
-                let mut cloud =
-                    object.full_cloud(settings.full_points, settings.noise, false, &mut rng);
-                cloud.input.support = Some(TABLE);
-                if let Some(contacts) =
-                    scripted_grasp_on(hand, &cloud.input, &cloud.normals, 0.5, 1000, &mut rng)
-                {
-                    mine.push(TrainingExample {
-                        id: 0,
-                        object: Object::Cloud(cloud.input),
-                        contacts,
-                        joints: None,
-                        label: Label::Good,
-                        task: "default".into(),
-                    });
-                }
-            }
+            let mine = operator_examples(hand, object, settings, &mut rng);
             shown.push(mine);
             progress(
                 &format!("real meshes: {} operator", hand.plugin()),
@@ -242,15 +276,7 @@ pub fn leave_one_real_object_out(
             );
         }
         for (done, &target) in targets.iter().enumerate() {
-            let mut examples: Vec<TrainingExample> = shown
-                .iter()
-                .enumerate()
-                .filter(|&(k, _)| k != target)
-                .flat_map(|(_, e)| e.iter().cloned())
-                .collect();
-            for (i, e) in examples.iter_mut().enumerate() {
-                e.id = i as i64 + 1;
-            }
+            let examples = leave_out(&shown, target);
             let mut training = TrainingSettings::default();
             training.features.sheets = settings.sheets;
             let model = train(hand, "default", &examples, &training)?;
@@ -438,12 +464,11 @@ pub fn real_markdown(report: &RealReport) -> String {
                 .iter()
                 .flat_map(|r| r.times_ms.iter().copied())
                 .collect();
-            let pct = percent;
             let lifted = if hand == "parallel_jaw" {
                 format!(
                     "{} ({})",
                     sum(|r| r.lifted()),
-                    pct(sum(|r| r.lifted()), plans)
+                    percent(sum(|r| r.lifted()), plans)
                 )
             } else {
                 "—".to_string()
@@ -451,11 +476,11 @@ pub fn real_markdown(report: &RealReport) -> String {
             out.push_str(&format!(
                 "| {mode} | {plans} | {} ({}) | {lifted} | {} ({}/{}) | {} | {:.0} | {:.0} |\n",
                 sum(|r| r.force_closure),
-                pct(sum(|r| r.force_closure), plans),
-                pct(sum(|r| r.flagged_true), sum(|r| r.flagged)),
+                percent(sum(|r| r.force_closure), plans),
+                percent(sum(|r| r.flagged_true), sum(|r| r.flagged)),
                 sum(|r| r.flagged_true),
                 sum(|r| r.flagged),
-                pct(sum(|r| r.strict), plans),
+                percent(sum(|r| r.strict), plans),
                 quantile(&times, 0.5),
                 quantile(&times, 0.95)
             ));

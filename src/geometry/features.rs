@@ -21,8 +21,9 @@ pub struct FeatureSettings {
     /// apart when thinning (so a thinned cloud may hold a few more points than the cap: a
     /// voxel on two sheets gives a point on each), and, where the normals are estimated,
     /// orient them so that each sheet keeps its own side (see `CloudSurface`). Off by
-    /// default: on the real-mesh eval it raises force closure on full clouds but not the
-    /// physics judge's lifts.
+    /// default: on the real-mesh eval it raises force closure on full clouds and the physics
+    /// judge's lifts a little (88 of 150 first grasps against 85), but its normals cost
+    /// more (18–42 ms per surface against 13–23) and the API cannot ask for it yet.
     #[serde(default)]
     pub sheets: bool,
 }

@@ -17,7 +17,7 @@ use crate::geometry::Vec3;
 use crate::rng::SplitMix64;
 use rapier3d_f64::glamx::DMat3;
 use rapier3d_f64::prelude::Rotation;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// How hard the search looks.
 #[derive(Debug, Clone, PartialEq)]
@@ -55,7 +55,7 @@ impl Default for SearchSettings {
 }
 
 /// What the search found.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Search {
     /// Antipodal pairs within the opening.
     pub pairs: usize,
@@ -79,7 +79,7 @@ impl Search {
 /// A fitting pose and how promising it is.
 struct Candidate {
     grasp: JawGrasp,
-    /// Which pair it is on.
+    /// Which pair it is on (0 for the first).
     pair_index: usize,
     pair: [Vec3; 2],
     approach: Vec3,
@@ -99,6 +99,7 @@ pub fn search(
     let com = object.center_of_mass();
     let mut pairs = 0;
     let mut candidates = Vec::new();
+    let down = Vec3::new(0.0, 0.0, -1.0);
     for _ in 0..settings.draws {
         let (p, n) = object.sample(rng);
         let inward = -n;
@@ -109,11 +110,13 @@ pub fn search(
         if width < 1e-3 || m.dot(inward) < cone {
             continue;
         }
+        let pair_index = pairs;
         pairs += 1;
         let center = p + inward * (width * 0.5);
         let x = inward;
+        // Gravity's torque about the closing line, per unit weight.
+        let lever = (com - center).cross(Vec3::Z).dot(x).abs();
         // Turns about x, starting from the approach nearest to straight down.
-        let down = Vec3::new(0.0, 0.0, -1.0);
         let start = {
             let d = down - x * down.dot(x);
             if d.length() > 1e-6 {
@@ -128,8 +131,6 @@ pub fn search(
             let z = start * angle.cos() + side * angle.sin();
             let y = z.cross(x);
             let rotation = Rotation::from_mat3(&DMat3::from_cols(x, y, z));
-            // Gravity's torque about the closing line, per unit weight.
-            let lever = (com - center).cross(Vec3::Z).dot(x).abs();
             for &depth in &settings.depths {
                 let grasp = JawGrasp {
                     position: center + z * depth,
@@ -138,7 +139,7 @@ pub fn search(
                 if judged.fit(hand, &grasp).is_ok() {
                     candidates.push(Candidate {
                         grasp,
-                        pair_index: pairs,
+                        pair_index,
                         pair: [p, p + inward * width],
                         approach: z,
                         lever,
@@ -154,7 +155,7 @@ pub fn search(
     let mut contacts = None;
     // At most this many poses per pair, so that the budget spreads over several pairs.
     const PER_PAIR: usize = 4;
-    let mut per_pair = vec![0usize; pairs + 1];
+    let mut per_pair = vec![0usize; pairs];
     let closing = |c: &Candidate| c.grasp.rotation * Vec3::X;
     for c in &candidates {
         if tried.len() >= settings.simulations {
@@ -171,7 +172,8 @@ pub fn search(
         }
         per_pair[c.pair_index] += 1;
         tried.push(c);
-        if judged.judge(hand, &c.grasp, &settings.judge).lifted() {
+        // Every candidate fits: only the simulation is left.
+        if judged.lift(hand, &c.grasp, &settings.judge).lifted() {
             let r = c.grasp.rotation;
             lifted = Some((
                 c.grasp.position.to_array().to_vec(),

@@ -99,7 +99,7 @@ impl Default for JudgeSettings {
 }
 
 /// What became of a grasp.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
     /// The object rose with the hand and stayed in it.
@@ -212,14 +212,20 @@ impl JudgedObject {
     pub fn judge(&self, hand: &FrankaHand, grasp: &JawGrasp, settings: &JudgeSettings) -> Outcome {
         match self.fit(hand, grasp) {
             Err(refused) => refused,
-            Ok(()) => self.simulate(hand, grasp, settings, &mut |_| {}),
+            Ok(()) => self.lift(hand, grasp, settings),
         }
     }
 
-    /// [`JudgedObject::judge`]'s simulation, step by step, without its fit check (call
-    /// [`JudgedObject::fit`] first): what became of
-    /// the grasp, and at every step the time, the object's center of mass and how far its
-    /// orientation has turned from the start (radians), and the opening between the pads.
+    /// [`JudgedObject::judge`]'s simulation alone, for a grasp already known to fit
+    /// ([`JudgedObject::fit`]): [`Outcome::Lifted`] or [`Outcome::Dropped`].
+    pub fn lift(&self, hand: &FrankaHand, grasp: &JawGrasp, settings: &JudgeSettings) -> Outcome {
+        self.simulate(hand, grasp, settings, &mut |_| {})
+    }
+
+    /// [`JudgedObject::lift`] step by step (no fit check: call [`JudgedObject::fit`]
+    /// first): what became of the grasp, and at every step the time, the object's center of
+    /// mass, how far it has turned since the start (radians) and the opening between the
+    /// pads.
     pub fn trace(
         &self,
         hand: &FrankaHand,
@@ -301,8 +307,7 @@ impl JudgedObject {
             Some(palm),
         );
         let [hx, hy, hz] = hand.finger_half;
-        let mut fingers = Vec::new();
-        for side in [-1.0, 1.0] {
+        let fingers = [-1.0, 1.0].map(|side| {
             let center = hand.finger_center(side, hand.max_opening);
             let finger = world.insert_body(
                 RigidBodyBuilder::dynamic()
@@ -315,7 +320,6 @@ impl JudgedObject {
                     .friction(s.friction),
                 Some(finger),
             );
-            fingers.push(finger);
             // The joint's coordinate is the finger center's x in the grasp frame: from fully
             // open to pads touching, driven towards the other finger.
             let (near, far) = (side * hx, center.x);
@@ -327,7 +331,8 @@ impl JudgedObject {
                 .motor_max_force(s.grip_force)
                 .contacts_enabled(false);
             world.insert_impulse_joint(palm, finger, joint);
-        }
+            finger
+        });
         let steps = |t: f64| (t / s.dt).round() as usize;
         let start_rotation = *world.bodies[object].rotation();
         let mut step = 0usize;
@@ -335,16 +340,8 @@ impl JudgedObject {
             world.step();
             step += 1;
             let body = &world.bodies[object];
-            let gap = match fingers.as_slice() {
-                [a, b] => {
-                    let (pa, pb) = (
-                        world.bodies[*a].translation(),
-                        world.bodies[*b].translation(),
-                    );
-                    (pb - pa).length() - 2.0 * hx
-                }
-                _ => f64::NAN,
-            };
+            let [a, b] = fingers.map(|f| world.bodies[f].translation());
+            let gap = (b - a).length() - 2.0 * hx;
             record(TraceStep {
                 t: step as f64 * s.dt,
                 center: body.center_of_mass().to_array(),

@@ -254,6 +254,48 @@ impl HandPlugin for ThreeFingerPlugin {
 #[derive(Debug, Clone)]
 pub struct ThreeFinger {
     params: ThreeFingerParams,
+    screens: Screens,
+}
+
+/// How far (in cosines) a screen stays on the safe side of the exact test it stands in
+/// front of: far above the rounding of either, so a screen never refuses what the exact test
+/// would take.
+const SCREEN: f64 = 1e-7;
+
+/// Trig-free necessary conditions of the joint and spread limits, computed once per hand,
+/// that refuse most palm placements and finger solutions before any `atan2`, `acos` or
+/// `sin_cos` ([`ThreeFinger::finger_may_reach`]). Each range is widened by [`SCREEN`], so a
+/// screen only refuses what the exact test after it would refuse too: plans are unchanged.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Screens {
+    /// The cosines of the bend (the elbow angle in [0, π]) for which the distal joint
+    /// `+bend`, and `−bend`, may be within its limits; `None`: never.
+    distal: [Option<[f64; 2]>; 2],
+    /// The proximal limits as the direction of their middle and the cosine of their half
+    /// width (a joint angle within them lies within that of the middle); `None` when they
+    /// span a whole turn.
+    proximal: Option<([f64; 2], f64)>,
+    /// The cosines of a spread in [0, π] that may be within the spread limits.
+    spread: Option<[f64; 2]>,
+}
+
+impl Screens {
+    fn new(p: &ThreeFingerParams) -> Self {
+        // An angle in [0, π] within [lo, hi] (and `within`'s tolerance): its cosine's range.
+        let cosines = |lo: f64, hi: f64| -> Option<[f64; 2]> {
+            let (lo, hi) = ((lo - 1e-12).max(0.0), (hi + 1e-12).min(PI));
+            (lo <= hi).then(|| [hi.cos() - SCREEN, lo.cos() + SCREEN])
+        };
+        let [dl, dh] = p.distal_limits;
+        let [pl, ph] = p.proximal_limits;
+        let half = (ph - pl) / 2.0 + 1e-12;
+        let middle = (pl + ph) / 2.0;
+        Self {
+            distal: [cosines(dl, dh), cosines(-dh, -dl)],
+            proximal: (half < PI - 1e-3).then(|| ([middle.cos(), middle.sin()], half.cos())),
+            spread: cosines(p.spread_limits[0], p.spread_limits[1]),
+        }
+    }
 }
 
 /// One way the hand holds a contact triple.
@@ -296,7 +338,10 @@ impl ThreeFinger {
     /// [`HandError::InvalidParam`] when they are out of range.
     pub fn new(params: ThreeFingerParams) -> Result<Self, HandError> {
         params.check()?;
-        Ok(Self { params })
+        Ok(Self {
+            params,
+            screens: Screens::new(&params),
+        })
     }
 
     /// Finger k's base and the outward direction of its plane, in the palm frame
@@ -369,6 +414,50 @@ impl ThreeFinger {
         None
     }
 
+    /// A necessary condition of [`ThreeFinger::finger_ik`] finding joints, without
+    /// trigonometry: the elbow's cosine within the distal limits' ([`Screens`]), the proximal
+    /// angle's direction (a rotation of the tip's direction, as complex numbers) within the
+    /// proximal limits' cone, and the pad's push within [`PUSH_CONE`] of the inward normal,
+    /// each with [`SCREEN`] to spare. Most solutions the scan tries fail here. `nz`, `nu`:
+    /// the contact's normal along z and along the finger plane's outward direction u.
+    fn finger_may_reach(&self, rho: f64, h: f64, nz: f64, nu: f64) -> bool {
+        let p = &self.params;
+        let (qa, qi) = (h, -rho);
+        let r2 = qa * qa + qi * qi;
+        let c2 = (r2 - p.link1 * p.link1 - p.link2 * p.link2) / (2.0 * p.link1 * p.link2);
+        if !(-1.0..=1.0).contains(&c2) {
+            return false;
+        }
+        if r2 == 0.0 {
+            return true;
+        }
+        let cone = PUSH_CONE.cos() - SCREEN;
+        let mut sb = None;
+        (0..2).any(|branch| {
+            let Some([lo, hi]) = self.screens.distal[branch] else {
+                return false;
+            };
+            if c2 < lo || c2 > hi {
+                return false;
+            }
+            let sb = *sb.get_or_insert_with(|| ((1.0 - c2) * (1.0 + c2)).sqrt());
+            let s2 = if branch == 0 { sb } else { -sb };
+            // q1 = angle(qa, qi) − angle(e), e = (l1 + l2·cos q2, l2·sin q2): the first times
+            // the conjugate of the second, over their lengths' product, which is r² (|e| = r
+            // by the law of cosines that gave c2).
+            let (ex, ey) = (p.link1 + p.link2 * c2, p.link2 * s2);
+            let q1 = [(qa * ex + qi * ey) / r2, (qi * ex - qa * ey) / r2];
+            if let Some(([mc, ms], half)) = self.screens.proximal
+                && q1[0] * mc + q1[1] * ms < half - SCREEN
+            {
+                return false;
+            }
+            // φ = q1 + q2; the push −z·sin φ − u·cos φ against −normal.
+            let (cphi, sphi) = (q1[0] * c2 - q1[1] * s2, q1[1] * c2 + q1[0] * s2);
+            sphi * nz + cphi * nu >= cone
+        })
+    }
+
     /// Whether any cloud point lies inside the palm disc centred at `palm` facing `z`.
     fn palm_blocked(&self, s: &CloudSurface, palm: Vec3, z: Vec3) -> bool {
         let p = &self.params;
@@ -430,6 +519,20 @@ impl ThreeFinger {
         contacts: &[usize],
         first_only: bool,
     ) -> Vec<ThreeFingerGrasp> {
+        self.solve_screened(s, contacts, first_only, true)
+    }
+
+    /// [`ThreeFinger::solve`], with or without the trig-free screens ([`Screens`]) in front
+    /// of the exact tests: the same grasps either way, found faster with them (the test
+    /// `screens_refuse_nothing_the_exact_tests_take` and the bench `three_finger_real`
+    /// compare the two).
+    pub fn solve_screened(
+        &self,
+        s: &CloudSurface,
+        contacts: &[usize],
+        first_only: bool,
+        screened: bool,
+    ) -> Vec<ThreeFingerGrasp> {
         let mut out = Vec::new();
         let [a, b, c] = contacts else {
             return out;
@@ -455,6 +558,7 @@ impl ThreeFinger {
         let p = &self.params;
         let w = p.finger_separation / 2.0;
         let reach = p.link1 + p.link2;
+        let turns = PALM_TURNS.map(f64::sin_cos);
         for (thumb, f1, f2) in [
             (0, 1, 2),
             (0, 2, 1),
@@ -470,8 +574,7 @@ impl ThreeFinger {
             }
             let x0 = mid.normalize();
             let y0 = z.cross(x0);
-            for turn in PALM_TURNS {
-                let (st, ct) = turn.sin_cos();
+            for (st, ct) in turns {
                 let x = x0 * ct + y0 * st;
                 let y = z.cross(x);
                 // Finger 1's base is on the +y side: its contact too, or the fingers cross.
@@ -481,7 +584,8 @@ impl ThreeFinger {
                 // The thumb pushes along x·cos φ − z·sin φ for some φ: with no such direction
                 // within the cone of its contact's inward normal, this palm turn cannot work.
                 let nt = normals[thumb];
-                if (nt.dot(x).powi(2) + nt.dot(z).powi(2)).sqrt() < PUSH_CONE.cos() {
+                let (thumb_nx, thumb_nz) = (nt.dot(x), nt.dot(z));
+                if (thumb_nx.powi(2) + thumb_nz.powi(2)).sqrt() < PUSH_CONE.cos() {
                     continue;
                 }
                 // Palm centre m = thumb contact + t·x (in the contact plane). The spread each
@@ -503,6 +607,21 @@ impl ThreeFinger {
                 for step in 0..=SCAN_STEPS {
                     let t = t_max * step as f64 / SCAN_STEPS as f64;
                     let m = pts[thumb] + x * t;
+                    // The thumb's plane is x–z whatever the spread, its contact t − finger_base
+                    // out from its base: where it cannot reach at any palm height, nothing
+                    // else needs computing.
+                    let thumb_may = PALM_HEIGHTS.map(|frac| {
+                        !screened
+                            || self.finger_may_reach(
+                                t - p.finger_base,
+                                frac * reach,
+                                thumb_nz,
+                                -thumb_nx,
+                            )
+                    });
+                    if !thumb_may.contains(&true) {
+                        continue;
+                    }
                     // One spread for both: each finger's contact may then lie off its plane,
                     // across its pad, by at most the pad's radius.
                     let ([c1, s1], [mut c2, mut s2]) = (need(m, f1, 1.0), need(m, f2, -1.0));
@@ -536,23 +655,41 @@ impl ThreeFinger {
                         offsets[k] = r.dot(z.cross(u));
                         offsets[k].abs() <= p.pad_radius
                     });
-                    let spread = sn.atan2(cs);
-                    if !fits || !within(spread, p.spread_limits) {
+                    if !fits
+                        || (screened
+                            && self
+                                .screens
+                                .spread
+                                .is_none_or(|[lo, hi]| cs < lo || cs > hi))
+                    {
                         continue;
                     }
-                    for frac in PALM_HEIGHTS {
+                    // The spread's angle, once some height passes the screens.
+                    let mut spread = None;
+                    for (frac, thumb_may) in PALM_HEIGHTS.into_iter().zip(thumb_may) {
                         let h = frac * reach;
                         let palm = m - z * h;
                         let mut joints = [[0.0; 2]; 3];
-                        let ok = (0..3).all(|k| {
-                            match self.finger_ik(rho[k], h, planes[k], z, normals[order[k]]) {
-                                Some(q) => {
-                                    joints[k] = q;
-                                    true
+                        let may = thumb_may
+                            && (!screened
+                                || (1..3).all(|k| {
+                                    let n = normals[order[k]];
+                                    self.finger_may_reach(rho[k], h, n.dot(z), n.dot(planes[k]))
+                                }));
+                        if !may {
+                            continue;
+                        }
+                        let spread = *spread.get_or_insert_with(|| sn.atan2(cs));
+                        let ok = within(spread, p.spread_limits)
+                            && (0..3).all(|k| {
+                                match self.finger_ik(rho[k], h, planes[k], z, normals[order[k]]) {
+                                    Some(q) => {
+                                        joints[k] = q;
+                                        true
+                                    }
+                                    None => false,
                                 }
-                                None => false,
-                            }
-                        });
+                            });
                         if !ok
                             || self.palm_blocked(s, palm, z)
                             || self.crosses_obstacles(s, palm, [x, y, z], spread, &joints)
@@ -608,8 +745,9 @@ impl Hand for ThreeFinger {
         self.params.pad_radius
     }
 
-    /// A rejected triple costs ≈ 5 µs (up to 3 × 3 × 9 palm placements): 50,000 sets, 67
-    /// points, ≈ 0.25 s on two cores.
+    /// A triple costs ≈ 4 µs on one core (up to 3 × 3 × 9 palm placements, most refused by
+    /// the screens before any trigonometry; ≈ 8 µs without them): 50,000 sets, 67 points,
+    /// ≈ 0.1 s on two cores.
     fn candidate_budget(&self) -> f64 {
         50_000.0
     }
@@ -811,5 +949,96 @@ mod tests {
         )
         .unwrap();
         assert!(!h.reachable(&contour, &[0, 13, 26]));
+    }
+    /// A random valid hand: links, bases, pads and limits drawn around the example's, the
+    /// limits sometimes narrow, sometimes reaching past 0 or π.
+    fn random_hand(rng: &mut crate::rng::SplitMix64) -> ThreeFinger {
+        let mut limits = |lo: f64, hi: f64| {
+            let a = rng.range(lo, hi);
+            let b = rng.range(lo, hi);
+            [a.min(b), a.max(b)]
+        };
+        let (spread, proximal, distal) = (limits(0.0, PI), limits(-PI, PI), limits(-PI, PI));
+        let e = ThreeFingerParams::EXAMPLE;
+        ThreeFinger::new(ThreeFingerParams {
+            finger_base: e.finger_base * rng.range(0.5, 1.5),
+            finger_separation: e.finger_separation * rng.range(0.5, 1.5),
+            link1: e.link1 * rng.range(0.5, 1.5),
+            link2: e.link2 * rng.range(0.5, 1.5),
+            pad_radius: e.pad_radius * rng.range(0.5, 2.0),
+            spread_limits: spread,
+            proximal_limits: proximal,
+            distal_limits: distal,
+            ..e
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn the_finger_screen_takes_every_solution_the_exact_ik_finds() {
+        let mut rng = crate::rng::SplitMix64::new(5);
+        let (mut found, mut refused) = (0, 0);
+        for _ in 0..200 {
+            let h = random_hand(&mut rng);
+            let reach = h.params.link1 + h.params.link2;
+            for _ in 0..500 {
+                let (rho, height) = (rng.range(-reach, reach), rng.range(-0.2, 1.0) * reach);
+                let u = Vec3::X;
+                let z = Vec3::Z;
+                let normal =
+                    Vec3::new(rng.normal(), rng.normal(), rng.normal()).normalize_or_zero();
+                let may = h.finger_may_reach(rho, height, normal.dot(z), normal.dot(u));
+                if h.finger_ik(rho, height, u, z, normal).is_some() {
+                    found += 1;
+                    assert!(
+                        may,
+                        "rho {rho} h {height} normal {normal:?}: {:?}",
+                        h.params
+                    );
+                } else if !may {
+                    refused += 1;
+                }
+            }
+        }
+        // Both kinds of case occur: the test sees solutions, and the screen does refuse.
+        assert!(
+            found > 1_000 && refused > 10_000,
+            "{found} found, {refused} refused"
+        );
+    }
+
+    #[test]
+    fn screens_refuse_nothing_the_exact_tests_take() {
+        // Random hands on spheres and boxes of random sizes: every grasp of every triple tried
+        // is the same with and without the screens, and some triples are held.
+        let mut rng = crate::rng::SplitMix64::new(9);
+        let mut held = 0;
+        for round in 0..12 {
+            let h = random_hand(&mut rng);
+            let r = rng.range(0.02, 0.08);
+            let s = if round % 2 == 0 {
+                sphere(r, 400)
+            } else {
+                let solid = crate::sim::SOLIDS[round % crate::sim::SOLIDS.len()];
+                let cloud =
+                    crate::sim::sample_cloud(solid.scaled(r / 0.04), 400, 0.0, None, &mut rng);
+                let input = CloudInput {
+                    normals: Some(cloud.normals),
+                    ..cloud.input
+                };
+                Surface::from_input(&input, &Sampling::Count(400), &FeatureSettings::default())
+                    .unwrap()
+            };
+            let Surface::Cloud(c) = &s else {
+                unreachable!()
+            };
+            for _ in 0..300 {
+                let set: Vec<usize> = (0..3).map(|_| rng.below(c.len())).collect();
+                let screened = h.solve_screened(c, &set, false, true);
+                assert_eq!(screened, h.solve_screened(c, &set, false, false), "{set:?}");
+                held += usize::from(!screened.is_empty());
+            }
+        }
+        assert!(held > 20, "{held} triples held");
     }
 }

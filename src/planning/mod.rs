@@ -541,6 +541,21 @@ impl SetTreeKernel {
 /// Admitted sets ranked per requested grasp before step 4 (the rest are only counted).
 const CANDIDATES_PER_GRASP: usize = 16;
 
+/// Sets whose tiers step 4 computes at once, in parallel, past its window: a deadline is
+/// checked between chunks.
+const TIER_CHUNK: usize = 256;
+
+/// Step 4's tier of each reachable set ([`Planner::tier`]), computed at most once per plan.
+#[derive(Debug)]
+pub struct Tiers(Vec<std::sync::OnceLock<u8>>);
+
+impl Tiers {
+    /// Room for `sets` sets' tiers, none computed.
+    pub fn new(sets: usize) -> Self {
+        Self((0..sets).map(|_| std::sync::OnceLock::new()).collect())
+    }
+}
+
 /// The largest k ≤ `count` with C(k, n) ≤ `budget` (at least n when count ≥ n).
 fn within_budget(count: usize, n: usize, budget: f64) -> usize {
     let mut k = count;
@@ -874,8 +889,10 @@ impl<'a> Planner<'a> {
         }
 
         let t = Instant::now();
+        // Each set's tier, computed once for the passes below.
+        let tiers = Tiers::new(sets.sets.len() / n.max(1));
         let (mut grasps, mut first_tier) = self.hand_configuration(
-            surface, &filtered, &sets.sets, &selection, settings, deadline,
+            surface, &filtered, &sets.sets, &selection, settings, deadline, &tiers,
         );
         // Fewer grasps than asked, or (with `prefer_force_closure`, before the deadline) none
         // of the best tier among those ranked: rank every admitted set and look again, then
@@ -887,7 +904,7 @@ impl<'a> Planner<'a> {
         {
             selection = self.select(surface, &sets.sets, settings, None, use_tree);
             (grasps, first_tier) = self.hand_configuration(
-                surface, &filtered, &sets.sets, &selection, settings, deadline,
+                surface, &filtered, &sets.sets, &selection, settings, deadline, &tiers,
             );
         }
         if use_tree
@@ -897,8 +914,9 @@ impl<'a> Planner<'a> {
             && first_tier == 0
         {
             let all = self.select(surface, &sets.sets, settings, None, false);
-            let (wider, wider_first) =
-                self.hand_configuration(surface, &filtered, &sets.sets, &all, settings, deadline);
+            let (wider, wider_first) = self.hand_configuration(
+                surface, &filtered, &sets.sets, &all, settings, deadline, &tiers,
+            );
             if wider_first > 0 {
                 grasps = wider;
                 stages.beyond_tree = true;
@@ -1278,7 +1296,11 @@ impl<'a> Planner<'a> {
     /// Step 4: for the best distinct sets, the hand's configurations, the one nearest (joint
     /// weighted) to the nearest example's joint values, its quality and explanation; and,
     /// with `prefer_force_closure`, how many of the grasps are of the first tier
-    /// ([`Planner::tier`] 0).
+    /// ([`Planner::tier`] 0). `tiers` keeps each set's tier across passes over the same
+    /// sets (one [`Tiers`] per plan). Past the window, tiers are computed in parallel chunks
+    /// of [`TIER_CHUNK`] sets, then read in rank order, so the grasps are those of a
+    /// sequential search (before the deadline).
+    #[allow(clippy::too_many_arguments)]
     pub fn hand_configuration(
         &self,
         surface: &Surface,
@@ -1287,7 +1309,9 @@ impl<'a> Planner<'a> {
         selection: &SetSelectionOutput,
         settings: &PlannerSettings,
         deadline: Option<Instant>,
+        tiers: &Tiers,
     ) -> (Vec<Grasp>, usize) {
+        use rayon::prelude::*;
         let n = self.hand.fingers();
         let width = self.model.features.local_names().len();
         let min_separation = settings.diversity * self.hand.contact_patch_radius();
@@ -1299,25 +1323,37 @@ impl<'a> Planner<'a> {
         // until `top_k` of them are found or the deadline passes. Each set goes with its tier
         // where it was computed (`None` where the search did not look).
         let searching = settings.prefer_force_closure && !settings.require_force_closure;
-        let tier = |c: &RankedSet| self.tier(surface, &sets[c.set * n..(c.set + 1) * n], settings);
+        let tier = |c: &RankedSet| {
+            *tiers.0[c.set]
+                .get_or_init(|| self.tier(surface, &sets[c.set * n..(c.set + 1) * n], settings))
+        };
         let mut order: Vec<(Option<u8>, &RankedSet)> =
             selection.ranked.iter().map(|c| (None, c)).collect();
         if searching {
             let window = (CANDIDATES_PER_GRASP * settings.top_k).min(order.len());
             let (head, tail) = order.split_at_mut(window);
-            for slot in head.iter_mut() {
-                slot.0 = Some(tier(slot.1));
-            }
+            head.par_iter_mut()
+                .with_min_len(TIER_CHUNK / 8)
+                .for_each(|slot| slot.0 = Some(tier(slot.1)));
             let mut found = head.iter().filter(|h| h.0 == Some(0)).count();
-            for (k, slot) in tail.iter_mut().enumerate() {
-                if found >= settings.top_k
-                    || (k.is_multiple_of(64) && deadline.is_some_and(|d| Instant::now() >= d))
-                {
+            'search: for chunk in tail.chunks_mut(TIER_CHUNK) {
+                if found >= settings.top_k || deadline.is_some_and(|d| Instant::now() >= d) {
                     break;
                 }
-                if tier(slot.1) == 0 {
-                    slot.0 = Some(0);
-                    found += 1;
+                chunk
+                    .par_iter()
+                    .with_min_len(TIER_CHUNK / 8)
+                    .for_each(|slot| {
+                        tier(slot.1);
+                    });
+                for slot in chunk {
+                    if found >= settings.top_k {
+                        break 'search;
+                    }
+                    if tier(slot.1) == 0 {
+                        slot.0 = Some(0);
+                        found += 1;
+                    }
                 }
             }
             // The first tier (window and past it) in rank order, then the window's other

@@ -1,0 +1,103 @@
+//! The three-finger hand on the real-mesh eval's clouds, stage by stage: the eval's protocol
+//! (the operator's grasps on the other objects), then each named object's full clouds and
+//! views planned, with each plan's stage times and counts.
+//! `cargo run --release --example profile_three -- [names,comma,separated] [plans]`
+//! (all objects, 2 plans each, by default); `REPEAT=n` plans each cloud n more times first,
+//! for a profiler.
+use grasp_synth::eval::real::{RealSettings, leave_out, operator_examples};
+use grasp_synth::geometry::Support;
+use grasp_synth::hands::{ThreeFinger, ThreeFingerParams};
+use grasp_synth::planning::{Planner, PlannerSettings};
+use grasp_synth::rng::SplitMix64;
+use grasp_synth::sim::mesh::{load_objects, objects_dir};
+use grasp_synth::training::{TrainingSettings, train};
+use std::time::Instant;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let names: Vec<&str> = args
+        .first()
+        .filter(|a| !a.is_empty() && *a != "all")
+        .map(|a| a.split(',').collect())
+        .unwrap_or_default();
+    let plans: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(2);
+    let objects = load_objects(&objects_dir())?;
+    let hand = ThreeFinger::new(ThreeFingerParams::EXAMPLE)?;
+    let table = Support::Plane([0.0, 0.0, 1.0, 0.0]);
+    let settings = RealSettings::full(1);
+    let mut rng = SplitMix64::new(1);
+    let shown: Vec<_> = objects
+        .iter()
+        .map(|o| operator_examples(&hand, o, &settings, &mut rng))
+        .collect();
+    let repeat: usize = std::env::var("REPEAT")
+        .ok()
+        .and_then(|r| r.parse().ok())
+        .unwrap_or(0);
+    let mut times = Vec::new();
+    for (target, object) in objects.iter().enumerate() {
+        if !names.is_empty() && !names.contains(&object.name.as_str()) {
+            continue;
+        }
+        let examples = leave_out(&shown, target);
+        let model = train(&hand, "default", &examples, &TrainingSettings::default())?;
+        let planner = Planner::new(&model, &hand)?;
+        for k in 0..plans {
+            for view in [false, true] {
+                let mut cloud = if view {
+                    let (lo, hi) = object.bounds();
+                    let at = (lo + hi) * 0.5
+                        + grasp_synth::geometry::Vec3::new(0.3, 0.2 * k as f64 - 0.1, 0.35);
+                    object.view(
+                        at,
+                        settings.view_spacing,
+                        settings.noise,
+                        settings.view_points,
+                        false,
+                        &mut rng,
+                    )
+                } else {
+                    object.full_cloud(settings.full_points, settings.noise, false, &mut rng)
+                };
+                cloud.input.support = Some(table);
+                // REPEAT=n plans each cloud n more times first (for a profiler).
+                for _ in 0..repeat {
+                    planner.plan(&cloud.input, &PlannerSettings::default())?;
+                }
+                let t = Instant::now();
+                let plan = planner.plan(&cloud.input, &PlannerSettings::default())?;
+                let ms = t.elapsed().as_secs_f64() * 1e3;
+                times.push(ms);
+                let s = &plan.stages;
+                let us = &plan.timings_us;
+                println!(
+                    "{:<24} {} #{k}: {ms:6.1} ms | surface {:>6} filter {:>6} sets {:>7} select {:>7} config {:>7} µs | z {} z' {} cand {} reach {} admit {} relaxed {} grasps {}",
+                    object.name,
+                    if view { "view" } else { "full" },
+                    us.surface,
+                    us.point_filter,
+                    us.set_enumeration,
+                    us.set_selection,
+                    us.hand_configuration,
+                    s.points,
+                    s.valid_points,
+                    s.candidate_sets,
+                    s.reachable_sets,
+                    s.admitted_sets,
+                    plan.relaxed.is_some(),
+                    plan.grasps.len(),
+                );
+            }
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    let q = |f: f64| times[((times.len() as f64 * f).ceil() as usize).clamp(1, times.len()) - 1];
+    println!(
+        "{} plans: p50 {:.1} ms, p95 {:.1} ms, max {:.1} ms",
+        times.len(),
+        q(0.5),
+        q(0.95),
+        q(1.0)
+    );
+    Ok(())
+}

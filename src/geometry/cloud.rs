@@ -170,6 +170,9 @@ pub struct CloudSurface {
     /// Every point's neighbours within the first radius [`CloudSurface::near_point`] was
     /// asked for, built on that first call.
     near: OnceLock<Option<Neighbourhoods>>,
+    /// Each point's [`CloudSurface::normal_spread`], computed on first use (step 4 asks for
+    /// the same few dozen points' spreads for thousands of sets).
+    spreads: OnceLock<Vec<OnceLock<f64>>>,
 }
 
 /// Most points a surface tables the neighbours of (see [`CloudSurface::near_point`]).
@@ -549,6 +552,7 @@ impl CloudSurface {
             observed: 0,
             tree,
             near: OnceLock::new(),
+            spreads: OnceLock::new(),
             obstacles,
             center_estimated: false,
         };
@@ -737,6 +741,7 @@ impl CloudSurface {
             ImmutableKdTree::new_from_slice(&coords)
                 .map_err(|e| invalid("points", format!("cannot index the cloud: {e:?}")))?,
         );
+        self.spreads = OnceLock::new();
         Ok(())
     }
 
@@ -1215,6 +1220,17 @@ impl CloudSurface {
     /// contact's cone in [`CloudSurface::robust_force_closure`] narrows to nothing, and the
     /// set fails.
     pub fn normal_spread(&self, i: usize) -> f64 {
+        let spreads = self
+            .spreads
+            .get_or_init(|| (0..self.points.len()).map(|_| OnceLock::new()).collect());
+        match spreads.get(i) {
+            Some(cell) => *cell.get_or_init(|| self.spread_of(i)),
+            None => self.spread_of(i),
+        }
+    }
+
+    /// [`CloudSurface::normal_spread`], computed.
+    fn spread_of(&self, i: usize) -> f64 {
         let n = self.normals[0][i];
         self.nearest(self.points[i], NORMAL_NEIGHBOURS)
             .into_iter()

@@ -27,10 +27,41 @@ const EPS: f64 = 1e-10;
 
 /// Whether the origin is strictly inside the convex hull of `wrenches` (force closure).
 pub fn force_closure<const D: usize>(wrenches: &[[f64; D]]) -> bool {
-    if wrenches.len() <= D || rank(wrenches) < D {
+    if wrenches.len() <= D || separated(wrenches) || rank(wrenches) < D {
         return false;
     }
     max_min_weight(wrenches).is_some_and(|t| t > 1e-9)
+}
+
+/// Whether a direction is found along which every wrench has a clearly positive component
+/// (more than 1e-6 of its length): then no positive combination of them is zero and the
+/// origin lies outside their hull. A cheap proof tried before the linear program: the mean
+/// wrench's direction, then (in 6D) the mean force's. Most sets that are not force closure
+/// — contacts on one side of an object — are refused here.
+fn separated<const D: usize>(wrenches: &[[f64; D]]) -> bool {
+    let mut mean = [0.0; D];
+    for w in wrenches {
+        for (m, v) in mean.iter_mut().zip(w) {
+            *m += v;
+        }
+    }
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let along = |d: &[f64; D]| {
+        let dn = norm(d);
+        dn > 0.0
+            && wrenches.iter().all(|w| {
+                let dot: f64 = w.iter().zip(d).map(|(a, b)| a * b).sum();
+                dot > 1e-6 * norm(w) * dn
+            })
+    };
+    if along(&mean) {
+        return true;
+    }
+    if D == 6 {
+        mean[3..].fill(0.0);
+        return along(&mean);
+    }
+    false
 }
 
 /// Rank of the wrenches as a D × m matrix, by Gaussian elimination with a relative tolerance.
@@ -501,5 +532,32 @@ mod tests {
         assert!((epsilon(&w6) - 1.0 / 6f64.sqrt()).abs() < 1e-6);
         w6.pop();
         assert!(!force_closure(&w6));
+    }
+
+    #[test]
+    fn a_set_the_quick_test_separates_is_never_force_closure_by_the_linear_program() {
+        // Random 6D wrench sets shifted away from the origin by various amounts, as the
+        // wrenches of contacts on one side of an object are: wherever `separated` refuses a
+        // set, the linear program alone also finds no strictly positive zero combination.
+        let mut rng = SplitMix64::new(3);
+        let (mut separated_sets, mut closed) = (0, 0);
+        for trial in 0..600 {
+            let m = 8 + trial % 24;
+            let shift: Vec<f64> = (0..6).map(|_| rng.normal() * (trial % 4) as f64).collect();
+            let w: Vec<[f64; 6]> = (0..m)
+                .map(|_| std::array::from_fn(|d| rng.normal() + shift[d]))
+                .collect();
+            let by_lp = rank(&w) == 6 && max_min_weight(&w).is_some_and(|t| t > 1e-9);
+            if separated(&w) {
+                separated_sets += 1;
+                assert!(!by_lp, "trial {trial}: separated, yet force closure");
+            }
+            assert_eq!(force_closure(&w), by_lp, "trial {trial}");
+            closed += usize::from(by_lp);
+        }
+        assert!(
+            separated_sets > 100 && closed > 50,
+            "{separated_sets} separated, {closed} force closure"
+        );
     }
 }

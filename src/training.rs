@@ -120,6 +120,10 @@ pub struct TrainingStats {
     pub point_tree: TreeStats,
     /// The set tree (step 3).
     pub set_tree: TreeStats,
+    /// Whether thin walls and facing sheets kept their own sides
+    /// ([`FeatureSettings::sheets`]); absent (false) in models stored before it existed.
+    #[serde(default)]
+    pub sheets: bool,
 }
 
 /// Everything a plan needs, serialisable: both trees, the k-NN store of good sets, the
@@ -554,6 +558,7 @@ pub fn train_until(
         random_negative_sets: random_sets,
         point_tree: tree_stats(&point_tree, &points, point_pos, point_neg),
         set_tree: tree_stats(&set_tree, &sets, set_pos, set_neg),
+        sheets: settings.features.sheets,
     };
     let example_joints = good
         .iter()

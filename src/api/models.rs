@@ -34,6 +34,25 @@ pub struct TrainRequest {
     #[serde(default = "default_task")]
     #[schema(default = "default")]
     pub task: String,
+    /// How the model computes its features; stored with it, so that its plans compute the
+    /// same.
+    #[serde(default)]
+    pub features: ModelFeatures,
+}
+
+/// Feature options of a model.
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ModelFeatures {
+    /// 3D clouds without a `viewpoint`: find parallel sheets in each neighbourhood (both
+    /// faces of a thin wall, two parts across a narrow gap), keep them apart when thinning
+    /// and orient each sheet's normals to its own side, so that a wall a few millimetres thick
+    /// does not get one face's normals turned inside out. Slower surfaces (on the real-mesh
+    /// eval 18–42 ms against 13–23); see the README's "Thin walls" for what it changes.
+    /// Default false.
+    #[serde(default)]
+    #[schema(default = false)]
+    pub sheets: bool,
 }
 
 /// A trained model.
@@ -55,6 +74,8 @@ pub struct ModelDto {
     pub point_tree: TreeStats,
     /// Step 3 tree.
     pub set_tree: TreeStats,
+    /// The feature options it was trained with (`POST …/train`'s `features`).
+    pub features: ModelFeatures,
     /// Training time, ms (only in the answer to `train`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub duration_ms: Option<u64>,
@@ -90,6 +111,9 @@ fn dto(row: &storage::models::ModelRow, duration_ms: Option<u64>) -> Result<Mode
         bad_examples: stats.bad_examples,
         point_tree: stats.point_tree,
         set_tree: stats.set_tree,
+        features: ModelFeatures {
+            sheets: stats.sheets,
+        },
         duration_ms,
         created_at: row.created_at.clone(),
     })
@@ -115,6 +139,8 @@ async fn train_model(
     let examples = storage::examples::for_training(&mut conn, hand_row.id, &body.task).await?;
     drop(conn);
     let task = body.task.clone();
+    let mut settings = TrainingSettings::default();
+    settings.features.sheets = body.features.sheets;
     let started = Instant::now();
     // CPU work off the async threads, inside the request's span; it stops when the request
     // is dropped (the timeout answered, the client left).
@@ -123,13 +149,7 @@ async fn train_model(
     let guard = cancel.on_drop();
     let trained = tokio::task::spawn_blocking(move || {
         let _enter = span.enter();
-        let trained = train_until(
-            hand.as_ref(),
-            &task,
-            &examples,
-            &TrainingSettings::default(),
-            &cancel,
-        );
+        let trained = train_until(hand.as_ref(), &task, &examples, &settings, &cancel);
         if matches!(trained, Err(TrainingError::Cancelled)) {
             tracing::info!(task = %task, "training stopped: its request is gone");
         }

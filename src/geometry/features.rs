@@ -23,7 +23,8 @@ pub struct FeatureSettings {
     /// orient them so that each sheet keeps its own side (see `CloudSurface`). Off by
     /// default: on the real-mesh eval it raises force closure on full clouds and the physics
     /// judge's lifts a little (88 of 150 first grasps against 85), but its normals cost
-    /// more (18–42 ms per surface against 13–23) and the API cannot ask for it yet.
+    /// more (18–42 ms per surface against 13–23). Over HTTP: `POST …/train` with
+    /// `{"features": {"sheets": true}}`.
     #[serde(default)]
     pub sheets: bool,
 }

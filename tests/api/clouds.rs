@@ -7,9 +7,15 @@ use grasp_synth::rng::SplitMix64;
 use grasp_synth::sim::{SOLIDS, Solid, sample_cloud, scripted_examples_3d};
 use serde_json::{Value, json};
 
-#[tokio::test]
-async fn a_3d_jaw_learns_from_clouds_and_plans_on_a_new_one() {
-    let app = spawn_app().await;
+/// Registers the 3D jaw `jaw3d` and posts scripted examples on the cylinder and the
+/// ellipsoid (`per_solid` each, clouds of `points`, at least `least` in all): the batch's
+/// answer.
+async fn jaw3d_taught(
+    app: &crate::helpers::TestApp,
+    per_solid: usize,
+    points: usize,
+    least: usize,
+) -> Value {
     let r = app
         .post_json(
             "/v1/hands",
@@ -19,10 +25,9 @@ async fn a_3d_jaw_learns_from_clouds_and_plans_on_a_new_one() {
     assert_eq!(r.status().as_u16(), 201);
     let hand: Value = r.json().await.unwrap();
     assert_eq!(hand["dims"], "3d");
-
     let jaw = ParallelJaw::new(ParallelJawParams::EXAMPLE_3D).unwrap();
-    let examples = scripted_examples_3d(&jaw, &[SOLIDS[1], SOLIDS[2]], 4, 800, 3);
-    assert!(examples.len() >= 6, "{} examples", examples.len());
+    let examples = scripted_examples_3d(&jaw, &[SOLIDS[1], SOLIDS[2]], per_solid, points, 3);
+    assert!(examples.len() >= least, "{} examples", examples.len());
     let batch: Vec<Value> = examples
         .iter()
         .map(|e| json!({"object": e.object, "contacts": e.contacts, "operator": "script"}))
@@ -31,7 +36,13 @@ async fn a_3d_jaw_learns_from_clouds_and_plans_on_a_new_one() {
         .post_json("/v1/hands/jaw3d/examples:batch", &json!(batch))
         .await;
     assert_eq!(r.status().as_u16(), 201);
-    let stored: Value = r.json().await.unwrap();
+    r.json().await.unwrap()
+}
+
+#[tokio::test]
+async fn a_3d_jaw_learns_from_clouds_and_plans_on_a_new_one() {
+    let app = spawn_app().await;
+    let stored = jaw3d_taught(&app, 4, 800, 6).await;
     let first = stored["ids"][0].as_i64().unwrap();
     let example: Value = app
         .get(&format!("/v1/hands/jaw3d/examples/{first}"))
@@ -189,4 +200,75 @@ async fn a_3d_jaw_learns_from_clouds_and_plans_on_a_new_one() {
             "the hand reaches {lo}, below the detected table at {bottom}"
         );
     }
+}
+
+#[tokio::test]
+async fn a_model_trained_with_sheets_says_so_and_plans() {
+    let app = spawn_app().await;
+    jaw3d_taught(&app, 3, 600, 1).await;
+
+    // An option that does not exist is refused, naming it; nothing is trained.
+    let r = app
+        .post_json(
+            "/v1/hands/jaw3d/train",
+            &json!({"features": {"sheet": true}}),
+        )
+        .await;
+    let problem = crate::helpers::problem(r, 422).await;
+    assert!(problem.to_string().contains("sheet"), "{problem}");
+    let models: Value = app
+        .get("/v1/hands/jaw3d/models")
+        .await
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(models.as_array().map(Vec::len), Some(0), "{models}");
+
+    let r = app.post_json("/v1/hands/jaw3d/train", &json!({})).await;
+    assert_eq!(r.status().as_u16(), 201);
+    let plain: Value = r.json().await.unwrap();
+    assert_eq!(plain["features"]["sheets"], false, "{plain}");
+    let r = app
+        .post_json(
+            "/v1/hands/jaw3d/train",
+            &json!({"features": {"sheets": true}}),
+        )
+        .await;
+    assert_eq!(r.status().as_u16(), 201);
+    let sheets: Value = r.json().await.unwrap();
+    assert_eq!(sheets["features"]["sheets"], true, "{sheets}");
+    let version = sheets["version"].as_i64().unwrap();
+    let stored: Value = app
+        .get(&format!("/v1/hands/jaw3d/models/{version}"))
+        .await
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(stored["features"]["sheets"], true, "{stored}");
+
+    // The active (sheets) model plans a hollow box with 2 mm walls, open at the top.
+    let mut rng = SplitMix64::new(3);
+    let mut points = Vec::new();
+    while points.len() < 3000 {
+        let (x, y, z) = (
+            rng.range(-0.025, 0.025),
+            rng.range(-0.02, 0.02),
+            rng.range(0.0, 0.05),
+        );
+        let wall = |v: f64, half: f64| {
+            (v.abs() - half).abs() < 0.001 || (v.abs() - half + 0.002).abs() < 0.001
+        };
+        if wall(x, 0.025) || wall(y, 0.02) {
+            points.push([x, y, z]);
+        }
+    }
+    let r = app
+        .post_json(
+            "/v1/hands/jaw3d/grasps",
+            &json!({"object": {"points": points, "support": {"plane": [0.0, 0.0, 1.0, 0.0]}}}),
+        )
+        .await;
+    assert_eq!(r.status().as_u16(), 200);
+    let plan: Value = r.json().await.unwrap();
+    assert_eq!(plan["model_version"], version, "{plan}");
 }

@@ -233,15 +233,30 @@ fn each_real_hand_plans_joint_values_within_limits_that_reach_the_contacts() {
             .grasps
             .first()
             .unwrap_or_else(|| panic!("{}: no grasp ({:?})", real.file, plan.reason));
-        // A URDF hand does not keep clear of a support yet: it says so rather than ignore it.
+        // On a table under the object's lowest point, no collision body of any grasp dips
+        // below it (the hand's boxes, and the bounding boxes of its other shapes).
+        let floor = cloud
+            .input
+            .points
+            .iter()
+            .map(|p| p[2])
+            .fold(f64::INFINITY, f64::min)
+            - 0.001;
         let mut on_table = cloud.input.clone();
-        on_table.support = Some(grasp_synth::geometry::Support::Plane([0.0, 0.0, 1.0, 10.0]));
-        let refused = planner
+        on_table.support = Some(grasp_synth::geometry::Support::Plane([
+            0.0, 0.0, 1.0, -floor,
+        ]));
+        let on_table = planner
             .plan(&on_table, &PlannerSettings::default())
-            .map(|_| ())
-            .unwrap_err()
-            .to_string();
-        assert!(refused.contains("support"), "{}: {refused}", real.file);
+            .unwrap();
+        for g in &on_table.grasps {
+            let lowest = lowest_body_point(&hand, &g.configuration);
+            assert!(
+                lowest >= floor - 1e-9,
+                "{}: a body reaches {lowest:.4}, below the table at {floor:.4}",
+                real.file
+            );
+        }
         eprintln!(
             "{}: {} examples, plan z′ {} reachable {} in {:?} total",
             real.file,
@@ -284,6 +299,167 @@ fn each_real_hand_plans_joint_values_within_limits_that_reach_the_contacts() {
             );
         }
     }
+}
+
+/// The world pose of a configuration's palm.
+fn palm_pose(c: &grasp_synth::hands::Configuration) -> nalgebra::Isometry3<f64> {
+    let [w, x, y, z] = [
+        c.pose.rotation[0],
+        c.pose.rotation[1],
+        c.pose.rotation[2],
+        c.pose.rotation[3],
+    ];
+    nalgebra::Isometry3::from_parts(
+        nalgebra::Translation3::new(c.pose.position[0], c.pose.position[1], c.pose.position[2]),
+        UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z)),
+    )
+}
+
+/// The lowest z of the bounding boxes of a configuration's collision bodies.
+fn lowest_body_point(hand: &UrdfHand, c: &grasp_synth::hands::Configuration) -> f64 {
+    let palm = palm_pose(c);
+    hand.collision_bodies(&c.joints)
+        .iter()
+        .flat_map(|(_, pose, shape)| {
+            let [a, b, h] = shape.half_box();
+            let world = palm * pose;
+            (0..8).map(move |k| {
+                let corner = Point3::new(
+                    if k & 1 == 0 { -a } else { a },
+                    if k & 2 == 0 { -b } else { b },
+                    if k & 4 == 0 { -h } else { h },
+                );
+                (world * corner).z
+            })
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn the_franka_hands_boxes_from_its_urdf_keep_out_of_a_bar_and_above_the_table() {
+    // A bar 30 × 2 × 2 cm lying on a table, sampled with 0.5 mm of noise; contact pairs across
+    // its middle. Judged independently by parry: no box of the hand (palm, fingers) may
+    // overlap the bar shrunk by 4 mm (the pads press its faces within the 2 mm IK
+    // tolerance), and none may reach below the table. Before the hand took its collision
+    // geometry from the URDF, solutions came in along the bar through it.
+    use grasp_synth::geometry::{CloudInput, FeatureSettings, Sampling, Support, Surface};
+    use grasp_synth::hands::urdf_collision::Shape;
+    use parry3d_f64::math::{Pose, Rotation, Vector};
+    use parry3d_f64::shape::Cuboid;
+    let hand = build("franka_hand.urdf");
+    let (hx, hy, hz) = (0.15, 0.01, 0.01);
+    let mut rng = SplitMix64::new(21);
+    let mut points = Vec::new();
+    let faces = [(hy * hz, 0), (hx * hz, 1), (hx * hy, 2)];
+    let total: f64 = faces.iter().map(|f| f.0).sum();
+    while points.len() < 3000 {
+        let mut pick = rng.range(0.0, total);
+        let axis = faces
+            .iter()
+            .find(|f| {
+                pick -= f.0;
+                pick <= 0.0
+            })
+            .map_or(2, |f| f.1);
+        let half = [hx, hy, hz];
+        let mut p = [0.0; 3];
+        for (k, v) in p.iter_mut().enumerate() {
+            *v = rng.range(-half[k], half[k]);
+        }
+        p[axis] = if rng.next_f64() < 0.5 {
+            -half[axis]
+        } else {
+            half[axis]
+        };
+        if p[2] <= -hz + 1e-9 {
+            continue; // the face on the table is not seen
+        }
+        points.push([
+            p[0] + 0.0005 * rng.normal(),
+            p[1] + 0.0005 * rng.normal(),
+            p[2] + hz + 0.0005 * rng.normal(),
+        ]);
+    }
+    let input = CloudInput {
+        points,
+        normals: None,
+        center_of_mass: Some([0.0, 0.0, hz]),
+        viewpoint: None,
+        support: Some(Support::Plane([0.0, 0.0, 1.0, 0.0])),
+        keep_out: Vec::new(),
+    };
+    let surface =
+        Surface::from_input(&input, &Sampling::Count(3000), &FeatureSettings::default()).unwrap();
+    let Surface::Cloud(cloud) = &surface else {
+        unreachable!()
+    };
+    // Pairs across the bar (y faces), within 4 cm of its middle.
+    let side = |sign: f64| -> Vec<usize> {
+        (0..cloud.len())
+            .filter(|&i| {
+                let p = cloud.points()[i];
+                (p.y - sign * hy).abs() < 0.001 && p.x.abs() < 0.04 && (p.z - hz).abs() < 0.006
+            })
+            .collect()
+    };
+    let (left, right) = (side(-1.0), side(1.0));
+    // Shrunk by 4 mm: the 2 mm IK tolerance, the 1 mm the planner allows for noise, and
+    // 1 mm for a finger cutting between the samples (2.5 mm apart).
+    let bar = Cuboid::new(Vector::new(hx - 0.004, hy - 0.004, hz - 0.004));
+    let bar_at = Pose::from_parts(Vector::new(0.0, 0.0, hz), Rotation::IDENTITY);
+    let (mut configurations, mut pairs) = (0, 0);
+    // Each left point with the right point straight across from it.
+    let across = |a: usize| -> usize {
+        let p = cloud.points()[a];
+        *right
+            .iter()
+            .min_by(|&&i, &&j| {
+                let d = |k: usize| {
+                    let q = cloud.points()[k];
+                    (q.x - p.x).abs() + (q.z - p.z).abs()
+                };
+                d(i).total_cmp(&d(j))
+            })
+            .unwrap()
+    };
+    for &a in left.iter().step_by(left.len().div_ceil(12).max(1)) {
+        let b = across(a);
+        let found = hand.configurations(&surface, &[a, b]);
+        pairs += usize::from(!found.is_empty());
+        for c in &found {
+            configurations += 1;
+            assert!(lowest_body_point(&hand, c) >= -1e-9, "below the table");
+            let palm = palm_pose(c);
+            for (link, pose, shape) in hand.collision_bodies(&c.joints) {
+                let Shape::Cuboid(h) = shape else {
+                    panic!("the Franka hand's URDF has boxes only")
+                };
+                let world = palm * pose;
+                let (t, r) = (world.translation.vector, world.rotation);
+                let at = Pose::from_parts(
+                    Vector::new(t.x, t.y, t.z),
+                    Rotation::from_xyzw(r.i, r.j, r.k, r.w),
+                );
+                let hit = parry3d_f64::query::intersection_test(
+                    &at,
+                    &Cuboid::new(Vector::new(h[0], h[1], h[2])),
+                    &bar_at,
+                    &bar,
+                )
+                .unwrap()
+                .intersecting;
+                assert!(
+                    !hit,
+                    "{link} overlaps the bar: palm at {:?}",
+                    c.pose.position
+                );
+            }
+        }
+    }
+    assert!(
+        pairs >= 6 && configurations >= pairs,
+        "{pairs} pairs held, {configurations} configurations"
+    );
 }
 
 #[test]

@@ -8,6 +8,7 @@ pub mod planar_fingers;
 pub mod scara;
 pub mod three_finger;
 pub mod urdf;
+pub mod urdf_collision;
 
 use crate::geometry::{GeometryError, ObjectRef, Surface};
 use serde::{Deserialize, Serialize};

@@ -185,6 +185,10 @@ pub struct UrdfHand {
     /// fingers' contact points (for two fingers: the closed and the open gripper).
     opening: [f64; 2],
     span: f64,
+    /// Collision shapes of the palm and of the links on the fingers' chains.
+    bodies: Vec<super::urdf_collision::Body>,
+    /// Links whose collision geometry is a mesh (not checked: its file is not here).
+    unchecked: Vec<String>,
 }
 
 fn bad(field: impl Into<String>, reason: impl Into<String>) -> HandError {
@@ -666,6 +670,18 @@ impl UrdfHand {
             };
             independent_models.push(model);
         }
+        // Each movable joint on a chain: the chain and step whose frame follows it.
+        let mut step_of: HashMap<usize, (usize, usize)> = HashMap::new();
+        for (f, path) in raw_chains.iter().enumerate() {
+            let movable = path
+                .iter()
+                .filter(|&&k| robot.joints[k].joint_type != urdf_rs::JointType::Fixed);
+            for (s, &k) in movable.enumerate() {
+                step_of.entry(k).or_insert((f, s));
+            }
+        }
+        let (bodies, unchecked) =
+            super::urdf_collision::bodies(&robot, &params.palm_link, &step_of)?;
         let chains = raw_chains
             .iter()
             .zip(&params.fingers)
@@ -696,6 +712,8 @@ impl UrdfHand {
             chains,
             opening: [0.0, 0.0],
             span: 0.0,
+            bodies,
+            unchecked,
         };
         if let Some(name) = hand
             .params
@@ -1067,6 +1085,103 @@ impl UrdfHand {
         (o - com).norm() >= nearest
     }
 
+    /// Whether a solution puts a collision body into the cloud (a point more than
+    /// `ik_tolerance` + [`SHRINK`](super::urdf_collision::SHRINK) inside it, unless it lies
+    /// within [`PAD_CLEAR`](super::urdf_collision::PAD_CLEAR) of a pad's contact point and
+    /// not that much behind the pad's plane: the surface the pad presses) or across the
+    /// support plane or a keep-out box. Contours are not checked (the palm is above their
+    /// plane).
+    fn collides(&self, surface: &Surface, palm: &Isometry3<f64>, q: &[f64]) -> bool {
+        use super::urdf_collision::{PAD_CLEAR, SHRINK};
+        use crate::geometry::Vec3;
+        let Surface::Cloud(s) = surface else {
+            return false;
+        };
+        let obstacles = s.obstacles();
+        let shrink = self.params.ik_tolerance + SHRINK;
+        let v = |p: Vector3<f64>| Vec3::new(p.x, p.y, p.z);
+        // Each pad: where it touches and its outward normal.
+        let pads: Vec<(Point3<f64>, Vector3<f64>)> = (0..self.chains.len())
+            .map(|f| self.finger_frame(f, q, palm))
+            .collect();
+        self.body_poses(palm, q).into_iter().any(|(b, world)| {
+            let centre = v(world.translation.vector);
+            let r = world.rotation.to_rotation_matrix();
+            let axes = [0, 1, 2].map(|k| v(r.matrix().column(k).into_owned()));
+            if !obstacles.is_empty() && obstacles.hit_by_box(centre, axes, b.shape.half_box()) {
+                return true;
+            }
+            let inverse = world.inverse();
+            let mut hit = false;
+            s.visit_within(centre, b.shape.reach(), |k| {
+                let p = s.points()[k];
+                let p = Point3::new(p.x, p.y, p.z);
+                let under_a_pad = pads
+                    .iter()
+                    .any(|(c, m)| (p - c).norm() <= PAD_CLEAR && (p - c).dot(m) >= -shrink);
+                if !under_a_pad && b.shape.contains(&(inverse * p), shrink) {
+                    hit = true;
+                }
+                !hit
+            });
+            hit
+        })
+    }
+
+    /// Every collision body with its pose, the palm at `palm`.
+    fn body_poses(
+        &self,
+        palm: &Isometry3<f64>,
+        q: &[f64],
+    ) -> Vec<(&super::urdf_collision::Body, Isometry3<f64>)> {
+        if self.bodies.is_empty() {
+            return Vec::new();
+        }
+        // Each finger's frame after each of its movable joints.
+        let frames: Vec<Vec<Isometry3<f64>>> = self
+            .chains
+            .iter()
+            .map(|c| {
+                let mut t = *palm;
+                c.steps
+                    .iter()
+                    .map(|&(origin, j)| {
+                        t = t * origin * self.motion(j, q);
+                        t
+                    })
+                    .collect()
+            })
+            .collect();
+        self.bodies
+            .iter()
+            .map(|b| {
+                let base = match b.at {
+                    None => *palm,
+                    Some((f, step)) => frames[f][step],
+                };
+                (b, base * b.offset)
+            })
+            .collect()
+    }
+
+    /// The collision bodies (their links, poses in the palm frame and shapes) for the
+    /// named joint values (independent joints not named at 0): what the planner keeps out
+    /// of the cloud, for tests and clients that draw the hand.
+    pub fn collision_bodies(
+        &self,
+        joints: &BTreeMap<String, f64>,
+    ) -> Vec<(String, Isometry3<f64>, super::urdf_collision::Shape)> {
+        let q: Vec<f64> = self
+            .independent
+            .iter()
+            .map(|&j| joints.get(&self.joints[j].name).copied().unwrap_or(0.0))
+            .collect();
+        self.body_poses(&Isometry3::identity(), &q)
+            .into_iter()
+            .map(|(b, pose)| (b.link.clone(), pose, b.shape))
+            .collect()
+    }
+
     fn within_span(&self, targets: &[Target]) -> bool {
         targets.iter().enumerate().all(|(a, (pa, _))| {
             targets[a + 1..]
@@ -1093,7 +1208,7 @@ impl UrdfHand {
             let Some((palm, q)) = self.solve(palm, q, &targets) else {
                 continue;
             };
-            if !self.palm_clear(surface, &palm, &targets) {
+            if !self.palm_clear(surface, &palm, &targets) || self.collides(surface, &palm, &q) {
                 continue;
             }
             let distinct = out.iter().all(|(p, v)| {
@@ -1260,6 +1375,10 @@ impl Hand for UrdfHand {
         self.span
     }
 
+    fn avoids_obstacles(&self) -> bool {
+        true
+    }
+
     fn contact_patch_radius(&self) -> f64 {
         0.005
     }
@@ -1322,6 +1441,8 @@ impl Hand for UrdfHand {
             "opening": {"min": self.opening[0], "max": self.opening[1]},
             "span": self.span,
             "ik_tolerance": self.params.ik_tolerance,
+            "collision_bodies": self.bodies.len(),
+            "unchecked_links": self.unchecked,
         }))
     }
 }

@@ -90,6 +90,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
         }
     }
+    if times.is_empty() {
+        println!("no plans: no object of that name (see tests/data/objects)");
+        return Ok(());
+    }
     times.sort_by(f64::total_cmp);
     let q = |f: f64| times[((times.len() as f64 * f).ceil() as usize).clamp(1, times.len()) - 1];
     println!(

@@ -246,16 +246,27 @@ fn each_real_hand_plans_joint_values_within_limits_that_reach_the_contacts() {
         on_table.support = Some(grasp_synth::geometry::Support::Plane([
             0.0, 0.0, 1.0, -floor,
         ]));
-        let on_table = planner
-            .plan(&on_table, &PlannerSettings::default())
-            .unwrap();
-        for g in &on_table.grasps {
-            let lowest = lowest_body_point(&hand, &g.configuration);
+        let planned = planner.plan(&on_table, &PlannerSettings::default());
+        if hand.avoids_obstacles() {
+            let on_table = planned.unwrap();
             assert!(
-                lowest >= floor - 1e-9,
-                "{}: a body reaches {lowest:.4}, below the table at {floor:.4}",
+                !on_table.grasps.is_empty(),
+                "{}: no grasp on the table",
                 real.file
             );
+            for g in &on_table.grasps {
+                let (lowest, _) = body_z_range(&hand, &g.configuration);
+                assert!(
+                    lowest >= floor - 1e-9,
+                    "{}: a body reaches {lowest:.4}, below the table at {floor:.4}",
+                    real.file
+                );
+            }
+        } else {
+            // Geometry it cannot check (the Robotiq's inner knuckles hang from a mimic joint
+            // off the chains): it refuses a support rather than cross it unseen.
+            let refused = planned.map(|_| ()).unwrap_err().to_string();
+            assert!(refused.contains("support"), "{}: {refused}", real.file);
         }
         eprintln!(
             "{}: {} examples, plan z′ {} reachable {} in {:?} total",
@@ -315,8 +326,8 @@ fn palm_pose(c: &grasp_synth::hands::Configuration) -> nalgebra::Isometry3<f64> 
     )
 }
 
-/// The lowest z of the bounding boxes of a configuration's collision bodies.
-fn lowest_body_point(hand: &UrdfHand, c: &grasp_synth::hands::Configuration) -> f64 {
+/// The lowest and highest z of the bounding boxes of a configuration's collision bodies.
+fn body_z_range(hand: &UrdfHand, c: &grasp_synth::hands::Configuration) -> (f64, f64) {
     let palm = palm_pose(c);
     hand.collision_bodies(&c.joints)
         .iter()
@@ -332,7 +343,9 @@ fn lowest_body_point(hand: &UrdfHand, c: &grasp_synth::hands::Configuration) -> 
                 (world * corner).z
             })
         })
-        .fold(f64::INFINITY, f64::min)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), z| {
+            (lo.min(z), hi.max(z))
+        })
 }
 
 #[test]
@@ -428,7 +441,7 @@ fn the_franka_hands_boxes_from_its_urdf_keep_out_of_a_bar_and_above_the_table() 
         pairs += usize::from(!found.is_empty());
         for c in &found {
             configurations += 1;
-            assert!(lowest_body_point(&hand, c) >= -1e-9, "below the table");
+            assert!(body_z_range(&hand, c).0 >= -1e-9, "below the table");
             let palm = palm_pose(c);
             for (link, pose, shape) in hand.collision_bodies(&c.joints) {
                 let Shape::Cuboid(h) = shape else {
@@ -457,9 +470,66 @@ fn the_franka_hands_boxes_from_its_urdf_keep_out_of_a_bar_and_above_the_table() 
         }
     }
     assert!(
-        pairs >= 6 && configurations >= pairs,
+        pairs >= 6,
         "{pairs} pairs held, {configurations} configurations"
     );
+
+    // A shelf 3 cm above the bar as a keep-out box: no body reaches into it, and without it
+    // some configurations did.
+    let shelf = 2.0 * hz + 0.03;
+    let mut under_shelf = input.clone();
+    under_shelf.keep_out = vec![[[-1.0, -1.0, shelf], [1.0, 1.0, shelf + 0.01]]];
+    let shelved = Surface::from_input(
+        &under_shelf,
+        &Sampling::Count(3000),
+        &FeatureSettings::default(),
+    )
+    .unwrap();
+    let (mut above, mut below) = (0, 0);
+    for &a in left.iter().step_by(left.len().div_ceil(12).max(1)) {
+        let b = across(a);
+        for c in &hand.configurations(&surface, &[a, b]) {
+            above += usize::from(body_z_range(&hand, c).1 > shelf);
+        }
+        for c in &hand.configurations(&shelved, &[a, b]) {
+            below += 1;
+            let (_, highest) = body_z_range(&hand, c);
+            assert!(
+                highest <= shelf + 1e-9,
+                "a body reaches {highest:.4} into the shelf"
+            );
+        }
+    }
+    assert!(
+        above > 0,
+        "no configuration reached the shelf's height: it tests nothing"
+    );
+    eprintln!("{above} configurations reach the shelf's height without it, {below} under it");
+}
+
+#[test]
+fn a_urdf_hand_whose_geometry_it_cannot_check_refuses_supports() {
+    // The Franka file with its palm's box turned into a mesh: the planner cannot keep that
+    // link out of a table, so the hand says it does not avoid obstacles (a cloud with a
+    // support gets a 422) and lists the link.
+    let real = real_hands()
+        .into_iter()
+        .find(|h| h.file == "franka_hand.urdf")
+        .unwrap();
+    let text = hand_file(real.file).replacen(
+        r#"<box size="0.063252 0.204416 0.091887"/>"#,
+        r#"<mesh filename="package://franka/hand.stl"/>"#,
+        1,
+    );
+    let hand = UrdfHand::new(real.params_with(text)).unwrap();
+    assert!(!hand.avoids_obstacles());
+    let parsed = hand.describe().unwrap();
+    assert_eq!(
+        parsed["unchecked_links"],
+        serde_json::json!(["panda_hand"]),
+        "{parsed}"
+    );
+    assert!(build("franka_hand.urdf").avoids_obstacles());
 }
 
 #[test]

@@ -428,7 +428,8 @@ impl ThreeFinger {
         if !(-1.0..=1.0).contains(&c2) {
             return false;
         }
-        if r2 == 0.0 {
+        // So close to the base that r² loses the precision |e| = r rests on: no screen.
+        if r2 <= 1e-9 * p.link1 * p.link2 {
             return true;
         }
         let cone = PUSH_CONE.cos() - SCREEN;
@@ -951,7 +952,7 @@ mod tests {
         assert!(!h.reachable(&contour, &[0, 13, 26]));
     }
     /// A random valid hand: links, bases, pads and limits drawn around the example's, the
-    /// limits sometimes narrow, sometimes reaching past 0 or π.
+    /// limits sometimes narrow, the joints' sometimes below 0.
     fn random_hand(rng: &mut crate::rng::SplitMix64) -> ThreeFinger {
         let mut limits = |lo: f64, hi: f64| {
             let a = rng.range(lo, hi);

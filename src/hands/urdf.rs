@@ -1086,10 +1086,11 @@ impl UrdfHand {
     }
 
     /// Whether a solution puts a collision body into the cloud (a point more than
-    /// `ik_tolerance` + [`SHRINK`](super::urdf_collision::SHRINK) inside it, unless it lies
-    /// within [`PAD_CLEAR`](super::urdf_collision::PAD_CLEAR) of a pad's contact point and
-    /// not that much behind the pad's plane: the surface the pad presses) or across the
-    /// support plane or a keep-out box. Contours are not checked (the palm is above their
+    /// `ik_tolerance` + [`SHRINK`](super::urdf_collision::SHRINK) inside it, unless the
+    /// body is on a finger and the point lies within
+    /// [`PAD_CLEAR`](super::urdf_collision::PAD_CLEAR) of that finger's contact and not that
+    /// much behind its pad's plane: the surface the pad presses) or across the support plane
+    /// or a keep-out box. Contours are not checked (the palm is above their
     /// plane).
     fn collides(&self, surface: &Surface, palm: &Isometry3<f64>, q: &[f64]) -> bool {
         use super::urdf_collision::{PAD_CLEAR, SHRINK};
@@ -1113,12 +1114,17 @@ impl UrdfHand {
             }
             let inverse = world.inverse();
             let mut hit = false;
+            if b.shape.thinnest() <= shrink {
+                return false;
+            }
+            // Only this finger's pad excuses the surface it presses; the palm's bodies none.
+            let own_pad = b.at.map(|(f, _)| pads[f]);
             s.visit_within(centre, b.shape.reach(), |k| {
                 let p = s.points()[k];
                 let p = Point3::new(p.x, p.y, p.z);
-                let under_a_pad = pads
-                    .iter()
-                    .any(|(c, m)| (p - c).norm() <= PAD_CLEAR && (p - c).dot(m) >= -shrink);
+                let under_a_pad = own_pad.is_some_and(|(c, m)| {
+                    (p - c).norm() <= PAD_CLEAR && (p - c).dot(&m) >= -shrink
+                });
                 if !under_a_pad && b.shape.contains(&(inverse * p), shrink) {
                     hit = true;
                 }
@@ -1375,8 +1381,11 @@ impl Hand for UrdfHand {
         self.span
     }
 
+    /// Only when every link with collision geometry is checked: a hand with a mesh (or
+    /// geometry below a joint that is not followed), or with no geometry, refuses supports and
+    /// keep-out boxes rather than cross them unseen.
     fn avoids_obstacles(&self) -> bool {
-        true
+        !self.bodies.is_empty() && self.unchecked.is_empty()
     }
 
     fn contact_patch_radius(&self) -> f64 {

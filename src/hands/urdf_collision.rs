@@ -7,7 +7,10 @@
 //! (within [`PAD_CLEAR`] of the pad's contact and not that far behind the pad's plane), or when a body crosses the support plane or enters
 //! a keep-out box (spheres, cylinders and capsules as their bounding boxes there). A
 //! `<mesh>` is not checked: its file is not part of the description the service receives;
-//! such links are listed in the hand's description (`unchecked_links`).
+//! such links, and those below a movable joint on no finger's chain, are listed in the
+//! hand's description (`unchecked_links`), and a hand with any of them (or with no body at
+//! all) does not accept a support or keep-out boxes (422), as it cannot keep to them.
+//! A point under a pad is excused only for the bodies of that pad's own finger.
 
 use super::HandError;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
@@ -23,6 +26,10 @@ pub const PAD_CLEAR: f64 = 0.01;
 
 /// Largest size (metres) of a collision shape accepted.
 const MAX_SIZE: f64 = 10.0;
+
+/// Most collision shapes a hand may have (each is tested against the cloud for every IK
+/// solution).
+pub const MAX_BODIES: usize = 256;
 
 /// A collision shape in its own frame (URDF: cylinders and capsules along z, centred).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -61,6 +68,11 @@ impl Shape {
         }
     }
 
+    /// Its thinnest half extent (a shape no thicker than twice the shrink holds no point).
+    pub fn thinnest(&self) -> f64 {
+        self.half_box().into_iter().fold(f64::INFINITY, f64::min)
+    }
+
     /// Radius of a ball about its origin that holds it.
     pub fn reach(&self) -> f64 {
         let [a, b, c] = self.half_box();
@@ -86,15 +98,17 @@ pub struct Body {
     pub shape: Shape,
 }
 
-/// The hand's bodies, and the links whose collision geometry is a mesh (not checked).
+/// The hand's bodies, and the links whose collision geometry is not checked: a mesh, or
+/// below a movable joint on no finger's chain.
 ///
 /// `step_of` maps a movable joint (its index in `robot.joints`) to the chain and step whose
-/// frame follows it; a movable joint off every chain hides its subtree (its value is not
-/// known), as do links above the palm.
+/// frame follows it; a movable joint off every chain (a mimic whose pose this module does
+/// not follow, a finger not declared) leaves its subtree unchecked; links above the palm are
+/// not part of the hand.
 ///
 /// # Errors
 /// [`HandError::InvalidParam`] on `urdf.links.<name>.collision` for a shape with a size
-/// that is not finite, negative or over 10 m.
+/// that is not finite, negative or over 10 m; on `urdf` for more than [`MAX_BODIES`].
 pub fn bodies(
     robot: &urdf_rs::Robot,
     palm: &str,
@@ -152,6 +166,14 @@ pub fn bodies(
                     field: field(),
                     reason: "its origin must be finite numbers within ±100".into(),
                 })?;
+                if out.len() == MAX_BODIES {
+                    return Err(HandError::InvalidParam {
+                        field: "urdf".into(),
+                        reason: format!(
+                            "more than {MAX_BODIES} collision shapes on the palm and the fingers"
+                        ),
+                    });
+                }
                 out.push(Body {
                     link: name.to_string(),
                     at,
@@ -170,10 +192,46 @@ pub fn bodies(
                 stack.push((child, at, offset * origin));
             } else if let Some(&step) = step_of.get(&k) {
                 stack.push((child, Some(step), Isometry3::identity()));
+            } else {
+                // Its pose is not followed (a movable joint on no finger's chain): whatever
+                // geometry hangs below it goes unchecked, and is listed as such.
+                hidden_below(robot, &children, child, &mut meshes);
             }
         }
     }
     Ok((out, meshes))
+}
+
+/// Adds to `unchecked` every link from `link` down that has collision geometry.
+fn hidden_below(
+    robot: &urdf_rs::Robot,
+    children: &HashMap<&str, Vec<usize>>,
+    link: &str,
+    unchecked: &mut Vec<String>,
+) {
+    let mut stack = vec![link.to_string()];
+    let mut visited = 0;
+    while let Some(name) = stack.pop() {
+        visited += 1;
+        if visited > robot.links.len() {
+            break;
+        }
+        if robot
+            .links
+            .iter()
+            .any(|l| l.name == name && !l.collision.is_empty())
+            && !unchecked.contains(&name)
+        {
+            unchecked.push(name.clone());
+        }
+        for &k in children
+            .get(name.as_str())
+            .map(Vec::as_slice)
+            .unwrap_or_default()
+        {
+            stack.push(robot.joints[k].child.link.clone());
+        }
+    }
 }
 
 /// A URDF origin as an isometry, when its numbers are finite and within ±100.

@@ -1214,19 +1214,22 @@ impl UrdfHand {
             let Some((palm, q)) = self.solve(palm, q, &targets) else {
                 continue;
             };
-            if !self.palm_clear(surface, &palm, &targets) || self.collides(surface, &palm, &q) {
-                continue;
-            }
+            // A repeat of a solution already taken needs no collision test (the same
+            // solutions either way: only taken ones are compared).
             let distinct = out.iter().all(|(p, v)| {
                 (p.translation.vector - palm.translation.vector).norm() > 0.01
                     || p.rotation.angle_to(&palm.rotation) > 0.2
                     || v.iter().zip(&q).any(|(a, b)| (a - b).abs() > 0.05)
             });
-            if distinct {
-                out.push((palm, q));
-                if first {
-                    break;
-                }
+            if !distinct
+                || !self.palm_clear(surface, &palm, &targets)
+                || self.collides(surface, &palm, &q)
+            {
+                continue;
+            }
+            out.push((palm, q));
+            if first {
+                break;
             }
         }
         out
@@ -1397,7 +1400,8 @@ impl Hand for UrdfHand {
     }
 
     fn candidate_budget(&self) -> f64 {
-        // A numeric IK costs 0.1 to 1.5 ms a set (`cargo bench --bench urdf`).
+        // A numeric IK with its collision test costs 0.3 to 3 ms a set (`cargo bench
+        // --bench urdf`).
         2_000.0
     }
 

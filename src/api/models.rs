@@ -126,7 +126,7 @@ fn dto(row: &storage::models::ModelRow, duration_ms: Option<u64>) -> Result<Mode
         (status = 201, description = "The new, active model", body = ModelDto),
         (status = 400, description = "The body is not JSON", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such hand, or it was deleted during the training (nothing is stored)", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Too few examples (`code` = `too_few_examples`, `needed` in the body), or a bad task name", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Too few examples (`code` = `too_few_examples`, `needed` in the body), a bad task name, an unknown field, or `features.sheets` for a 2D hand", body = Problem, content_type = "application/problem+json"),
     ))]
 async fn train_model(
     State(state): State<AppState>,
@@ -135,6 +135,12 @@ async fn train_model(
 ) -> Result<(StatusCode, axum::Json<ModelDto>), ApiError> {
     check_task("task", &body.task)?;
     let (hand_row, hand) = load_hand(&state, &name).await?;
+    if body.features.sheets && hand.dims() != crate::hands::Dims::Three {
+        return Err(ApiError::validation(
+            "features.sheets",
+            "thin walls are found in 3D clouds: this hand plans on 2D contours",
+        ));
+    }
     let mut conn = state.pool.acquire().await.map_err(ApiError::internal)?;
     let examples = storage::examples::for_training(&mut conn, hand_row.id, &body.task).await?;
     drop(conn);

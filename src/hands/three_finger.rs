@@ -1009,6 +1009,57 @@ mod tests {
     }
 
     #[test]
+    fn the_finger_screen_takes_solutions_at_the_limits_and_the_cone_edge() {
+        // Joints exactly at their limits (0 and π included, where the screens' cosines are
+        // flat), tips put there by forward kinematics, normals on the push cone's edge: the
+        // exact IK may take or refuse them by a rounding, the screen must take every one it
+        // takes.
+        let (mut found, mut tried) = (0, 0);
+        for limits in [
+            [0.0, 1.6],
+            [0.0, PI],
+            [-PI, 0.0],
+            [-0.5, 0.5],
+            [1.0, 1.0 + 1e-9],
+        ] {
+            let h = ThreeFinger::new(ThreeFingerParams {
+                distal_limits: limits,
+                proximal_limits: limits,
+                ..ThreeFingerParams::EXAMPLE
+            })
+            .unwrap();
+            let p = h.params;
+            for &q1 in &[limits[0], limits[1], 0.5 * (limits[0] + limits[1])] {
+                for &q2 in &[limits[0], limits[1]] {
+                    let along = p.link1 * q1.cos() + p.link2 * (q1 + q2).cos();
+                    let inward = p.link1 * q1.sin() + p.link2 * (q1 + q2).sin();
+                    let (u, z) = (Vec3::X, Vec3::Z);
+                    let phi = q1 + q2;
+                    let push = -z * phi.sin() - u * phi.cos();
+                    // Normals whose inward direction is at the cone's half-angle from the push.
+                    let side = push.cross(Vec3::Y).normalize_or_zero();
+                    for turn in [-PUSH_CONE, 0.0, PUSH_CONE] {
+                        let inward_n = push * turn.cos() + side * turn.sin();
+                        let normal = -inward_n;
+                        tried += 1;
+                        // The tip lies `inward` towards −u: rho (outward along u) is its negative.
+                        let rho = -inward;
+                        if h.finger_ik(rho, along, u, z, normal).is_some() {
+                            found += 1;
+                            assert!(
+                                h.finger_may_reach(rho, along, normal.dot(z), normal.dot(u)),
+                                "limits {limits:?} q {q1} {q2} turn {turn}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!("{found} of {tried} found by the exact IK");
+        assert!(found > 10, "{found} of {tried} found by the exact IK");
+    }
+
+    #[test]
     fn screens_refuse_nothing_the_exact_tests_take() {
         // Random hands on spheres and boxes of random sizes: every grasp of every triple tried
         // is the same with and without the screens, and some triples are held.

@@ -224,6 +224,26 @@ async fn a_model_trained_with_sheets_says_so_and_plans() {
         .unwrap();
     assert_eq!(models.as_array().map(Vec::len), Some(0), "{models}");
 
+    // A 2D hand has no thin walls to keep apart: refused, naming the field.
+    let r = app
+        .post_json(
+            "/v1/hands",
+            &json!({"name": "jaw2d", "plugin": "parallel_jaw", "params": {"max_aperture": 0.08}}),
+        )
+        .await;
+    assert_eq!(r.status().as_u16(), 201);
+    let r = app
+        .post_json(
+            "/v1/hands/jaw2d/train",
+            &json!({"features": {"sheets": true}}),
+        )
+        .await;
+    let problem = crate::helpers::problem(r, 422).await;
+    assert_eq!(
+        problem["errors"][0]["field"], "features.sheets",
+        "{problem}"
+    );
+
     let r = app.post_json("/v1/hands/jaw3d/train", &json!({})).await;
     assert_eq!(r.status().as_u16(), 201);
     let plain: Value = r.json().await.unwrap();

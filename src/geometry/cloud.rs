@@ -741,6 +741,9 @@ impl CloudSurface {
             ImmutableKdTree::new_from_slice(&coords)
                 .map_err(|e| invalid("points", format!("cannot index the cloud: {e:?}")))?,
         );
+        // Tables of the points before the mirror are stale now (none is built before it
+        // today: the jaw asks for neighbours at plan time).
+        self.near = OnceLock::new();
         self.spreads = OnceLock::new();
         Ok(())
     }

@@ -115,17 +115,14 @@ const REAL_OBJECTS: [&str; 6] = [
 ];
 
 fn three_finger_real(c: &mut Criterion) {
-    use grasp_synth::eval::real::{RealSettings, leave_out, operator_examples};
+    use grasp_synth::eval::real::{RealSettings, leave_out, operator_examples_all};
     use grasp_synth::geometry::{Support, Surface, Vec3};
     use grasp_synth::sim::mesh::{load_objects, objects_dir};
     let objects = load_objects(&objects_dir()).expect("the committed meshes load");
     let hand = ThreeFinger::new(ThreeFingerParams::EXAMPLE).expect("valid");
     let settings = RealSettings::full(1);
     let mut rng = SplitMix64::new(1);
-    let shown: Vec<_> = objects
-        .iter()
-        .map(|o| operator_examples(&hand, o, &settings, &mut rng))
-        .collect();
+    let shown = operator_examples_all(&hand, &objects, &settings, &mut rng);
     let mut g = c.benchmark_group("three_finger_real");
     g.sample_size(10);
     g.warm_up_time(Duration::from_secs(1));

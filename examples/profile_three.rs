@@ -4,7 +4,7 @@
 //! `cargo run --release --example profile_three -- [names,comma,separated] [plans]`
 //! (all objects, 2 plans each, by default); `REPEAT=n` plans each cloud n more times first,
 //! for a profiler.
-use grasp_synth::eval::real::{RealSettings, leave_out, operator_examples};
+use grasp_synth::eval::real::{RealSettings, leave_out, operator_examples_all};
 use grasp_synth::geometry::Support;
 use grasp_synth::hands::{ThreeFinger, ThreeFingerParams};
 use grasp_synth::planning::{Planner, PlannerSettings};
@@ -26,10 +26,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let table = Support::Plane([0.0, 0.0, 1.0, 0.0]);
     let settings = RealSettings::full(1);
     let mut rng = SplitMix64::new(1);
-    let shown: Vec<_> = objects
-        .iter()
-        .map(|o| operator_examples(&hand, o, &settings, &mut rng))
-        .collect();
+    let shown = operator_examples_all(&hand, &objects, &settings, &mut rng);
     let repeat: usize = std::env::var("REPEAT")
         .ok()
         .and_then(|r| r.parse().ok())

@@ -213,6 +213,19 @@ pub fn operator_examples(
     mine
 }
 
+/// [`operator_examples`] on every object, in order, from one stream of draws.
+pub fn operator_examples_all(
+    hand: &dyn Hand,
+    objects: &[MeshObject],
+    settings: &RealSettings,
+    rng: &mut SplitMix64,
+) -> Vec<Vec<TrainingExample>> {
+    objects
+        .iter()
+        .map(|o| operator_examples(hand, o, settings, rng))
+        .collect()
+}
+
 /// The examples shown on every object but `target`, numbered from 1.
 pub fn leave_out(shown: &[Vec<TrainingExample>], target: usize) -> Vec<TrainingExample> {
     let mut examples: Vec<TrainingExample> = shown

@@ -198,7 +198,7 @@ fn bad(field: impl Into<String>, reason: impl Into<String>) -> HandError {
     }
 }
 
-fn pose(o: &urdf_rs::Pose) -> Isometry3<f64> {
+pub(super) fn pose(o: &urdf_rs::Pose) -> Isometry3<f64> {
     let [x, y, z] = o.xyz.0;
     let [r, p, yaw] = o.rpy.0;
     Isometry3::from_parts(
@@ -1101,51 +1101,51 @@ impl UrdfHand {
         let obstacles = s.obstacles();
         let shrink = self.params.ik_tolerance + SHRINK;
         let v = |p: Vector3<f64>| Vec3::new(p.x, p.y, p.z);
-        // Each pad: where it touches and its outward normal.
-        let pads: Vec<(Point3<f64>, Vector3<f64>)> = (0..self.chains.len())
-            .map(|f| self.finger_frame(f, q, palm))
+        let frames = self.chain_frames(palm, q);
+        // Each pad: where it touches and its outward normal, from the same frames.
+        let pads: Vec<(Point3<f64>, Vector3<f64>)> = self
+            .chains
+            .iter()
+            .zip(&frames)
+            .map(|(c, f)| {
+                let tip = f.last().copied().unwrap_or(*palm) * c.tail;
+                (tip * c.contact, tip * c.normal)
+            })
             .collect();
-        self.body_poses(palm, q).into_iter().any(|(b, world)| {
-            let centre = v(world.translation.vector);
-            let r = world.rotation.to_rotation_matrix();
-            let axes = [0, 1, 2].map(|k| v(r.matrix().column(k).into_owned()));
-            if !obstacles.is_empty() && obstacles.hit_by_box(centre, axes, b.shape.half_box()) {
-                return true;
-            }
-            let inverse = world.inverse();
-            let mut hit = false;
-            if b.shape.thinnest() <= shrink {
-                return false;
-            }
-            // Only this finger's pad excuses the surface it presses; the palm's bodies none.
-            let own_pad = b.at.map(|(f, _)| pads[f]);
-            s.visit_within(centre, b.shape.reach(), |k| {
-                let p = s.points()[k];
-                let p = Point3::new(p.x, p.y, p.z);
-                let under_a_pad = own_pad.is_some_and(|(c, m)| {
-                    (p - c).norm() <= PAD_CLEAR && (p - c).dot(&m) >= -shrink
-                });
-                if !under_a_pad && b.shape.contains(&(inverse * p), shrink) {
-                    hit = true;
+        self.body_poses(palm, &frames)
+            .into_iter()
+            .any(|(b, world)| {
+                let centre = v(world.translation.vector);
+                let r = world.rotation.to_rotation_matrix();
+                let axes = [0, 1, 2].map(|k| v(r.matrix().column(k).into_owned()));
+                if !obstacles.is_empty() && obstacles.hit_by_box(centre, axes, b.shape.half_box()) {
+                    return true;
                 }
-                !hit
-            });
-            hit
-        })
+                if b.shape.thinnest() <= shrink {
+                    return false;
+                }
+                let inverse = world.inverse();
+                let mut hit = false;
+                // Only this finger's pad excuses the surface it presses; the palm's bodies none.
+                let own_pad = b.at.map(|(f, _)| pads[f]);
+                s.visit_within(centre, b.shape.reach(), |k| {
+                    let p = s.points()[k];
+                    let p = Point3::new(p.x, p.y, p.z);
+                    let under_a_pad = own_pad.is_some_and(|(c, m)| {
+                        (p - c).norm() <= PAD_CLEAR && (p - c).dot(&m) >= -shrink
+                    });
+                    if !under_a_pad && b.shape.contains(&(inverse * p), shrink) {
+                        hit = true;
+                    }
+                    !hit
+                });
+                hit
+            })
     }
 
-    /// Every collision body with its pose, the palm at `palm`.
-    fn body_poses(
-        &self,
-        palm: &Isometry3<f64>,
-        q: &[f64],
-    ) -> Vec<(&super::urdf_collision::Body, Isometry3<f64>)> {
-        if self.bodies.is_empty() {
-            return Vec::new();
-        }
-        // Each finger's frame after each of its movable joints.
-        let frames: Vec<Vec<Isometry3<f64>>> = self
-            .chains
+    /// Each finger's frame after each of its movable joints, the palm at `palm`.
+    fn chain_frames(&self, palm: &Isometry3<f64>, q: &[f64]) -> Vec<Vec<Isometry3<f64>>> {
+        self.chains
             .iter()
             .map(|c| {
                 let mut t = *palm;
@@ -1157,7 +1157,16 @@ impl UrdfHand {
                     })
                     .collect()
             })
-            .collect();
+            .collect()
+    }
+
+    /// Every collision body with its pose, from the palm's pose and the chains' frames
+    /// ([`UrdfHand::chain_frames`]).
+    fn body_poses(
+        &self,
+        palm: &Isometry3<f64>,
+        frames: &[Vec<Isometry3<f64>>],
+    ) -> Vec<(&super::urdf_collision::Body, Isometry3<f64>)> {
         self.bodies
             .iter()
             .map(|b| {
@@ -1177,12 +1186,9 @@ impl UrdfHand {
         &self,
         joints: &BTreeMap<String, f64>,
     ) -> Vec<(String, Isometry3<f64>, super::urdf_collision::Shape)> {
-        let q: Vec<f64> = self
-            .independent
-            .iter()
-            .map(|&j| joints.get(&self.joints[j].name).copied().unwrap_or(0.0))
-            .collect();
-        self.body_poses(&Isometry3::identity(), &q)
+        let q = self.named(joints);
+        let palm = Isometry3::identity();
+        self.body_poses(&palm, &self.chain_frames(&palm, &q))
             .into_iter()
             .map(|(b, pose)| (b.link.clone(), pose, b.shape))
             .collect()
@@ -1235,6 +1241,14 @@ impl UrdfHand {
         out
     }
 
+    /// The independent joints' values from named joint values (those not named at 0).
+    fn named(&self, joints: &BTreeMap<String, f64>) -> Vec<f64> {
+        self.independent
+            .iter()
+            .map(|&j| joints.get(&self.joints[j].name).copied().unwrap_or(0.0))
+            .collect()
+    }
+
     /// Every movable joint's value by name.
     pub fn joint_values(&self, q: &[f64]) -> BTreeMap<String, f64> {
         (0..self.joints.len())
@@ -1245,11 +1259,7 @@ impl UrdfHand {
     /// Finger `f`'s contact point in the palm frame for the named joint values (those not
     /// named at 0): forward kinematics, for tests and clients.
     pub fn contact_point(&self, f: usize, joints: &BTreeMap<String, f64>) -> [f64; 3] {
-        let q: Vec<f64> = self
-            .independent
-            .iter()
-            .map(|&j| joints.get(&self.joints[j].name).copied().unwrap_or(0.0))
-            .collect();
+        let q = self.named(joints);
         let (p, _) = self.finger_frame(f, &q, &Isometry3::identity());
         [p.x, p.y, p.z]
     }
@@ -1258,11 +1268,7 @@ impl UrdfHand {
     /// values (independent joints not named at 0): its origin and its rotation matrix, row
     /// by row.
     pub fn tip_pose(&self, f: usize, joints: &BTreeMap<String, f64>) -> ([f64; 3], [[f64; 3]; 3]) {
-        let q: Vec<f64> = self
-            .independent
-            .iter()
-            .map(|&j| joints.get(&self.joints[j].name).copied().unwrap_or(0.0))
-            .collect();
+        let q = self.named(joints);
         let chain = &self.chains[f];
         let mut t = Isometry3::identity();
         for &(origin, j) in &chain.steps {

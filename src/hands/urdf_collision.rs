@@ -13,7 +13,7 @@
 //! A point under a pad is excused only for the bodies of that pad's own finger.
 
 use super::HandError;
-use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Vector3};
 use std::collections::HashMap;
 
 /// A cloud point counts as inside a body only this far (metres) within its surface beyond
@@ -234,19 +234,15 @@ fn hidden_below(
     }
 }
 
-/// A URDF origin as an isometry, when its numbers are finite and within ±100.
+/// A URDF origin as an isometry ([`super::urdf::pose`]), when its numbers are finite and
+/// within ±100.
 fn pose(o: &urdf_rs::Pose) -> Option<Isometry3<f64>> {
-    let [x, y, z] = o.xyz.0;
-    let [r, p, yaw] = o.rpy.0;
-    [x, y, z, r, p, yaw]
+    o.xyz
+        .0
         .iter()
+        .chain(&o.rpy.0)
         .all(|v| v.is_finite() && v.abs() <= 100.0)
-        .then(|| {
-            Isometry3::from_parts(
-                Translation3::new(x, y, z),
-                UnitQuaternion::from_euler_angles(r, p, yaw),
-            )
-        })
+        .then(|| super::urdf::pose(o))
 }
 
 #[cfg(test)]

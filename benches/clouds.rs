@@ -137,7 +137,7 @@ fn three_finger_real(c: &mut Criterion) {
             &hand,
             "default",
             &leave_out(&shown, target),
-            &TrainingSettings::default(),
+            &settings.training(),
         )
         .expect("trains");
         let planner = Planner::new(&model, &hand).expect("same hand");

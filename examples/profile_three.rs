@@ -3,14 +3,15 @@
 //! views planned, with each plan's stage times and counts.
 //! `cargo run --release --example profile_three -- [names,comma,separated] [plans]`
 //! (all objects, 2 plans each, by default); `REPEAT=n` plans each cloud n more times first,
-//! for a profiler.
+//! for a profiler; `SHEETS=0` trains (and so plans) without thin walls kept apart;
+//! `DETAIL=1` prints each plan's first grasp judged on the mesh, contact by contact.
 use grasp_synth::eval::real::{RealSettings, leave_out, operator_examples_all};
 use grasp_synth::geometry::Support;
 use grasp_synth::hands::{ThreeFinger, ThreeFingerParams};
 use grasp_synth::planning::{Planner, PlannerSettings};
 use grasp_synth::rng::SplitMix64;
 use grasp_synth::sim::mesh::{load_objects, objects_dir};
-use grasp_synth::training::{TrainingSettings, train};
+use grasp_synth::training::train;
 use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -37,7 +38,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             continue;
         }
         let examples = leave_out(&shown, target);
-        let model = train(&hand, "default", &examples, &TrainingSettings::default())?;
+        let mut training = settings.training();
+        training.features.sheets &= std::env::var("SHEETS").map_or(true, |v| v != "0");
+        let model = train(&hand, "default", &examples, &training)?;
         let planner = Planner::new(&model, &hand)?;
         for k in 0..plans {
             for view in [false, true] {
@@ -84,6 +87,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     plan.relaxed.is_some(),
                     plan.grasps.len(),
                 );
+                if std::env::var("DETAIL").is_ok_and(|v| v == "1") {
+                    for g in plan.grasps.iter().take(1) {
+                        let v3 = |v: &[f64]| grasp_synth::geometry::Vec3::new(v[0], v[1], v[2]);
+                        let points: Vec<[f64; 3]> =
+                            g.contacts.iter().map(|c| v3(&c.point).to_array()).collect();
+                        println!(
+                            "    first grasp: flagged {} confidence {:.2}, on the mesh {}",
+                            g.quality.force_closure,
+                            g.quality.confidence,
+                            object.force_closure(&points, 0.5)
+                        );
+                        for c in &g.contacts {
+                            let p = v3(&c.point);
+                            let (q, n) = object.nearest(p);
+                            let e = v3(&c.normal);
+                            println!(
+                                "      at {:.3?}: {:.1} mm off the mesh, normal {:.0}° off the mesh's, seen {}",
+                                c.point,
+                                (q - p).length() * 1e3,
+                                e.dot(n).clamp(-1.0, 1.0).acos().to_degrees(),
+                                c.observed
+                            );
+                        }
+                    }
+                }
             }
         }
     }

@@ -1,14 +1,15 @@
 //! Why the 3D jaw returns no grasp on a real object: the real-mesh eval's protocol (train
 //! on the other objects' operator grasps) for the objects named, printing each plan's stage
 //! counts and reason, and the same cloud planned without the point filter.
-//! `cargo run --release --example real_misses -- gso_white_bowl,mug [seed]`.
+//! `cargo run --release --example real_misses -- gso_white_bowl,mug [seed]` (`SHEETS=0`:
+//! trained and planned without thin walls kept apart, which the eval does by default).
 use grasp_synth::eval::real::{RealSettings, leave_out, operator_examples};
 use grasp_synth::geometry::Support;
 use grasp_synth::hands::{ParallelJaw, ParallelJawParams};
 use grasp_synth::planning::{Planner, PlannerSettings};
 use grasp_synth::rng::SplitMix64;
 use grasp_synth::sim::mesh::{load_objects, objects_dir};
-use grasp_synth::training::{TrainingSettings, train};
+use grasp_synth::training::train;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -33,7 +34,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             continue;
         }
         let examples = leave_out(&shown, target);
-        let model = train(&hand, "default", &examples, &TrainingSettings::default())?;
+        let mut training = settings.training();
+        training.features.sheets &= std::env::var("SHEETS").map_or(true, |v| v != "0");
+        let model = train(&hand, "default", &examples, &training)?;
         let planner = Planner::new(&model, &hand)?;
         for k in 0..3 {
             let mut cloud =

@@ -65,10 +65,11 @@ enum Command {
         /// With `--real`: leave out only these objects (comma-separated names).
         #[arg(long, value_delimiter = ',')]
         only: Option<Vec<String>>,
-        /// With `--real`: train and plan with sheets looked for (both faces of thin walls
-        /// kept apart on clouds without a viewpoint; off by default).
+        /// With `--real`: train and plan without sheets looked for (both faces of thin walls
+        /// kept apart on clouds without a viewpoint, as `POST …/train` does for 3D hands
+        /// unless `features.sheets` is false).
         #[arg(long)]
-        sheets: bool,
+        no_sheets: bool,
     },
 }
 
@@ -208,10 +209,10 @@ async fn main() -> anyhow::Result<()> {
             real,
             objects_dir,
             only,
-            sheets,
+            no_sheets,
         } => {
             if real {
-                eval_real(&out, seed, &objects_dir, only, sheets)?;
+                eval_real(&out, seed, &objects_dir, only, !no_sheets)?;
             } else {
                 eval(&out, quick, seed)?;
             }

@@ -37,21 +37,32 @@ pub struct TrainRequest {
     /// How the model computes its features; stored with it, so that its plans compute the
     /// same.
     #[serde(default)]
-    pub features: ModelFeatures,
+    pub features: TrainFeatures,
+}
+
+/// Feature options asked of `POST …/train`.
+#[derive(Debug, Clone, Copy, Default, Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TrainFeatures {
+    /// 3D clouds without a `viewpoint`: find parallel sheets in each neighbourhood (both
+    /// faces of a thin wall, two parts across a narrow gap), keep them apart when thinning
+    /// and orient each sheet's normals to its own side, so that a wall a few millimetres thick
+    /// does not get one face's normals turned inside out. Default: true for a 3D hand (false
+    /// gives faster surfaces: on the real-mesh eval 13–23 ms against 18–42, and the bowl,
+    /// the mug and the ramekin no grasp); a 2D hand refuses true. See the README's "Thin
+    /// walls".
+    #[serde(default)]
+    pub sheets: Option<bool>,
 }
 
 /// Feature options of a model.
 #[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ModelFeatures {
-    /// 3D clouds without a `viewpoint`: find parallel sheets in each neighbourhood (both
-    /// faces of a thin wall, two parts across a narrow gap), keep them apart when thinning
-    /// and orient each sheet's normals to its own side, so that a wall a few millimetres thick
-    /// does not get one face's normals turned inside out. Slower surfaces (on the real-mesh
-    /// eval 18–42 ms against 13–23); see the README's "Thin walls" for what it changes.
-    /// Default false.
+    /// Whether thin walls and facing sheets keep their own sides on 3D clouds without a
+    /// `viewpoint` (`POST …/train`'s `features.sheets`; false for models trained before it
+    /// existed and for 2D hands).
     #[serde(default)]
-    #[schema(default = false)]
     pub sheets: bool,
 }
 
@@ -135,7 +146,8 @@ async fn train_model(
 ) -> Result<(StatusCode, axum::Json<ModelDto>), ApiError> {
     check_task("task", &body.task)?;
     let (hand_row, hand) = load_hand(&state, &name).await?;
-    if body.features.sheets && hand.dims() != crate::hands::Dims::Three {
+    let three_d = hand.dims() == crate::hands::Dims::Three;
+    if body.features.sheets == Some(true) && !three_d {
         return Err(ApiError::validation(
             "features.sheets",
             "thin walls are found in 3D clouds: this hand plans on 2D contours",
@@ -146,7 +158,7 @@ async fn train_model(
     drop(conn);
     let task = body.task.clone();
     let mut settings = TrainingSettings::default();
-    settings.features.sheets = body.features.sheets;
+    settings.features.sheets = body.features.sheets.unwrap_or(three_d);
     let started = Instant::now();
     // CPU work off the async threads, inside the request's span; it stops when the request
     // is dropped (the timeout answered, the client left).

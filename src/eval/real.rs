@@ -50,11 +50,19 @@ pub struct RealSettings {
     pub objects: Option<Vec<String>>,
     /// The three-finger hand as well as the 3D jaw.
     pub three_finger: bool,
-    /// Train (and so plan) with [`crate::geometry::FeatureSettings::sheets`].
+    /// Train (and so plan) with [`crate::geometry::FeatureSettings::sheets`], as the
+    /// service does for 3D hands unless told otherwise.
     pub sheets: bool,
 }
 
 impl RealSettings {
+    /// How the eval trains: the defaults, with [`RealSettings::sheets`].
+    pub fn training(&self) -> TrainingSettings {
+        let mut training = TrainingSettings::default();
+        training.features.sheets = self.sheets;
+        training
+    }
+
     /// The whole protocol.
     pub fn full(seed: u64) -> Self {
         Self {
@@ -67,7 +75,7 @@ impl RealSettings {
             noise: 0.0005,
             objects: None,
             three_finger: true,
-            sheets: false,
+            sheets: true,
         }
     }
 }
@@ -290,9 +298,7 @@ pub fn leave_one_real_object_out(
         }
         for (done, &target) in targets.iter().enumerate() {
             let examples = leave_out(&shown, target);
-            let mut training = TrainingSettings::default();
-            training.features.sheets = settings.sheets;
-            let model = train(hand, "default", &examples, &training)?;
+            let model = train(hand, "default", &examples, &settings.training())?;
             let planner = Planner::new(&model, hand)?;
             let object = &objects[target];
             let judged = (hand.plugin() == "parallel_jaw").then(|| JudgedObject::new(object));
@@ -357,7 +363,11 @@ pub fn leave_one_real_object_out(
                     let Ok(plan) = planned else {
                         continue;
                     };
-                    row.strict += usize::from(plan.relaxed.is_none() && !plan.grasps.is_empty());
+                    row.strict += usize::from(
+                        plan.relaxed.is_none()
+                            && !plan.stages.relaxed_for_lever
+                            && !plan.grasps.is_empty(),
+                    );
                     let Some(g) = plan.grasps.first() else {
                         continue;
                     };

@@ -20,11 +20,12 @@ pub struct FeatureSettings {
     /// neighbourhood (both faces of a thin wall, two parts across a narrow gap), keep them
     /// apart when thinning (so a thinned cloud may hold a few more points than the cap: a
     /// voxel on two sheets gives a point on each), and, where the normals are estimated,
-    /// orient them so that each sheet keeps its own side (see `CloudSurface`). Off by
-    /// default: on the real-mesh eval it raises force closure on full clouds and the physics
-    /// judge's lifts a little (88 of 150 first grasps against 85), but its normals cost
-    /// more (18–42 ms per surface against 13–23). Over HTTP: `POST …/train` with
-    /// `{"features": {"sheets": true}}`.
+    /// orient them so that each sheet keeps its own side (see `CloudSurface`). Off in this
+    /// default, which the library's 2D and 3D evals keep; the service turns it on for 3D
+    /// hands (`POST …/train` unless `{"features": {"sheets": false}}`) and so does the
+    /// real-mesh eval: there, with the 3D jaw's square pads, it gives thin-walled objects
+    /// (bowl, mug, ramekin) grasps on full clouds, where its normals cost more (18–42 ms
+    /// per surface against 13–23).
     #[serde(default)]
     pub sheets: bool,
 }

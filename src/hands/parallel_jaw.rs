@@ -9,7 +9,11 @@
 //! from half a pad beyond the contact along u to `finger_length` behind it along −u, where the
 //! palm joins the jaws.
 //! A point within [`CLEARANCE`] · `finger_width` of a jaw's inner face is taken for the surface
-//! under the pad (sensor noise), not a collision. Every free approach is one configuration;
+//! under the pad (sensor noise), not a collision. Across two opposed faces whose contacts lie
+//! within a quarter pad of each other, the jaws close square to the faces rather than along
+//! the line between the contacts ([`SQUARE_OFFSET`]), and a pad square to its contact may
+//! rest on its own concave face a little behind it ([`CONFORM`]): that is how a thin wall is
+//! pinched. Every free approach is one configuration;
 //! its joints are the opening and `approach`, the angle between u and the direction from the
 //! grasp's midpoint towards the center of mass (or straight down when they coincide), so
 //! that step 4 learns from the operator's examples how to come in.
@@ -294,6 +298,27 @@ const TANGENT: f64 = 1e-6;
 /// average two faces.
 pub const MIN_PAD_COS: f64 = std::f64::consts::FRAC_1_SQRT_2;
 
+/// 3D: the jaws close square to two opposed faces, along the mean of their inward normals,
+/// when the contacts lie within this fraction of `finger_width` of each other across it
+/// (otherwise along the line between them).
+pub const SQUARE_OFFSET: f64 = 0.25;
+
+/// 3D: two contact normals oppose when their cosine is at most minus this (20°).
+const OPPOSED_COS: f64 = 0.94;
+
+/// 3D: a flat pad square on a concave face (the inside of a bowl's wall, a ring's hole)
+/// touches it around its edges before its center. When a contact's normal is within
+/// [`SQUARE_COS`] of the closing direction, points of the contact's own face (their normal
+/// within 45° of its side) up to this fraction of `finger_width` behind it are where the pad
+/// rests, not a collision: the pad stops on them a few millimetres short of the contact, on
+/// the same face, pressing the same way.
+pub const CONFORM: f64 = 0.25;
+
+/// 3D: |cos| between a contact's normal and the closing direction at or above which its pad
+/// may rest on a concave face ([`CONFORM`]): 15°. A pad slanted against a flat face by more
+/// digs in at its edge and stays refused.
+pub const SQUARE_COS: f64 = 0.966;
+
 /// 3D: approach directions tried around the closing line.
 pub const APPROACHES: usize = 8;
 
@@ -436,23 +461,49 @@ struct Grip3 {
     a: Vec3,
     d: Vec3,
     width: f64,
+    /// Whether the pad at a, and at b, may rest on a concave face ([`CONFORM`]).
+    square: [bool; 2],
     /// The reference the `approach` angle is measured from (unit, ⟂ d).
     reference: Vec3,
 }
 
 impl ParallelJaw {
     /// Aperture and the closing line entering the cloud at both contacts.
+    ///
+    /// The jaws close along the line between the contacts, or square to the faces
+    /// ([`SQUARE_OFFSET`]) when the two normals oppose within 20° and the contacts lie within
+    /// a quarter pad of each other across that direction: across a wall a few millimetres
+    /// thick, the line between two sampled points is tilted by the noise and by how far
+    /// apart they happen to be, while flat pads close square to the wall.
     fn grip_3d(&self, s: &CloudSurface, i: usize, j: usize) -> Option<Grip3> {
         let (a, b) = (s.points()[i], s.points()[j]);
-        let width = (b - a).length();
+        let gap = (b - a).length();
+        if gap == 0.0 {
+            return None;
+        }
+        let line = (b - a) / gap;
+        let (ni, nj) = (s.normal(i), s.normal(j));
+        let d = match (nj - ni).try_normalize() {
+            Some(square)
+                if ni.dot(nj) <= -OPPOSED_COS
+                    && square.dot(line) >= MIN_PAD_COS
+                    && ((b - a) - square * (b - a).dot(square)).length()
+                        <= SQUARE_OFFSET * self.params.finger_width =>
+            {
+                square
+            }
+            _ => line,
+        };
+        let width = (b - a).dot(d);
         let widest = self.params.max_aperture - self.params.aperture_clearance;
-        if !(width >= self.params.min_aperture && width <= widest) || width == 0.0 {
+        if !(width >= self.params.min_aperture && width <= widest) || width <= 0.0 {
             return None;
         }
-        let d = (b - a) / width;
-        if !(s.normal(i).dot(d) < -MIN_PAD_COS && s.normal(j).dot(d) > MIN_PAD_COS) {
+        if !(ni.dot(d) < -MIN_PAD_COS && nj.dot(d) > MIN_PAD_COS) {
             return None;
         }
+        // The closing segment runs through the contacts' midpoint.
+        let a = (a + b) * 0.5 - d * (width / 2.0);
         let perp = |v: Vec3| v - d * v.dot(d);
         let mid = (a + b) * 0.5;
         let towards = perp(s.center_of_mass() - mid);
@@ -470,8 +521,23 @@ impl ParallelJaw {
             a,
             d,
             width,
+            square: [ni.dot(d) <= -SQUARE_COS, nj.dot(d) >= SQUARE_COS],
             reference,
         })
+    }
+
+    /// Whether cloud point k, at `x` along the closing direction from the grip's start, is
+    /// where a pad square on a concave face rests ([`CONFORM`]) rather than a collision:
+    /// behind a square contact by at most `CONFORM` · `finger_width` (and by less than the
+    /// fully open pad, which must still clear them by half `aperture_clearance`), on that
+    /// contact's face.
+    fn pad_rests_on(&self, s: &CloudSurface, g: &Grip3, k: usize, x: f64) -> bool {
+        let p = &self.params;
+        let conform =
+            (CONFORM * p.finger_width).min((p.max_aperture - g.width - p.aperture_clearance) / 2.0);
+        let facing = s.normal(k).dot(g.d);
+        (g.square[0] && x < 0.0 && x >= -conform && facing < -MIN_PAD_COS)
+            || (g.square[1] && x > g.width && x <= g.width + conform && facing > MIN_PAD_COS)
     }
 
     /// Approach direction k of a grip.
@@ -526,7 +592,8 @@ impl ParallelJaw {
             if x < x_lo || x > x_hi {
                 return true;
             }
-            let in_jaw = (x >= jaw_lo && x <= -clear) || (x >= g.width + clear && x <= jaw_hi);
+            let in_jaw = ((x >= jaw_lo && x <= -clear) || (x >= g.width + clear && x <= jaw_hi))
+                && !self.pad_rests_on(s, g, k, x);
             let in_palm = (x - c).abs() <= palm_half_w;
             let r = q - g.d * x;
             let r2 = r.length_squared();
@@ -607,7 +674,7 @@ impl ParallelJaw {
                 } else {
                     x >= g.width + clear && x <= g.width + band
                 };
-                behind && (q - g.d * x).length() <= hw
+                behind && (q - g.d * x).length() <= hw && !self.pad_rests_on(s, g, k as usize, x)
             })
         })
     }
@@ -1207,6 +1274,88 @@ mod tests {
                 z[2] > -0.5,
                 "under a shelf nothing comes from above: {dirs:?}"
             );
+        }
+    }
+
+    /// A cup's wall, as a scanner gives it: a cylindrical shell (outer radius 40 mm, wall
+    /// `wall` thick, 40 mm high, open at the top) on a table, 4,000 points with 0.5 mm of
+    /// noise and their true normals.
+    fn cup(wall: f64) -> Surface {
+        let mut rng = crate::rng::SplitMix64::new(11);
+        let (ro, ri, h) = (0.04, 0.04 - wall, 0.04);
+        let (outer, inner, rim) = (ro * h, ri * h, (ro * ro - ri * ri) / 2.0);
+        let mut points = Vec::new();
+        let mut normals = Vec::new();
+        while points.len() < 4000 {
+            let t = rng.range(0.0, std::f64::consts::TAU);
+            let pick = rng.range(0.0, outer + inner + rim);
+            let (r, z, n) = if pick < outer {
+                (ro, rng.range(0.0, h), [t.cos(), t.sin(), 0.0])
+            } else if pick < outer + inner {
+                (ri, rng.range(0.0, h), [-t.cos(), -t.sin(), 0.0])
+            } else {
+                (rng.range(ri, ro), h, [0.0, 0.0, 1.0])
+            };
+            let mut jitter = || 0.0005 * rng.normal();
+            let (dx, dy, dz) = (jitter(), jitter(), jitter());
+            points.push([r * t.cos() + dx, r * t.sin() + dy, z + dz]);
+            normals.push(n);
+        }
+        Surface::from_input(
+            &crate::geometry::CloudInput {
+                points,
+                normals: Some(normals),
+                center_of_mass: None,
+                viewpoint: None,
+                support: Some(crate::geometry::Support::Plane([0.0, 0.0, 1.0, 0.0])),
+                keep_out: Vec::new(),
+            },
+            &Sampling::default(),
+            &FeatureSettings::default(),
+        )
+        .unwrap()
+    }
+
+    /// Pairs across the cup's wall (within `wall` + 2 mm, facing opposite ways) the Franka
+    /// jaw reaches, of those tried.
+    fn wall_pinches(wall: f64) -> (usize, usize) {
+        let hand = ParallelJaw::new(ParallelJawParams::FRANKA).unwrap();
+        let s = cup(wall);
+        let Surface::Cloud(c) = &s else {
+            unreachable!()
+        };
+        let (mut tried, mut reached) = (0, 0);
+        for i in 0..c.points().len() {
+            for j in i + 1..c.points().len() {
+                let (a, b) = (c.points()[i], c.points()[j]);
+                if (a - b).length() > wall + 0.002
+                    || c.normal(i).dot(c.normal(j)) > -0.9
+                    || a.z > 0.035
+                {
+                    continue;
+                }
+                tried += 1;
+                reached += usize::from(hand.reachable(&s, &[i, j]));
+            }
+        }
+        (tried, reached)
+    }
+
+    #[test]
+    fn the_jaw_pinches_a_cups_wall_from_above() {
+        // A flat 21 mm pad cannot lie on the inside of a 37 mm radius wall at its contact (the
+        // wall comes 1.5 mm into it at its edges), and the line between two noisy points
+        // 3 mm apart is rarely square to the wall: before the pads closed square to the
+        // faces and rested on a concave one, 4 of 3,874 pairs across the 3 mm wall were
+        // reachable (1,434 now).
+        for wall in [0.003, 0.005] {
+            let (tried, reached) = wall_pinches(wall);
+            eprintln!(
+                "wall {:.0} mm: {reached} of {tried} pairs across it reached",
+                wall * 1e3
+            );
+            assert!(tried > 100, "{tried}");
+            assert!(reached * 20 >= tried, "{reached} of {tried}");
         }
     }
 }

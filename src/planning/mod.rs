@@ -75,7 +75,9 @@ pub struct PlannerSettings {
     /// step 1 keeping its `relaxed_fraction` most probable points (when the hand's candidate
     /// budget allows fewer, that many spread over the object: the most probable of each
     /// cell of a grid) and step 3 ranking every reachable set by its nearest good example
-    /// (the tree's admission skipped). The plan says so in `relaxed`.
+    /// (the tree's admission skipped). The plan says so in `relaxed`. With
+    /// `prefer_force_closure`, also when the strict pass's best grasps are robust force
+    /// closure but none within `max_lever` (`stages.relaxed_for_lever`).
     pub relax: bool,
     /// Share of the points the relaxed step 1 keeps (at least n).
     pub relaxed_fraction: f64,
@@ -320,6 +322,14 @@ pub struct StageCounts {
     /// explanations' `set_rule` may then end in a "bad" leaf).
     #[serde(default)]
     pub beyond_tree: bool,
+    /// Whether the grasps come from the relaxed pass although the strict one found grasps:
+    /// with `prefer_force_closure` and `relax`, when the strict pass's best were robust force
+    /// closure but none within `max_lever`, and the relaxed pass (step 1's most probable
+    /// `relaxed_fraction` of the points, whatever their probability; the set tree skipped)
+    /// gave one within it. `strict_stages` then holds the strict pass's counts, these the
+    /// relaxed pass's.
+    #[serde(default)]
+    pub relaxed_for_lever: bool,
     /// Share of the C(z′, n) sets (in enumeration order, before the span prune) that step 2
     /// went through: 1 unless it was cut short (then a lower bound).
     #[serde(default = "one")]
@@ -372,7 +382,8 @@ pub struct Plan {
     /// are the relaxed pass's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub relaxed: Option<EmptyReason>,
-    /// With `relaxed`: the strict pass's stage counts (what the paper's method alone did).
+    /// With `relaxed` or `stages.relaxed_for_lever`: the strict pass's stage counts (what
+    /// the paper's method alone did).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub strict_stages: Option<StageCounts>,
 }
@@ -736,7 +747,7 @@ impl<'a> Planner<'a> {
                 Stage::HandConfiguration => false,
             });
         if !relaxable {
-            return Ok(strict);
+            return Ok(self.relaxed_for_lever(surface, settings, deadline, strict, t_all));
         }
         let mut plan = self.stages(surface, settings, true, deadline);
         if plan.grasps.is_empty() {
@@ -750,6 +761,59 @@ impl<'a> Planner<'a> {
         plan.strict_stages = Some(strict.stages);
         plan.timings_us.total = micros(t_all);
         Ok(plan)
+    }
+
+    /// The best tier ([`Planner::tier`]) among a plan's grasps (`u8::MAX` for none).
+    fn best_tier(&self, surface: &Surface, plan: &Plan, settings: &PlannerSettings) -> u8 {
+        plan.grasps
+            .iter()
+            .map(|g| {
+                let set: Vec<usize> = g.contacts.iter().map(|c| c.index).collect();
+                self.tier(surface, &set, settings)
+            })
+            .min()
+            .unwrap_or(u8::MAX)
+    }
+
+    /// With `prefer_force_closure` and `relax`, when the strict pass's best grasps are robust
+    /// force closure but none within `max_lever`, and time is left: the relaxed pass, kept
+    /// when it gives one within it. Step 1's filter learns where the operators' grasps were;
+    /// a center of mass asked closer than the examples went may lie where it admits no point
+    /// at or above `point_threshold`.
+    fn relaxed_for_lever(
+        &self,
+        surface: &Surface,
+        settings: &PlannerSettings,
+        deadline: Option<Instant>,
+        strict: Plan,
+        t_all: Instant,
+    ) -> Plan {
+        let searching = settings.prefer_force_closure && !settings.require_force_closure;
+        if strict.grasps.is_empty()
+            || !searching
+            || !settings.relax
+            || !settings.point_filter
+            || deadline.is_some_and(|d| Instant::now() >= d)
+        {
+            return strict;
+        }
+        // Only gravity's lever: going past the filter for force closure itself finds grasps
+        // on features the operators never chose, which hold in theory and drop in practice
+        // (every point tried on the real-mesh eval: more force closure, fewer lifts, ten
+        // times the time).
+        if self.best_tier(surface, &strict, settings) != 1 {
+            return strict;
+        }
+        let mut wide = self.stages(surface, settings, true, deadline);
+        if self.best_tier(surface, &wide, settings) != 0 {
+            let mut strict = strict;
+            strict.timings_us.total = micros(t_all);
+            return strict;
+        }
+        wide.stages.relaxed_for_lever = true;
+        wide.strict_stages = Some(strict.stages);
+        wide.timings_us.total = micros(t_all);
+        wide
     }
 
     /// The four steps once: strict, or relaxed (step 1 keeps the most probable points, spread
@@ -779,6 +843,7 @@ impl<'a> Planner<'a> {
             truncated: false,
             timed_out: false,
             beyond_tree: false,
+            relaxed_for_lever: false,
             coverage: 1.0,
         };
         let finish = |stages: StageCounts,

@@ -203,7 +203,7 @@ async fn a_3d_jaw_learns_from_clouds_and_plans_on_a_new_one() {
 }
 
 #[tokio::test]
-async fn a_model_trained_with_sheets_says_so_and_plans() {
+async fn a_3d_model_keeps_sheets_apart_unless_told_not_to_and_plans() {
     let app = spawn_app().await;
     jaw3d_taught(&app, 3, 600, 1).await;
 
@@ -244,16 +244,17 @@ async fn a_model_trained_with_sheets_says_so_and_plans() {
         "{problem}"
     );
 
-    let r = app.post_json("/v1/hands/jaw3d/train", &json!({})).await;
-    assert_eq!(r.status().as_u16(), 201);
-    let plain: Value = r.json().await.unwrap();
-    assert_eq!(plain["features"]["sheets"], false, "{plain}");
+    // A 3D hand looks for sheets unless told not to.
     let r = app
         .post_json(
             "/v1/hands/jaw3d/train",
-            &json!({"features": {"sheets": true}}),
+            &json!({"features": {"sheets": false}}),
         )
         .await;
+    assert_eq!(r.status().as_u16(), 201);
+    let plain: Value = r.json().await.unwrap();
+    assert_eq!(plain["features"]["sheets"], false, "{plain}");
+    let r = app.post_json("/v1/hands/jaw3d/train", &json!({})).await;
     assert_eq!(r.status().as_u16(), 201);
     let sheets: Value = r.json().await.unwrap();
     assert_eq!(sheets["features"]["sheets"], true, "{sheets}");

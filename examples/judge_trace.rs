@@ -61,6 +61,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     {
         settings.dt = 1.0 / hz;
     }
+    for ((at, half), name) in grasp_synth::sim::physics::open_boxes(&FrankaHand::URDF, &grasp)
+        .iter()
+        .zip(["palm", "finger −x", "finger +x"])
+    {
+        println!(
+            "open hand, {name}: overlaps the decomposition {}, the mesh {}",
+            judged.box_hits(at, *half),
+            object.box_hits(at, *half)
+        );
+    }
     if let Err(refused) = judged.fit(&FrankaHand::URDF, &grasp) {
         println!("judged again: {refused:?} (the open hand does not fit; nothing simulated)");
         return Ok(());

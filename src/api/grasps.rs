@@ -63,7 +63,9 @@ pub struct GraspRequest {
     #[schema(default = true)]
     pub mirror_hidden_side: bool,
     /// When the strict pass finds nothing, plan again with a relaxed point filter and no
-    /// set-tree admission; the answer then says why in `relaxed` (default true).
+    /// set-tree admission; the answer then says why in `relaxed`. Also when the strict
+    /// pass's best grasps are robust force closure but beyond `max_lever` and the relaxed
+    /// pass finds one within it (`stages.relaxed_for_lever`). Default true.
     #[serde(default = "default_true")]
     #[schema(default = true)]
     pub relax: bool,

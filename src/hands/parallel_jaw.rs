@@ -309,9 +309,11 @@ const OPPOSED_COS: f64 = 0.94;
 /// 3D: a flat pad square on a concave face (the inside of a bowl's wall, a ring's hole)
 /// touches it around its edges before its center. When a contact's normal is within
 /// [`SQUARE_COS`] of the closing direction, points of the contact's own face (their normal
-/// within 45° of its side) up to this fraction of `finger_width` behind it are where the pad
-/// rests, not a collision: the pad stops on them a few millimetres short of the contact, on
-/// the same face, pressing the same way.
+/// within 45° of its side) up to this fraction of `finger_width` behind it at the pad's edge
+/// — (r / half a pad)² of that at r from the closing line, as a face curving away from the
+/// pad's center would be — are where the pad rests, not a collision: the pad stops on them a
+/// few millimetres short of the contact, on the same face, pressing the same way. A step
+/// beside the contact stays a collision.
 pub const CONFORM: f64 = 0.25;
 
 /// 3D: |cos| between a contact's normal and the closing direction at or above which its pad
@@ -503,9 +505,9 @@ impl ParallelJaw {
             return None;
         }
         // The closing segment runs through the contacts' midpoint.
-        let a = (a + b) * 0.5 - d * (width / 2.0);
-        let perp = |v: Vec3| v - d * v.dot(d);
         let mid = (a + b) * 0.5;
+        let a = mid - d * (width / 2.0);
+        let perp = |v: Vec3| v - d * v.dot(d);
         let towards = perp(s.center_of_mass() - mid);
         let reference = if towards.length() > 0.1 * s.radius() {
             towards.normalize()
@@ -526,15 +528,19 @@ impl ParallelJaw {
         })
     }
 
-    /// Whether cloud point k, at `x` along the closing direction from the grip's start, is
-    /// where a pad square on a concave face rests ([`CONFORM`]) rather than a collision:
-    /// behind a square contact by at most `CONFORM` · `finger_width` (and by less than the
-    /// fully open pad, which must still clear them by half `aperture_clearance`), on that
-    /// contact's face.
-    fn pad_rests_on(&self, s: &CloudSurface, g: &Grip3, k: usize, x: f64) -> bool {
+    /// Whether cloud point k, at `x` along the closing direction from the grip's start and
+    /// `r2` (squared) from the closing line, is where a pad square on a concave face rests
+    /// ([`CONFORM`]) rather than a collision: behind a square contact, on that contact's
+    /// face, by at most `CONFORM` · `finger_width` · min(1, (r / half a pad)²) — as far
+    /// behind as a face curving away from the pad's center can be, so that a lip or a step
+    /// beside the contact stays a collision — and by less than the fully open pad, which must
+    /// still clear them by half `aperture_clearance`.
+    fn pad_rests_on(&self, s: &CloudSurface, g: &Grip3, k: usize, x: f64, r2: f64) -> bool {
         let p = &self.params;
-        let conform =
-            (CONFORM * p.finger_width).min((p.max_aperture - g.width - p.aperture_clearance) / 2.0);
+        let hw = p.finger_width / 2.0;
+        let curve = (r2 / (hw * hw)).min(1.0);
+        let conform = (CONFORM * p.finger_width * curve)
+            .min((p.max_aperture - g.width - p.aperture_clearance) / 2.0);
         let facing = s.normal(k).dot(g.d);
         (g.square[0] && x < 0.0 && x >= -conform && facing < -MIN_PAD_COS)
             || (g.square[1] && x > g.width && x <= g.width + conform && facing > MIN_PAD_COS)
@@ -592,11 +598,11 @@ impl ParallelJaw {
             if x < x_lo || x > x_hi {
                 return true;
             }
-            let in_jaw = ((x >= jaw_lo && x <= -clear) || (x >= g.width + clear && x <= jaw_hi))
-                && !self.pad_rests_on(s, g, k, x);
-            let in_palm = (x - c).abs() <= palm_half_w;
             let r = q - g.d * x;
             let r2 = r.length_squared();
+            let in_jaw = ((x >= jaw_lo && x <= -clear) || (x >= g.width + clear && x <= jaw_hi))
+                && !self.pad_rests_on(s, g, k, x, r2);
+            let in_palm = (x - c).abs() <= palm_half_w;
             if r2 > outer2 || (!in_jaw && r2 < fl * fl) {
                 return true;
             }
@@ -674,7 +680,8 @@ impl ParallelJaw {
                 } else {
                     x >= g.width + clear && x <= g.width + band
                 };
-                behind && (q - g.d * x).length() <= hw && !self.pad_rests_on(s, g, k as usize, x)
+                let r2 = (q - g.d * x).length_squared();
+                behind && r2 <= hw * hw && !self.pad_rests_on(s, g, k as usize, x, r2)
             })
         })
     }
@@ -1301,19 +1308,28 @@ mod tests {
             points.push([r * t.cos() + dx, r * t.sin() + dy, z + dz]);
             normals.push(n);
         }
-        Surface::from_input(
-            &crate::geometry::CloudInput {
-                points,
-                normals: Some(normals),
-                center_of_mass: None,
-                viewpoint: None,
-                support: Some(crate::geometry::Support::Plane([0.0, 0.0, 1.0, 0.0])),
-                keep_out: Vec::new(),
-            },
-            &Sampling::default(),
-            &FeatureSettings::default(),
+        with_normals(
+            points,
+            normals,
+            Some(crate::geometry::Support::Plane([0.0, 0.0, 1.0, 0.0])),
         )
-        .unwrap()
+    }
+
+    /// A cloud with its true normals, as the service builds it.
+    fn with_normals(
+        points: Vec<[f64; 3]>,
+        normals: Vec<[f64; 3]>,
+        support: Option<crate::geometry::Support>,
+    ) -> Surface {
+        let input = crate::geometry::CloudInput {
+            points,
+            normals: Some(normals),
+            center_of_mass: None,
+            viewpoint: None,
+            support,
+            keep_out: Vec::new(),
+        };
+        Surface::from_input(&input, &Sampling::default(), &FeatureSettings::default()).unwrap()
     }
 
     /// Pairs across the cup's wall (within `wall` + 2 mm, facing opposite ways) the Franka
@@ -1357,5 +1373,66 @@ mod tests {
             assert!(tried > 100, "{tried}");
             assert!(reached * 20 >= tried, "{reached} of {tried}");
         }
+    }
+
+    /// A vertical plate 3 mm thick (y from 0 to 3 mm, 60 × 40 mm), both faces on a 1 mm
+    /// grid with their true normals; with `lip`, the face at y = 0 carries a step 3 mm high
+    /// beside x = 9 mm: flat at y = −3 mm for x ≤ 2 mm, then a 30° slope back to the face at
+    /// x = 7.2 mm. Returns the surface and the pair across the plate at x = 9, z = 20 mm.
+    fn plate(lip: bool) -> (Surface, [usize; 2]) {
+        let slope: f64 = 3.0 / 5.2;
+        let tilt = (1.0 + slope * slope).sqrt();
+        let (mut points, mut normals) = (Vec::new(), Vec::new());
+        for a in 0..=60 {
+            let x = (a as f64 - 30.0) * 1e-3;
+            for b in 0..=40 {
+                let z = b as f64 * 1e-3;
+                let (y, n) = match x {
+                    x if lip && x <= 0.002 => (-0.003, [0.0, -1.0, 0.0]),
+                    x if lip && x < 0.0072 => (
+                        -0.003 + (x - 0.002) * slope,
+                        [slope / tilt, -1.0 / tilt, 0.0],
+                    ),
+                    _ => (0.0, [0.0, -1.0, 0.0]),
+                };
+                points.push([x, y, z]);
+                normals.push(n);
+                points.push([x, 0.003, z]);
+                normals.push([0.0, 1.0, 0.0]);
+            }
+        }
+        let s = with_normals(points, normals, None);
+        let Surface::Cloud(c) = &s else {
+            unreachable!()
+        };
+        let nearest = |at: Vec3| {
+            (0..c.points().len())
+                .min_by(|&i, &j| {
+                    (c.points()[i] - at)
+                        .length()
+                        .total_cmp(&(c.points()[j] - at).length())
+                })
+                .unwrap()
+        };
+        let pair = [
+            nearest(Vec3::new(0.009, 0.0, 0.02)),
+            nearest(Vec3::new(0.009, 0.003, 0.02)),
+        ];
+        (s, pair)
+    }
+
+    #[test]
+    fn a_step_beside_a_square_pad_is_a_collision() {
+        // A flat pad square to a face may rest a little behind its contact where the face
+        // curves away from it (the inside of a bowl), not on a step 3 mm high a few
+        // millimetres beside it: the pad stops on the step, not on the contact.
+        let hand = ParallelJaw::new(ParallelJawParams::FRANKA).unwrap();
+        let (flat, pair) = plate(false);
+        assert!(hand.reachable(&flat, &pair), "the plain plate is pinched");
+        let (stepped, pair) = plate(true);
+        assert!(
+            !hand.reachable(&stepped, &pair),
+            "the pad would land on the step"
+        );
     }
 }

@@ -733,20 +733,24 @@ impl<'a> Planner<'a> {
         // relaxed pass cannot help.
         let relaxed_points = self.relaxed_count(surface.len(), settings);
         let relaxed_spreads = relaxed_points < self.relaxed_wanted(surface.len(), settings);
+        // Whether the relaxed points hold some the strict pass did not search.
+        let new_points = strict.stages.truncated
+            || relaxed_spreads
+            || strict.stages.valid_points < relaxed_points;
         let relaxable = strict.grasps.is_empty()
             && settings.relax
             && settings.point_filter
             && strict.reason.as_ref().is_some_and(|r| match r.stage {
                 Stage::PointFilter => true,
-                Stage::SetEnumeration => {
-                    strict.stages.truncated
-                        || relaxed_spreads
-                        || strict.stages.valid_points < relaxed_points
-                }
+                Stage::SetEnumeration => new_points,
                 Stage::SetSelection => strict.stages.admitted_sets == 0,
                 Stage::HandConfiguration => false,
             });
         if !relaxable {
+            if !new_points {
+                // The strict pass already searched every reachable set of those points.
+                return Ok(strict);
+            }
             return Ok(self.relaxed_for_lever(surface, settings, deadline, strict, t_all));
         }
         let mut plan = self.stages(surface, settings, true, deadline);

@@ -406,6 +406,19 @@ impl MeshObject {
         Some((hit.time_of_impact + skip, normal))
     }
 
+    /// Whether a box (its pose, its half extents) overlaps the mesh's surface (a box wholly
+    /// inside a closed mesh is not seen).
+    pub fn box_hits(&self, at: &parry3d_f64::math::Pose, half: Vec3) -> bool {
+        let cuboid = parry3d_f64::shape::Cuboid::new(half);
+        parry3d_f64::query::intersection_test(
+            at,
+            &cuboid,
+            &parry3d_f64::math::Pose::IDENTITY,
+            &self.mesh,
+        )
+        .is_ok_and(|hit| hit.intersecting)
+    }
+
     /// The point of the mesh nearest to `p`, with the outward normal of its triangle.
     pub fn nearest(&self, p: Vec3) -> (Vec3, Vec3) {
         let (projection, (triangle, _)) = self.mesh.project_local_point_and_get_location(p, false);

@@ -168,6 +168,18 @@ impl JawGrasp {
     }
 }
 
+/// The open hand's boxes where `grasp` puts it: the palm, then the fingers at −x and +x
+/// fully open, each as its pose and half extents.
+pub fn open_boxes(hand: &FrankaHand, grasp: &JawGrasp) -> [(Pose, Vec3); 3] {
+    let open = hand.max_opening;
+    [
+        (Vec3::from(hand.palm_center), Vec3::from(hand.palm_half)),
+        (hand.finger_center(-1.0, open), Vec3::from(hand.finger_half)),
+        (hand.finger_center(1.0, open), Vec3::from(hand.finger_half)),
+    ]
+    .map(|(center, half)| (grasp.pose(center), half))
+}
+
 /// An object ready for the judge: the convex decomposition of its mesh, computed once.
 pub struct JudgedObject {
     shape: SharedShape,
@@ -243,30 +255,26 @@ impl JudgedObject {
     /// # Errors
     /// The outcome of a hand that does not fit.
     pub fn fit(&self, hand: &FrankaHand, grasp: &JawGrasp) -> Result<(), Outcome> {
-        let open = hand.max_opening;
-        let boxes = [
-            (Vec3::from(hand.palm_center), Vec3::from(hand.palm_half)),
-            (hand.finger_center(-1.0, open), Vec3::from(hand.finger_half)),
-            (hand.finger_center(1.0, open), Vec3::from(hand.finger_half)),
-        ];
         let table = Plane {
             normal: Vec3::Z,
             offset: 0.0,
         };
         let axes = [Vec3::X, Vec3::Y, Vec3::Z].map(|a| grasp.rotation * a);
-        for (center, half) in boxes {
-            let at = grasp.pose(center);
+        for (at, half) in open_boxes(hand, grasp) {
             if table.box_distance(at.translation, axes, half.to_array()) < 0.0 {
                 return Err(Outcome::HitsTable);
             }
-            let cuboid = Cuboid::new(half);
-            if parry3d_f64::query::intersection_test(&at, &cuboid, &Pose::IDENTITY, &*self.shape)
-                .is_ok_and(|hit| hit.intersecting)
-            {
+            if self.box_hits(&at, half) {
                 return Err(Outcome::HitsObject);
             }
         }
         Ok(())
+    }
+
+    /// Whether a box (its pose, its half extents) overlaps the decomposition.
+    pub fn box_hits(&self, at: &Pose, half: Vec3) -> bool {
+        parry3d_f64::query::intersection_test(at, &Cuboid::new(half), &Pose::IDENTITY, &*self.shape)
+            .is_ok_and(|hit| hit.intersecting)
     }
 
     fn simulate(

@@ -168,6 +168,13 @@ impl JawGrasp {
     }
 }
 
+/// V-HACD's largest concavity of a part, relative to the object's size: 0.002 where parry's
+/// default is 0.01, whose parts filled some of a concave object's inside — on the real-mesh
+/// eval the open hand around the bowl's wall and the mustard bottle's neck overlapped the
+/// decomposition and not the mesh, and were judged collisions (both lift with 0.002). The
+/// decomposition takes 1–2 s per object instead of 0.5–0.8.
+pub const JUDGE_CONCAVITY: f64 = 0.002;
+
 /// The open hand's boxes where `grasp` puts it: the palm, then the fingers at −x and +x
 /// fully open, each as its pose and half extents.
 pub fn open_boxes(hand: &FrankaHand, grasp: &JawGrasp) -> [(Pose, Vec3); 3] {
@@ -192,9 +199,18 @@ impl std::fmt::Debug for JudgedObject {
 }
 
 impl JudgedObject {
-    /// Decomposes `object`'s mesh into convex parts (V-HACD, parry's default parameters).
+    /// Decomposes `object`'s mesh into convex parts (V-HACD, parry's parameters but for
+    /// [`JUDGE_CONCAVITY`]).
     pub fn new(object: &MeshObject) -> Self {
-        let shape = SharedShape::convex_decomposition(object.vertices(), object.triangles());
+        let params = parry3d_f64::transformation::vhacd::VHACDParameters {
+            concavity: JUDGE_CONCAVITY,
+            ..Default::default()
+        };
+        let shape = SharedShape::convex_decomposition_with_params(
+            object.vertices(),
+            object.triangles(),
+            &params,
+        );
         Self { shape }
     }
 
@@ -463,5 +479,45 @@ mod tests {
         // palm is in the air, the fingertips 7.3 mm beyond the pads' centres are not.
         let got = judge_brick(&top_down(0.2, 0.005), &JudgeSettings::default());
         assert_eq!(got, Outcome::HitsTable);
+    }
+
+    #[test]
+    fn the_open_hand_around_a_bowls_wall_fits_the_decomposition() {
+        // A grasp of the real-mesh eval, the jaw pinching the bowl's wall: with parry's
+        // default concavity (0.01) the decomposition's parts filled the bowl's inside and
+        // the open finger there was judged a collision, though it overlaps no triangle of
+        // the mesh.
+        let bowl =
+            &MeshObject::load(&crate::sim::mesh::objects_dir().join("gso_white_bowl.obj")).unwrap();
+        let grasp = JawGrasp::from_pose(
+            &[
+                -0.039237877800133075,
+                -0.010155892804845777,
+                0.026626263509488084,
+            ],
+            &[
+                -0.1550976431164807,
+                0.9818951156958192,
+                0.09093723258513359,
+                -0.059641618037775394,
+            ],
+        )
+        .unwrap();
+        let boxes = open_boxes(&FrankaHand::URDF, &grasp);
+        assert!(
+            boxes.iter().all(|(at, half)| !bowl.box_hits(at, *half)),
+            "the open hand overlaps the mesh"
+        );
+        let coarse = JudgedObject {
+            shape: SharedShape::convex_decomposition(bowl.vertices(), bowl.triangles()),
+        };
+        assert!(
+            boxes.iter().any(|(at, half)| coarse.box_hits(at, *half)),
+            "parry's default decomposition no longer fills the bowl"
+        );
+        assert_eq!(
+            JudgedObject::new(bowl).fit(&FrankaHand::URDF, &grasp),
+            Ok(())
+        );
     }
 }

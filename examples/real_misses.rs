@@ -2,13 +2,18 @@
 //! on the other objects' operator grasps) for the objects named, printing each plan's stage
 //! counts and reason, and the same cloud planned without the point filter.
 //! `cargo run --release --example real_misses -- gso_white_bowl,mug [seed]` (`SHEETS=0`:
-//! trained and planned without thin walls kept apart, which the eval does by default).
+//! trained and planned without thin walls kept apart, which the eval does by default;
+//! `JUDGE=1`: each first grasp's open hand placed as the physics judge places it, and for
+//! each box that overlaps the decomposition or holds cloud points, whether it overlaps the
+//! true mesh, by how many whole millimetres, and how many of the cloud's points lie in it).
 use grasp_synth::eval::real::{RealSettings, leave_out, operator_examples};
 use grasp_synth::geometry::Support;
+use grasp_synth::geometry::Vec3;
 use grasp_synth::hands::{ParallelJaw, ParallelJawParams};
 use grasp_synth::planning::{Planner, PlannerSettings};
 use grasp_synth::rng::SplitMix64;
 use grasp_synth::sim::mesh::{load_objects, objects_dir};
+use grasp_synth::sim::physics::{FrankaHand, JawGrasp, JudgedObject, open_boxes};
 use grasp_synth::training::train;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -38,6 +43,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         training.features.sheets &= std::env::var("SHEETS").map_or(true, |v| v != "0");
         let model = train(&hand, "default", &examples, &training)?;
         let planner = Planner::new(&model, &hand)?;
+        let judged =
+            (std::env::var("JUDGE").is_ok_and(|v| v == "1")).then(|| JudgedObject::new(object));
         for k in 0..3 {
             let mut cloud =
                 object.full_cloud(settings.full_points, settings.noise, false, &mut rng);
@@ -49,6 +56,44 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 };
                 match planner.plan(&cloud.input, &settings) {
                     Ok(plan) => {
+                        if let (Some(g), Some(judged)) = (plan.grasps.first(), &judged) {
+                            let pose = &g.configuration.pose;
+                            if let Some(grasp) = JawGrasp::from_pose(&pose.position, &pose.rotation)
+                            {
+                                for ((at, half), name) in open_boxes(&FrankaHand::URDF, &grasp)
+                                    .iter()
+                                    .zip(["palm", "finger -x", "finger +x"])
+                                {
+                                    let inside = cloud
+                                        .input
+                                        .points
+                                        .iter()
+                                        .filter(|p| {
+                                            let q =
+                                                at.inverse_transform_point(Vec3::from_array(**p));
+                                            q.abs().cmple(*half).all()
+                                        })
+                                        .count();
+                                    if judged.box_hits(at, *half) || inside > 0 {
+                                        // How deep into the mesh: the largest shrink of
+                                        // the box, in mm, that still overlaps it.
+                                        let depth = (0..=10)
+                                            .take_while(|&mm| {
+                                                let shrunk = (*half
+                                                    - Vec3::splat(mm as f64 * 1e-3))
+                                                .max(Vec3::splat(1e-4));
+                                                object.box_hits(at, shrunk)
+                                            })
+                                            .last();
+                                        println!(
+                                            "    open {name}: decomposition {}, mesh {} (still with the box {depth:?} mm smaller), cloud points inside {inside}",
+                                            judged.box_hits(at, *half),
+                                            object.box_hits(at, *half)
+                                        );
+                                    }
+                                }
+                            }
+                        }
                         let s = &plan.stages;
                         println!(
                             "{} #{k} {label}: grasps {} relaxed {:?} z {} z' {} candidates {} reachable {} admitted {} reason {:?}",

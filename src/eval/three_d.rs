@@ -47,7 +47,8 @@ pub struct SolidResult {
     /// Plans with `require_force_closure` (step 3 keeps only force-closure sets) that
     /// returned a grasp, i.e. found a force-closure grasp.
     pub required_force_closure: usize,
-    /// Plans made by the relaxed pass.
+    /// Plans made by the relaxed pass (when the strict one found nothing, or none within
+    /// `max_lever`).
     pub relaxed: usize,
     /// Median plan time, milliseconds.
     pub median_ms: f64,
@@ -123,7 +124,8 @@ pub fn leave_one_solid_out(
                 times.push(t.elapsed().as_secs_f64() * 1e3);
                 result.plans += 1;
                 result.planned += usize::from(!plan.grasps.is_empty());
-                result.relaxed += usize::from(plan.relaxed.is_some());
+                result.relaxed +=
+                    usize::from(plan.relaxed.is_some() || plan.stages.relaxed_for_lever);
                 // Built once: both plans of this cloud are judged on it.
                 let truth = cloud.truth();
                 let truly = |g: &crate::planning::Grasp| {

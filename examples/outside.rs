@@ -3,7 +3,9 @@
 //! real mesh but the mustard bottle (as NDJSON examples), and a camera's view of the bottle
 //! standing on a table (the table's points in the view, `support: "detect"`, the
 //! `viewpoint`, no center of mass); `judge DIR` reads the service's answer and judges each
-//! grasp on the true mesh and by physics.
+//! grasp on the true mesh and by physics. `OBJECT=name` holds out another mesh; `FULL=1`
+//! plans on a full cloud of it (4,000 points, the table as `support: {"plane": …}`) instead
+//! of the camera's view.
 
 use grasp_synth::geometry::Vec3;
 use grasp_synth::hands::{ParallelJaw, ParallelJawParams};
@@ -16,6 +18,10 @@ use std::io::Write;
 
 const HELD_OUT: &str = "ycb_mustard_bottle";
 
+fn held_out() -> String {
+    std::env::var("OBJECT").unwrap_or_else(|_| HELD_OUT.into())
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let (mode, dir) = (
@@ -23,10 +29,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         std::path::PathBuf::from(args.get(2).cloned().unwrap_or_else(|| "outside".into())),
     );
     let objects = load_objects(&objects_dir())?;
+    let name = held_out();
     let bottle = objects
         .iter()
-        .find(|o| o.name == HELD_OUT)
-        .ok_or("no bottle")?;
+        .find(|o| o.name == name)
+        .ok_or("no such object in tests/data/objects")?;
     let camera = Vec3::new(0.35, -0.2, 0.3);
     if mode == "make" {
         std::fs::create_dir_all(&dir)?;
@@ -38,7 +45,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let hand = ParallelJaw::new(ParallelJawParams::FRANKA)?;
         let mut rng = SplitMix64::new(7);
         let mut out = std::fs::File::create(dir.join("examples.ndjson"))?;
-        for o in objects.iter().filter(|o| o.name != HELD_OUT) {
+        for o in objects.iter().filter(|o| o.name != name) {
             for _ in 0..4 {
                 let mut cloud = o.full_cloud(4000, 0.0005, false, &mut rng);
                 cloud.input.support =
@@ -53,6 +60,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     )?;
                 }
             }
+        }
+        if std::env::var("FULL").is_ok_and(|v| v == "1") {
+            let cloud = bottle.full_cloud(4000, 0.0005, false, &mut rng);
+            std::fs::write(dir.join("plan.json"), json!({"object": {"points": cloud.input.points, "support": {"plane": [0.0, 0.0, 1.0, 0.0]}}, "top_k": 3}).to_string())?;
+            println!("wrote {}", dir.display());
+            return Ok(());
         }
         let view = bottle.view(camera, 0.002, 0.0005, 4000, false, &mut rng);
         let mut points = view.input.points.clone();

@@ -74,7 +74,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                                             q.abs().cmple(*half).all()
                                         })
                                         .count();
-                                    if judged.box_hits(at, *half) || inside > 0 {
+                                    let decomposition = judged.box_hits(at, *half);
+                                    if decomposition || inside > 0 {
                                         // How deep into the mesh: the largest shrink of
                                         // the box, in mm, that still overlaps it.
                                         let depth = (0..=10)
@@ -86,8 +87,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                                             })
                                             .last();
                                         println!(
-                                            "    open {name}: decomposition {}, mesh {} (still with the box {depth:?} mm smaller), cloud points inside {inside}",
-                                            judged.box_hits(at, *half),
+                                            "    open {name}: decomposition {decomposition}, mesh {} (still with the box {depth:?} mm smaller), cloud points inside {inside}",
                                             object.box_hits(at, *half)
                                         );
                                     }

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # From outside: the release binary over HTTP, a held-out real mesh seen by one camera on a
-# table, the answer judged on the mesh and by physics (examples/outside.rs).
+# table, the answer judged on the mesh and by physics (examples/outside.rs; OBJECT=name and
+# FULL=1 as it says).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 dir=$(mktemp -d)

@@ -536,6 +536,9 @@ impl ParallelJaw {
     /// beside the contact stays a collision — and by less than the fully open pad, which must
     /// still clear them by half `aperture_clearance`.
     fn pad_rests_on(&self, s: &CloudSurface, g: &Grip3, k: usize, x: f64, r2: f64) -> bool {
+        if g.square == [false, false] {
+            return false;
+        }
         let p = &self.params;
         let hw = p.finger_width / 2.0;
         let curve = (r2 / (hw * hw)).min(1.0);
@@ -1363,7 +1366,7 @@ mod tests {
         // wall comes 1.5 mm into it at its edges), and the line between two noisy points
         // 3 mm apart is rarely square to the wall: before the pads closed square to the
         // faces and rested on a concave one, 4 of 3,874 pairs across the 3 mm wall were
-        // reachable (1,434 now).
+        // reachable (1,420 now).
         for wall in [0.003, 0.005] {
             let (tried, reached) = wall_pinches(wall);
             eprintln!(

@@ -805,7 +805,9 @@ impl<'a> Planner<'a> {
         // on features the operators never chose, which hold in theory and drop in practice
         // (every point tried on the real-mesh eval: more force closure, fewer lifts, ten
         // times the time).
-        if self.best_tier(surface, &strict, settings) != 1 {
+        // Tier 1 needs a grasp beyond the lever: without one, no force-closure test is run.
+        let far = |g: &Grasp| g.quality.lever.is_some_and(|l| l > settings.max_lever);
+        if !strict.grasps.iter().any(far) || self.best_tier(surface, &strict, settings) != 1 {
             return strict;
         }
         let mut wide = self.stages(surface, settings, true, deadline);

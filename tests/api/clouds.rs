@@ -225,16 +225,10 @@ async fn a_3d_model_keeps_sheets_apart_unless_told_not_to_and_plans() {
     assert_eq!(models.as_array().map(Vec::len), Some(0), "{models}");
 
     // A 2D hand has no thin walls to keep apart: refused, naming the field.
+    app.register_jaw().await;
     let r = app
         .post_json(
-            "/v1/hands",
-            &json!({"name": "jaw2d", "plugin": "parallel_jaw", "params": {"max_aperture": 0.08}}),
-        )
-        .await;
-    assert_eq!(r.status().as_u16(), 201);
-    let r = app
-        .post_json(
-            "/v1/hands/jaw2d/train",
+            "/v1/hands/jaw/train",
             &json!({"features": {"sheets": true}}),
         )
         .await;

@@ -155,6 +155,11 @@ async fn train_model(
     }
     let mut conn = state.pool.acquire().await.map_err(ApiError::internal)?;
     let examples = storage::examples::for_training(&mut conn, hand_row.id, &body.task).await?;
+    // Deleted since it was loaded: its examples went with it, and "too few examples" would
+    // name the wrong reason.
+    if !storage::hands::exists(&mut conn, hand_row.id).await? {
+        return Err(hand_gone());
+    }
     drop(conn);
     let task = body.task.clone();
     let mut settings = TrainingSettings::default();

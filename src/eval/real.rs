@@ -107,6 +107,10 @@ pub struct RealRow {
     pub times_ms: Vec<f64>,
     /// Each first grasp's `quality.confidence`, and whether it is force closure on the mesh.
     pub confidences: Vec<(f64, bool)>,
+    /// The contacts of each first grasp the planner called force closure that is not on the
+    /// true mesh: the calibration's misses.
+    #[serde(default)]
+    pub flagged_misses: Vec<Vec<[f64; 3]>>,
     /// The jaw: each first grasp's pose and contacts, and what the physics judge made of it
     /// (a simulated Franka hand closing on it and lifting the object 10 cm).
     pub judged: Vec<JudgedPose>,
@@ -166,7 +170,7 @@ const TABLE: Support = Support::Plane([0.0, 0.0, 1.0, 0.0]);
 
 /// Where the camera of view `k` of an object stands: 0.5 m from its center, 30° or 60°
 /// above the table, at a random azimuth.
-fn camera(object: &MeshObject, k: usize, rng: &mut SplitMix64) -> Vec3 {
+pub fn camera(object: &MeshObject, k: usize, rng: &mut SplitMix64) -> Vec3 {
     let (lo, hi) = object.bounds();
     let center = (lo + hi) * 0.5;
     let elevation = if k.is_multiple_of(2) { 30f64 } else { 60f64 }.to_radians();
@@ -283,7 +287,7 @@ pub fn leave_one_real_object_out(
                 .is_none_or(|names| names.iter().any(|n| *n == objects[k].name))
         })
         .collect();
-    for hand in hands(settings) {
+    for (hand_index, hand) in hands(settings).iter().enumerate() {
         let hand = hand.as_ref();
         // The operator's grasps on every object, once: each model takes the others'.
         let mut shown: Vec<Vec<TrainingExample>> = Vec::with_capacity(objects.len());
@@ -316,7 +320,11 @@ pub fn leave_one_real_object_out(
                     ),
                 });
             }
-            for mode in ["full", "view+com", "view"] {
+            for (mode_index, mode) in ["full", "view+com", "view"].into_iter().enumerate() {
+                // Each row's clouds and cameras from its own draws, so that `--only` gives
+                // the same rows as the whole run.
+                let mut rng =
+                    SplitMix64::new(row_seed(settings.seed, hand_index, target, mode_index));
                 let mut row = RealRow {
                     hand: hand.plugin().to_string(),
                     object: object.name.clone(),
@@ -330,6 +338,7 @@ pub fn leave_one_real_object_out(
                     strict: 0,
                     times_ms: Vec::new(),
                     confidences: Vec::new(),
+                    flagged_misses: Vec::new(),
                     judged: Vec::new(),
                 };
                 for k in 0..settings.plans {
@@ -398,6 +407,9 @@ pub fn leave_one_real_object_out(
                     if g.quality.force_closure {
                         row.flagged += 1;
                         row.flagged_true += usize::from(truly);
+                        if !truly {
+                            row.flagged_misses.push(contacts.clone());
+                        }
                     }
                 }
                 rows.push(row);
@@ -414,6 +426,15 @@ pub fn leave_one_real_object_out(
         oracle,
         seconds: started.elapsed().as_secs_f64(),
     })
+}
+
+/// The seed of one row's draws (hand, left-out object, mode): the run's seed mixed with
+/// them, apart from the oracle's (`seed ^ (target + 1) << 32`).
+pub fn row_seed(seed: u64, hand: usize, target: usize, mode: usize) -> u64 {
+    let mut mix = SplitMix64::new(
+        seed ^ 0x5EED_0000_0000_0000 ^ ((hand as u64) << 40) ^ ((target as u64) << 8) ^ mode as u64,
+    );
+    mix.next_u64()
 }
 
 /// A quantile of times (nearest rank), or 0 for none.

@@ -173,6 +173,65 @@ pub struct CloudSurface {
     /// Each point's [`CloudSurface::normal_spread`], computed on first use (step 4 asks for
     /// the same few dozen points' spreads for thousands of sets).
     spreads: OnceLock<Vec<OnceLock<f64>>>,
+    /// The points by cell of a coarse grid ([`CloudSurface::cells`]), built on first use.
+    cells: OnceLock<Cells>,
+}
+
+/// The points of a cloud grouped by the cells of a grid [`CELLS_PER_RADIUS`] cells to its
+/// radius, each cell with a ball holding its points: a test over a region (the hand's body
+/// for one grasp) first asks which balls may meet it, then tests only their points.
+#[derive(Debug, Clone)]
+pub struct Cells {
+    /// Each cell's ball: its center and radius.
+    pub balls: Vec<(Vec3, f64)>,
+    /// Cell c's points are `items[offsets[c]..offsets[c + 1]]`.
+    offsets: Vec<usize>,
+    items: Vec<u32>,
+}
+
+/// Cells of [`Cells`] per cloud radius.
+pub const CELLS_PER_RADIUS: f64 = 5.0;
+
+impl Cells {
+    fn new(points: &[Vec3], radius: f64) -> Self {
+        let edge = (radius / CELLS_PER_RADIUS).max(1e-6);
+        let key = |p: Vec3| (p / edge).floor().as_i64vec3().to_array();
+        let mut order: Vec<u32> = (0..points.len() as u32).collect();
+        order.sort_unstable_by_key(|&k| key(points[k as usize]));
+        let (mut balls, mut offsets) = (Vec::new(), vec![0]);
+        let mut start = 0;
+        while start < order.len() {
+            let cell = key(points[order[start] as usize]);
+            let end = start
+                + order[start..]
+                    .iter()
+                    .take_while(|&&k| key(points[k as usize]) == cell)
+                    .count();
+            let center = (Vec3::new(cell[0] as f64, cell[1] as f64, cell[2] as f64)
+                + Vec3::splat(0.5))
+                * edge;
+            let reach = order[start..end]
+                .iter()
+                .map(|&k| (points[k as usize] - center).length())
+                .fold(0.0, f64::max);
+            // A hair wider than its points, so that a test of the ball errs only outwards.
+            balls.push((center, reach * (1.0 + 1e-9) + 1e-12));
+            offsets.push(end);
+            start = end;
+        }
+        Self {
+            balls,
+            offsets,
+            items: order,
+        }
+    }
+
+    /// The points of cell `c`.
+    pub fn points(&self, c: usize) -> impl Iterator<Item = usize> + '_ {
+        self.items[self.offsets[c]..self.offsets[c + 1]]
+            .iter()
+            .map(|&k| k as usize)
+    }
 }
 
 /// Most points a surface tables the neighbours of (see [`CloudSurface::near_point`]).
@@ -553,6 +612,7 @@ impl CloudSurface {
             tree,
             near: OnceLock::new(),
             spreads: OnceLock::new(),
+            cells: OnceLock::new(),
             obstacles,
             center_estimated: false,
         };
@@ -840,23 +900,22 @@ impl CloudSurface {
             .collect()
     }
 
-    /// Calls `visit` with every point within `radius` of `p`, and perhaps others (the caller
-    /// tests what it needs), until `visit` returns false. A ball holding the whole cloud is
-    /// a plain scan of the points, with no query and no allocation.
-    pub fn visit_within(&self, p: Vec3, radius: f64, mut visit: impl FnMut(usize) -> bool) {
+    /// Every point within `radius` of `p`, and perhaps others (the caller tests what it
+    /// needs). A ball holding the whole cloud is a plain scan of the points, with no query and
+    /// no allocation. An iterator, so that the caller's loop body is inlined (a closure called
+    /// from two loops was not: it reloaded its captures on every point).
+    pub fn points_within(&self, p: Vec3, radius: f64) -> PointsWithin {
         if (p - self.center_of_mass).length() + self.radius <= radius {
-            for k in 0..self.points.len() {
-                if !visit(k) {
-                    return;
-                }
-            }
+            PointsWithin::All(0..self.points.len())
         } else {
-            for k in self.within(p, radius) {
-                if !visit(k) {
-                    return;
-                }
-            }
+            PointsWithin::Some(self.within(p, radius).into_iter())
         }
+    }
+
+    /// The points by cell of a coarse grid, built on the first call.
+    pub fn cells(&self) -> &Cells {
+        self.cells
+            .get_or_init(|| Cells::new(&self.points, self.radius))
     }
 
     /// Indices of the points within `radius` of surface point `i` (itself included), unsorted.
@@ -2094,6 +2153,27 @@ fn group<K: Ord + Copy>(points: &[Vec3], normals: Option<&[Vec3]>, keys: &[K]) -
     (out, out_normals, source, of_source)
 }
 
+/// The indices [`CloudSurface::points_within`] gives.
+#[derive(Debug)]
+pub enum PointsWithin {
+    /// Every point.
+    All(std::ops::Range<usize>),
+    /// Those a radius query found.
+    Some(std::vec::IntoIter<usize>),
+}
+
+impl Iterator for PointsWithin {
+    type Item = usize;
+
+    #[inline]
+    fn next(&mut self) -> Option<usize> {
+        match self {
+            Self::All(r) => r.next(),
+            Self::Some(v) => v.next(),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -2526,12 +2606,16 @@ mod tests {
                 .is_some_and(|t| t.as_ref().is_some_and(|t| t.radius == 0.006))
         );
         // A ball holding the whole cloud is scanned point by point.
-        let mut seen = 0;
-        s.visit_within(s.center_of_mass(), 2.0 * s.radius(), |_| {
-            seen += 1;
-            true
-        });
-        assert_eq!(seen, s.len());
+        let all = s.points_within(s.center_of_mass(), 2.0 * s.radius());
+        assert!(matches!(all, PointsWithin::All(_)));
+        assert_eq!(all.count(), s.len());
+        // A smaller one is a query: what it gives lies within the radius.
+        let (at, r) = (s.points()[0], 0.5 * s.radius());
+        let some = s.points_within(at, r);
+        assert!(matches!(some, PointsWithin::Some(_)));
+        let some: Vec<usize> = some.collect();
+        assert!(some.contains(&0) && some.len() < s.len());
+        assert!(some.iter().all(|&k| (s.points()[k] - at).length() <= r));
     }
 
     #[test]

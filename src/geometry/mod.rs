@@ -8,7 +8,7 @@ pub mod quality;
 pub mod surface;
 pub mod wrench;
 
-pub use cloud::{CloudInput, CloudSurface, Obstacles, Plane, Support};
+pub use cloud::{CloudInput, CloudSurface, Obstacles, Plane, PointsWithin, Support};
 pub use contour::{Contour, ContourError};
 pub use features::{FeatureScratch, FeatureSettings, GlobalFeatures};
 pub use quality::{

@@ -557,7 +557,8 @@ impl ParallelJaw {
     }
 
     /// Which of the [`APPROACHES`] directions leave the hand's body free of cloud points and
-    /// of the obstacles (bit k: direction k), from one radius query. The body is three boxes:
+    /// of the obstacles (bit k: direction k); with `first_only`, at most the first such
+    /// direction. The body is three boxes:
     /// - each jaw, `finger_width` wide across the closing line, from `finger_length` behind
     ///   its contact to half a pad beyond it along the approach, and along the closing line
     ///   over the whole sweep of its finger: from fully open (`max_aperture`, centered on the
@@ -565,12 +566,12 @@ impl ParallelJaw {
     /// - the palm, `palm_width` × `palm_depth` × `palm_height`, centered between the pads,
     ///   behind the fingers' roots.
     ///
-    /// A point can only meet a jaw if its coordinate along the closing line is beyond a
-    /// contact by more than the clearance, and only the palm if it is at least
-    /// `finger_length` from the closing line: the many points between the jaws and near the
-    /// line are skipped before the per-direction test.
-    fn free_approaches(&self, s: &CloudSurface, g: &Grip3) -> u8 {
-        const ALL: u8 = ((1u16 << APPROACHES) - 1) as u8;
+    /// The cloud is taken by the cells of [`CloudSurface::cells`]: a cell whose ball cannot
+    /// meet a jaw or the palm for any direction is dropped once (most of an object lies
+    /// within `finger_length` of the closing line and between the jaws), and for each
+    /// direction only the points of the cells whose balls may meet that direction's boxes are
+    /// tested, until one is inside.
+    fn free_approaches(&self, s: &CloudSurface, g: &Grip3, first_only: bool) -> u8 {
         let p = &self.params;
         let hw = p.finger_width / 2.0;
         let clear = CLEARANCE * p.finger_width;
@@ -580,49 +581,95 @@ impl ParallelJaw {
         let (jaw_lo, jaw_hi) = (c - reach, c + reach);
         let (palm_half_w, palm_half_d) = (p.palm_width / 2.0, p.palm_depth / 2.0);
         let (x_lo, x_hi) = (jaw_lo.min(c - palm_half_w), jaw_hi.max(c + palm_half_w));
-        let mid = g.a + g.d * c;
         let back = fl + p.palm_height;
-        let half_x = reach.max(palm_half_w);
-        let radius = (half_x * half_x + back * back + palm_half_d.max(hw).powi(2)).sqrt();
-        // A jaw reaches `along` up to half a pad beyond the contact: `fl.max(hw)` covers it.
-        let outer2 = (back * back + palm_half_d * palm_half_d).max(fl.max(hw).powi(2) + hw * hw);
         let e0 = g.d.cross(g.reference);
         let dirs: [(f64, f64); APPROACHES] = std::array::from_fn(|k| {
             let phi = std::f64::consts::TAU * k as f64 / APPROACHES as f64;
             (phi.cos(), phi.sin())
         });
-        let mut blocked = self.blocked_by_obstacles(s, g, &dirs);
-        if blocked == ALL {
+        let blocked = self.blocked_by_obstacles(s, g, &dirs);
+        if blocked == ((1u16 << APPROACHES) - 1) as u8 {
             return 0;
         }
-        s.visit_within(mid, radius, |k| {
-            let q = s.points()[k] - g.a;
-            let x = q.dot(g.d);
-            if x < x_lo || x > x_hi {
-                return true;
+        // Where a jaw may be along the closing line (x), with `rho` of slack.
+        let jaw_x = |x: f64, rho: f64| {
+            (x + rho >= jaw_lo && x - rho <= -clear)
+                || (x + rho >= g.width + clear && x - rho <= jaw_hi)
+        };
+        let palm_x = |x: f64, rho: f64| (x - c).abs() - rho <= palm_half_w;
+        // Along the approach and across the pad, from the components along `reference` and
+        // e0 (u = reference·cos + e0·sin; the pad's width runs along d × u).
+        let turn = |(ra, rb): (f64, f64), (cs, sn): (f64, f64)| {
+            (ra * cs + rb * sn, (rb * cs - ra * sn).abs())
+        };
+        // The cells that may meet a jaw or the palm for some direction: their balls' x,
+        // components and radius. A jaw lies within max(fl, hw) along and hw across of the
+        // closing line, the palm at least fl along and within `back` along and half its depth
+        // across.
+        let cells = s.cells();
+        let jaw_r = fl.max(hw).hypot(hw);
+        let palm_r = back.hypot(palm_half_d);
+        let near: Vec<(usize, f64, (f64, f64), f64)> = cells
+            .balls
+            .iter()
+            .enumerate()
+            .filter_map(|(cell, &(center, rho))| {
+                let q = center - g.a;
+                let x = q.dot(g.d);
+                if x + rho < x_lo || x - rho > x_hi {
+                    return None;
+                }
+                let r = q - g.d * x;
+                let len = r.length();
+                let palm = palm_x(x, rho) && len + rho >= fl && len - rho <= palm_r;
+                let jaw = jaw_x(x, rho) && len - rho <= jaw_r;
+                (palm || jaw).then(|| (cell, x, (r.dot(g.reference), r.dot(e0)), rho))
+            })
+            .collect();
+        let mut free = 0u8;
+        for (bit, &dir) in dirs.iter().enumerate() {
+            if blocked & (1 << bit) != 0 {
+                continue;
             }
-            let r = q - g.d * x;
-            let r2 = r.length_squared();
-            let in_jaw = ((x >= jaw_lo && x <= -clear) || (x >= g.width + clear && x <= jaw_hi))
-                && !self.pad_rests_on(s, g, k, x, r2);
-            let in_palm = (x - c).abs() <= palm_half_w;
-            if r2 > outer2 || (!in_jaw && r2 < fl * fl) {
-                return true;
-            }
-            let (ra, rb) = (r.dot(g.reference), r.dot(e0));
-            for (bit, &(cs, sn)) in dirs.iter().enumerate() {
-                // u = reference·cos + e0·sin; the pad's width runs along d × u.
-                let along = ra * cs + rb * sn;
-                let lateral = (rb * cs - ra * sn).abs();
-                let palm = in_palm && lateral <= palm_half_d && along >= -back && along <= -fl;
-                let jaw = in_jaw && lateral <= hw && along >= -fl && along <= hw;
-                if palm || jaw {
-                    blocked |= 1 << bit;
+            let inside = near
+                .iter()
+                .filter(|&&(_, x, components, rho)| {
+                    let (along, lateral) = turn(components, dir);
+                    let lateral = lateral - rho;
+                    (palm_x(x, rho)
+                        && lateral <= palm_half_d
+                        && along + rho >= -back
+                        && along - rho <= -fl)
+                        || (jaw_x(x, rho)
+                            && lateral <= hw
+                            && along + rho >= -fl
+                            && along - rho <= hw)
+                })
+                .flat_map(|&(cell, ..)| cells.points(cell))
+                .any(|k| {
+                    let q = s.points()[k] - g.a;
+                    let x = q.dot(g.d);
+                    let (in_palm, in_jaw) = (palm_x(x, 0.0), jaw_x(x, 0.0));
+                    if !in_palm && !in_jaw {
+                        return false;
+                    }
+                    let r = q - g.d * x;
+                    let (along, lateral) = turn((r.dot(g.reference), r.dot(e0)), dir);
+                    (in_palm && lateral <= palm_half_d && along >= -back && along <= -fl)
+                        || (in_jaw
+                            && lateral <= hw
+                            && along >= -fl
+                            && along <= hw
+                            && !self.pad_rests_on(s, g, k, x, r.length_squared()))
+                });
+            if !inside {
+                free |= 1 << bit;
+                if first_only {
+                    break;
                 }
             }
-            blocked != ALL
-        });
-        !blocked & ALL
+        }
+        free
     }
 
     /// The approach directions (bit k) whose hand crosses the support plane or enters a
@@ -703,7 +750,7 @@ impl ParallelJaw {
         if self.blocked_near(s, &g, i, j) {
             return Vec::new();
         }
-        let free = self.free_approaches(s, &g);
+        let free = self.free_approaches(s, &g, first_only);
         (0..APPROACHES)
             .filter(|k| free & (1 << k) != 0)
             .take(if first_only { 1 } else { APPROACHES })
@@ -1436,6 +1483,91 @@ mod tests {
         assert!(
             !hand.reachable(&stepped, &pair),
             "the pad would land on the step"
+        );
+    }
+
+    /// [`ParallelJaw::free_approaches`] as a plain scan: every point against every
+    /// direction's boxes, no cells.
+    fn free_by_scan(hand: &ParallelJaw, s: &CloudSurface, g: &Grip3) -> u8 {
+        let p = &hand.params;
+        let (hw, fl, c) = (p.finger_width / 2.0, p.finger_length, g.width / 2.0);
+        let clear = CLEARANCE * p.finger_width;
+        let reach = p.max_aperture / 2.0 + p.finger_depth;
+        let back = fl + p.palm_height;
+        let e0 = g.d.cross(g.reference);
+        let dirs: [(f64, f64); APPROACHES] = std::array::from_fn(|k| {
+            let phi = std::f64::consts::TAU * k as f64 / APPROACHES as f64;
+            (phi.cos(), phi.sin())
+        });
+        let mut blocked = hand.blocked_by_obstacles(s, g, &dirs);
+        for (k, point) in s.points().iter().enumerate() {
+            let q = *point - g.a;
+            let x = q.dot(g.d);
+            let r = q - g.d * x;
+            let in_jaw =
+                (x >= c - reach && x <= -clear) || (x >= g.width + clear && x <= c + reach);
+            let in_palm = (x - c).abs() <= p.palm_width / 2.0;
+            for (bit, &(cs, sn)) in dirs.iter().enumerate() {
+                let u = g.reference * cs + e0 * sn;
+                let (along, lateral) = (r.dot(u), r.dot(g.d.cross(u)).abs());
+                let palm =
+                    in_palm && lateral <= p.palm_depth / 2.0 && along >= -back && along <= -fl;
+                let jaw = in_jaw
+                    && lateral <= hw
+                    && along >= -fl
+                    && along <= hw
+                    && !hand.pad_rests_on(s, g, k, x, r.length_squared());
+                if palm || jaw {
+                    blocked |= 1 << bit;
+                }
+            }
+        }
+        !blocked & (((1u16 << APPROACHES) - 1) as u8)
+    }
+
+    #[test]
+    fn the_cells_free_the_approaches_a_plain_scan_frees() {
+        // On the cup's thin wall (square pads resting on its faces) and on a box on a table,
+        // pairs of every kind: the culled test gives the plain scan's directions, and with
+        // `first_only` the first of them.
+        let hand = ParallelJaw::new(ParallelJawParams::FRANKA).unwrap();
+        let boxed = crate::geometry::CloudInput {
+            points: cube_points(),
+            normals: None,
+            center_of_mass: None,
+            viewpoint: None,
+            support: Some(crate::geometry::Support::Plane([0.0, 0.0, 1.0, 0.0])),
+            keep_out: Vec::new(),
+        };
+        let boxed =
+            Surface::from_input(&boxed, &Sampling::default(), &FeatureSettings::default()).unwrap();
+        let mut rng = crate::rng::SplitMix64::new(5);
+        let (mut grips, mut some_free, mut some_blocked) = (0, 0, 0);
+        for surface in [cup(0.003), boxed] {
+            let Surface::Cloud(s) = &surface else {
+                unreachable!()
+            };
+            for _ in 0..20_000 {
+                let (i, j) = (rng.below(s.len()), rng.below(s.len()));
+                let Some(g) = hand.grip_3d(s, i, j) else {
+                    continue;
+                };
+                grips += 1;
+                let plain = free_by_scan(&hand, s, &g);
+                assert_eq!(hand.free_approaches(s, &g, false), plain, "pair {i}, {j}");
+                let first = if plain == 0 {
+                    0
+                } else {
+                    1 << plain.trailing_zeros()
+                };
+                assert_eq!(hand.free_approaches(s, &g, true), first, "pair {i}, {j}");
+                some_free += usize::from(plain != 0);
+                some_blocked += usize::from(plain.count_ones() < APPROACHES as u32);
+            }
+        }
+        assert!(
+            grips > 1000 && some_free > 100 && some_blocked > 100,
+            "{grips} {some_free} {some_blocked}"
         );
     }
 }

@@ -459,24 +459,56 @@ impl ThreeFinger {
         })
     }
 
+    /// The palm positions t (the palm at `pts[thumb] + x·t` in the contact plane) at which
+    /// the thumb's and both fingers' contacts are each within `d2` (squared) of their bases —
+    /// the thumb's at −`finger_base` along x, finger k's at +`finger_base` along x and its
+    /// `side` along y — as an interval, a hair wider than exact; `None` when there is none.
+    /// Each contact lies in the plane, so its distance from its base is that of its tip from
+    /// the base in the finger's plane (at most `(l1 + l2)² − h²` for the joints to close, the
+    /// c2 ≤ 1 of [`ThreeFinger::finger_ik`]) and off that plane (at most the pad's radius):
+    /// a necessary condition of every later test at that height.
+    fn reach_along(
+        &self,
+        pts: [Vec3; 3],
+        thumb: usize,
+        fingers: [(usize, f64); 2],
+        x: Vec3,
+        y: Vec3,
+        d2: f64,
+    ) -> Option<(f64, f64)> {
+        let fb = self.params.finger_base;
+        let d2 = d2 * (1.0 + 1e-9) + 1e-18;
+        // The thumb: |t − fb|² ≤ d2.
+        let (mut lo, mut hi) = (fb - d2.sqrt(), fb + d2.sqrt());
+        for (k, side) in fingers {
+            // |v − x·(t + fb)|² ≤ d2, v the contact from the thumb's contact less the base's
+            // offset along y.
+            let v = pts[k] - pts[thumb] - y * side;
+            let along = v.dot(x);
+            let disc = along * along - v.length_squared() + d2;
+            if disc < 0.0 {
+                return None;
+            }
+            let root = disc.sqrt();
+            lo = lo.max(along - root - fb);
+            hi = hi.min(along + root - fb);
+        }
+        let slack = 1e-9 * (hi.abs() + lo.abs() + fb);
+        (lo <= hi + slack).then_some((lo - slack, hi + slack))
+    }
+
     /// Whether any cloud point lies inside the palm disc centred at `palm` facing `z`.
     fn palm_blocked(&self, s: &CloudSurface, palm: Vec3, z: Vec3) -> bool {
         let p = &self.params;
         let centre = palm - z * (p.palm_thickness / 2.0);
         let radius = (p.palm_radius.powi(2) + (p.palm_thickness / 2.0).powi(2)).sqrt();
-        let mut blocked = false;
-        s.visit_within(centre, radius, |k| {
+        s.points_within(centre, radius).any(|k| {
             let q = s.points()[k] - palm;
             let along = q.dot(z);
-            if along <= 0.0
+            along <= 0.0
                 && along >= -p.palm_thickness
                 && (q - z * along).length_squared() <= p.palm_radius * p.palm_radius
-            {
-                blocked = true;
-            }
-            !blocked
-        });
-        blocked
+        })
     }
 
     /// Whether the hand crosses the support plane or enters a keep-out box: its palm (the
@@ -560,6 +592,10 @@ impl ThreeFinger {
         let w = p.finger_separation / 2.0;
         let reach = p.link1 + p.link2;
         let turns = PALM_TURNS.map(f64::sin_cos);
+        // At palm height h a tip reaches at most (l1 + l2)² − h² (squared) out from its base
+        // in its plane, and a contact lies off that plane by at most the pad's radius.
+        let reach_heights =
+            PALM_HEIGHTS.map(|frac| reach * reach * (1.0 - frac * frac) + p.pad_radius.powi(2));
         for (thumb, f1, f2) in [
             (0, 1, 2),
             (0, 2, 1),
@@ -605,20 +641,33 @@ impl ThreeFinger {
                     }
                 };
                 let t_max = mid.length() + reach;
+                // The palm positions t at which every finger's contact may be within its reach
+                // at each palm height ([`ThreeFinger::reach_along`]): none, and this turn is
+                // done.
+                let spans = if screened {
+                    reach_heights
+                        .map(|d2| self.reach_along(pts, thumb, [(f1, w), (f2, -w)], x, y, d2))
+                } else {
+                    [Some((f64::NEG_INFINITY, f64::INFINITY)); 2]
+                };
+                if spans.iter().all(Option::is_none) {
+                    continue;
+                }
                 for step in 0..=SCAN_STEPS {
                     let t = t_max * step as f64 / SCAN_STEPS as f64;
                     let m = pts[thumb] + x * t;
                     // The thumb's plane is x–z whatever the spread, its contact t − finger_base
                     // out from its base: where it cannot reach at any palm height, nothing
                     // else needs computing.
-                    let thumb_may = PALM_HEIGHTS.map(|frac| {
+                    let thumb_may = std::array::from_fn::<bool, 2, _>(|hk| {
                         !screened
-                            || self.finger_may_reach(
-                                t - p.finger_base,
-                                frac * reach,
-                                thumb_nz,
-                                -thumb_nx,
-                            )
+                            || (spans[hk].is_some_and(|(lo, hi)| t >= lo && t <= hi)
+                                && self.finger_may_reach(
+                                    t - p.finger_base,
+                                    PALM_HEIGHTS[hk] * reach,
+                                    thumb_nz,
+                                    -thumb_nx,
+                                ))
                     });
                     if !thumb_may.contains(&true) {
                         continue;

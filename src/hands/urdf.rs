@@ -1125,21 +1125,16 @@ impl UrdfHand {
                     return false;
                 }
                 let inverse = world.inverse();
-                let mut hit = false;
                 // Only this finger's pad excuses the surface it presses; the palm's bodies none.
                 let own_pad = b.at.map(|(f, _)| pads[f]);
-                s.visit_within(centre, b.shape.reach(), |k| {
+                s.points_within(centre, b.shape.reach()).any(|k| {
                     let p = s.points()[k];
                     let p = Point3::new(p.x, p.y, p.z);
                     let under_a_pad = own_pad.is_some_and(|(c, m)| {
                         (p - c).norm() <= PAD_CLEAR && (p - c).dot(&m) >= -shrink
                     });
-                    if !under_a_pad && b.shape.contains(&(inverse * p), shrink) {
-                        hit = true;
-                    }
-                    !hit
-                });
-                hit
+                    !under_a_pad && b.shape.contains(&(inverse * p), shrink)
+                })
             })
     }
 

@@ -531,6 +531,43 @@ fn when_the_strict_pass_finds_nothing_the_relaxed_pass_answers_and_says_why() {
 }
 
 #[test]
+fn when_the_most_probable_points_reach_nothing_points_spread_over_the_object_do() {
+    // A threshold no point reaches, and a relaxed pass keeping only the 2 most probable
+    // points of each contour: where those 2 are not a reachable pair, the last resort
+    // spreads as many points as the budget allows (all of a 256–512 point contour up to
+    // 316) over it and answers, saying the strict pass found nothing.
+    let hand = jaw();
+    let model = model(hand.as_ref());
+    let planner = Planner::new(&model, hand.as_ref()).unwrap();
+    let settings = PlannerSettings {
+        point_threshold: 1.0,
+        relaxed_fraction: 0.001,
+        ..PlannerSettings::default()
+    };
+    let mut rng = SplitMix64::new(9);
+    let mut spread = 0;
+    for _ in 0..8 {
+        let shape = Shape::random(ShapeKind::Crescent, &mut rng, 300);
+        let object = ObjectInput {
+            contour: shape.contour.clone(),
+            center_of_mass: None,
+        };
+        let plan = planner.plan(&object, &settings).unwrap();
+        let Some(strict) = &plan.strict_stages else {
+            continue;
+        };
+        assert!(plan.relaxed.is_some());
+        if plan.stages.valid_points > 2 {
+            spread += 1;
+            assert!(!plan.grasps.is_empty());
+            assert!(strict.valid_points < plan.stages.valid_points);
+            assert_eq!(plan.stages.valid_points, plan.stages.points.min(316));
+        }
+    }
+    assert!(spread > 0, "no plan came from points spread over the object");
+}
+
+#[test]
 fn a_parallel_step_2_finds_the_sets_of_a_plain_double_loop_in_the_same_order() {
     let hand = jaw();
     let model = model(hand.as_ref());

@@ -75,7 +75,9 @@ pub struct PlannerSettings {
     /// step 1 keeping its `relaxed_fraction` most probable points (when the hand's candidate
     /// budget allows fewer, that many spread over the object: the most probable of each
     /// cell of a grid) and step 3 ranking every reachable set by its nearest good example
-    /// (the tree's admission skipped). The plan says so in `relaxed`. With
+    /// (the tree's admission skipped); when those points reach nothing, once more with as
+    /// many points as the budget allows spread over the whole object, whatever the point
+    /// tree says of them (on a small object, all of them). The plan says so in `relaxed`. With
     /// `prefer_force_closure`, also when the strict pass's best grasps are robust force
     /// closure but none within `max_lever` (`stages.relaxed_for_lever`).
     pub relax: bool,
@@ -568,6 +570,17 @@ impl Tiers {
 }
 
 /// The largest k ≤ `count` with C(k, n) ≤ `budget` (at least n when count ≥ n).
+/// Which pass of the planner a run of the four steps is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Pass {
+    /// Step 1 as the point tree says.
+    Strict,
+    /// The relaxed step 1 ([`Planner::relaxed_point_filter`]), step 3 without the set tree.
+    Relaxed,
+    /// The relaxed pass's last resort ([`Planner::spread_point_filter`]).
+    Spread,
+}
+
 fn within_budget(count: usize, n: usize, budget: f64) -> usize {
     let mut k = count;
     while k > n && binomial(k, n) > budget {
@@ -724,7 +737,7 @@ impl<'a> Planner<'a> {
         let deadline = settings
             .deadline_ms
             .map(|ms| start + std::time::Duration::from_millis(ms));
-        let strict = self.stages(surface, settings, false, deadline);
+        let strict = self.stages(surface, settings, Pass::Strict, deadline);
         // Unless the hand's budget cuts it, the relaxed step 1 keeps the most probable
         // points, a subset of the strict one's when the strict one kept more: if none of
         // those sets was reachable (and max_sets did not cut step 2 short), none of the
@@ -753,7 +766,19 @@ impl<'a> Planner<'a> {
             }
             return Ok(self.relaxed_for_lever(surface, settings, deadline, strict, t_all));
         }
-        let mut plan = self.stages(surface, settings, true, deadline);
+        let mut plan = self.stages(surface, settings, Pass::Relaxed, deadline);
+        // The most probable points reached nothing: points spread over the whole object, as
+        // many as the budget allows, when they are more than the relaxed pass searched.
+        if plan.grasps.is_empty()
+            && !relaxed_spreads
+            && self.spread_count(surface.len()) > relaxed_points
+            && deadline.is_none_or(|d| Instant::now() < d)
+        {
+            let spread = self.stages(surface, settings, Pass::Spread, deadline);
+            if !spread.grasps.is_empty() {
+                plan = spread;
+            }
+        }
         if plan.grasps.is_empty() {
             // Nothing either way: the strict pass's reason is the one to give, with the
             // time of both passes.
@@ -810,7 +835,7 @@ impl<'a> Planner<'a> {
         if !strict.grasps.iter().any(far) || self.best_tier(surface, &strict, settings) != 1 {
             return strict;
         }
-        let mut wide = self.stages(surface, settings, true, deadline);
+        let mut wide = self.stages(surface, settings, Pass::Relaxed, deadline);
         if self.best_tier(surface, &wide, settings) != 0 {
             let mut strict = strict;
             strict.timings_us.total = micros(t_all);
@@ -828,9 +853,10 @@ impl<'a> Planner<'a> {
         &self,
         surface: &Surface,
         settings: &PlannerSettings,
-        relaxed: bool,
+        pass: Pass,
         deadline: Option<Instant>,
     ) -> Plan {
+        let relaxed = pass != Pass::Strict;
         let t_all = Instant::now();
         let n = self.hand.fingers();
         let z = surface.len();
@@ -868,7 +894,9 @@ impl<'a> Planner<'a> {
         };
 
         let t = Instant::now();
-        let mut filtered = if relaxed {
+        let mut filtered = if pass == Pass::Spread {
+            self.spread_point_filter(surface)
+        } else if relaxed {
             self.relaxed_point_filter(surface, settings)
         } else {
             self.point_filter(surface, settings.point_filter, settings.point_threshold)
@@ -1166,6 +1194,27 @@ impl<'a> Planner<'a> {
         } else {
             self.most_probable_points(surface, count)
         }
+    }
+
+    /// How many points the relaxed pass's last resort spreads over the object: as many of
+    /// `z` as leave a quarter of [`Hand::candidate_budget`] sets (at least n).
+    fn spread_count(&self, z: usize) -> usize {
+        let n = self.hand.fingers();
+        within_budget(z, n, self.hand.candidate_budget() / 4.0)
+            .max(n)
+            .min(z)
+    }
+
+    /// The relaxed pass's last resort when its most probable points reach nothing:
+    /// [`Planner::spread_count`] points spread over the whole object (the most probable of
+    /// each cell of a grid), whatever the point tree says of them.
+    fn spread_point_filter(&self, surface: &Surface) -> PointFilterOutput {
+        let all = PointFilterOutput {
+            features: surface.local_features(),
+            valid: (0..surface.len()).collect(),
+        };
+        let valid = self.spread(surface, &all, self.spread_count(surface.len()));
+        PointFilterOutput { valid, ..all }
     }
 
     /// `relaxed_fraction` of `z` points, before the hand's budget.

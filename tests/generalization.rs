@@ -564,7 +564,10 @@ fn when_the_most_probable_points_reach_nothing_points_spread_over_the_object_do(
             assert_eq!(plan.stages.valid_points, plan.stages.points.min(316));
         }
     }
-    assert!(spread > 0, "no plan came from points spread over the object");
+    assert!(
+        spread > 0,
+        "no plan came from points spread over the object"
+    );
 }
 
 #[test]

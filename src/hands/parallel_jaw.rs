@@ -328,6 +328,12 @@ pub const APPROACHES: usize = 8;
 /// surface under the pad.
 pub const CLEARANCE: f64 = 0.1;
 
+/// How far (metres) beyond the palm's box a cloud point still blocks it: a cloud samples a
+/// surface every few millimetres, and a palm face closer than that to the surface may cut it
+/// between samples (the real-mesh eval's physics judge found open palms 0–1 mm into the can
+/// and the bottle with no cloud point inside).
+pub const PALM_MARGIN: f64 = 0.001;
+
 /// The `parallel_jaw` plugin.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct ParallelJawPlugin;
@@ -579,7 +585,12 @@ impl ParallelJaw {
         let c = g.width / 2.0;
         let reach = p.max_aperture / 2.0 + p.finger_depth;
         let (jaw_lo, jaw_hi) = (c - reach, c + reach);
-        let (palm_half_w, palm_half_d) = (p.palm_width / 2.0, p.palm_depth / 2.0);
+        // The palm grown by PALM_MARGIN on its sides and its face.
+        let (palm_half_w, palm_half_d) = (
+            p.palm_width / 2.0 + PALM_MARGIN,
+            p.palm_depth / 2.0 + PALM_MARGIN,
+        );
+        let palm_front = fl - PALM_MARGIN;
         let (x_lo, x_hi) = (jaw_lo.min(c - palm_half_w), jaw_hi.max(c + palm_half_w));
         let back = fl + p.palm_height;
         let e0 = g.d.cross(g.reference);
@@ -621,7 +632,7 @@ impl ParallelJaw {
                 }
                 let r = q - g.d * x;
                 let len = r.length();
-                let palm = palm_x(x, rho) && len + rho >= fl && len - rho <= palm_r;
+                let palm = palm_x(x, rho) && len + rho >= palm_front && len - rho <= palm_r;
                 let jaw = jaw_x(x, rho) && len - rho <= jaw_r;
                 (palm || jaw).then(|| (cell, x, (r.dot(g.reference), r.dot(e0)), rho))
             })
@@ -639,7 +650,7 @@ impl ParallelJaw {
                     (palm_x(x, rho)
                         && lateral <= palm_half_d
                         && along + rho >= -back
-                        && along - rho <= -fl)
+                        && along - rho <= -palm_front)
                         || (jaw_x(x, rho)
                             && lateral <= hw
                             && along + rho >= -fl
@@ -655,7 +666,7 @@ impl ParallelJaw {
                     }
                     let r = q - g.d * x;
                     let (along, lateral) = turn((r.dot(g.reference), r.dot(e0)), dir);
-                    (in_palm && lateral <= palm_half_d && along >= -back && along <= -fl)
+                    (in_palm && lateral <= palm_half_d && along >= -back && along <= -palm_front)
                         || (in_jaw
                             && lateral <= hw
                             && along >= -fl
@@ -1506,12 +1517,14 @@ mod tests {
             let r = q - g.d * x;
             let in_jaw =
                 (x >= c - reach && x <= -clear) || (x >= g.width + clear && x <= c + reach);
-            let in_palm = (x - c).abs() <= p.palm_width / 2.0;
+            let in_palm = (x - c).abs() <= p.palm_width / 2.0 + PALM_MARGIN;
             for (bit, &(cs, sn)) in dirs.iter().enumerate() {
                 let u = g.reference * cs + e0 * sn;
                 let (along, lateral) = (r.dot(u), r.dot(g.d.cross(u)).abs());
-                let palm =
-                    in_palm && lateral <= p.palm_depth / 2.0 && along >= -back && along <= -fl;
+                let palm = in_palm
+                    && lateral <= p.palm_depth / 2.0 + PALM_MARGIN
+                    && along >= -back
+                    && along <= -(fl - PALM_MARGIN);
                 let jaw = in_jaw
                     && lateral <= hw
                     && along >= -fl
@@ -1569,5 +1582,39 @@ mod tests {
             grips > 1000 && some_free > 100 && some_blocked > 100,
             "{grips} {some_free} {some_blocked}"
         );
+    }
+
+    #[test]
+    fn a_palm_face_less_than_its_margin_above_a_surface_is_a_collision() {
+        // Between samples 2 mm apart a surface may come closer than any sample: a palm face
+        // 0.5 mm above a flat top is within PALM_MARGIN of it, 2 mm above is clear. The top
+        // lies between the jaws (a 40 mm grip along x, approached from above), so only the
+        // palm can meet it.
+        let hand = ParallelJaw::new(ParallelJawParams::FRANKA).unwrap();
+        let fl = ParallelJawParams::FRANKA.finger_length;
+        const { assert!(PALM_MARGIN > 0.0005 && PALM_MARGIN < 0.002) };
+        let g = Grip3 {
+            a: Vec3::ZERO,
+            d: Vec3::X,
+            width: 0.04,
+            square: [false, false],
+            reference: -Vec3::Z,
+        };
+        let free_from_above = |gap: f64| {
+            let mut points = Vec::new();
+            for i in 0..=14 {
+                for j in 0..=40 {
+                    points.push([0.006 + 0.002 * i as f64, -0.04 + 0.002 * j as f64, fl - gap]);
+                }
+            }
+            let normals = vec![[0.0, 0.0, 1.0]; points.len()];
+            let s = with_normals(points, normals, None);
+            let Surface::Cloud(c) = &s else {
+                unreachable!()
+            };
+            hand.free_approaches(c, &g, false) & 1 != 0
+        };
+        assert!(!free_from_above(0.0005), "the palm grazes the top");
+        assert!(free_from_above(0.002), "2 mm is clear of the top");
     }
 }

@@ -328,6 +328,13 @@ pub const APPROACHES: usize = 8;
 /// surface under the pad.
 pub const CLEARANCE: f64 = 0.1;
 
+/// Where the pads' centres may lie beyond the contacts along the approach, as fractions of
+/// half a pad: at the contacts, and when no approach is free there, half a half pad back
+/// towards the palm (the contact near the fingertip: the tips reach half as far past it,
+/// the palm is that much farther off — for a rim over a shallow recess, or a contact low
+/// above the table).
+pub const DEPTHS: [f64; 2] = [0.0, -0.5];
+
 /// How far (metres) beyond the palm's box a cloud point still blocks it: a cloud samples a
 /// surface every few millimetres, and a palm face closer than that to the surface may cut it
 /// between samples (the real-mesh eval's physics judge found open palms 0–1 mm into the can
@@ -473,6 +480,8 @@ struct Grip3 {
     square: [bool; 2],
     /// The reference the `approach` angle is measured from (unit, ⟂ d).
     reference: Vec3,
+    /// How far the pads' centres lie beyond the contacts along the approach ([`DEPTHS`]).
+    depth: f64,
 }
 
 impl ParallelJaw {
@@ -531,6 +540,7 @@ impl ParallelJaw {
             width,
             square: [ni.dot(d) <= -SQUARE_COS, nj.dot(d) >= SQUARE_COS],
             reference,
+            depth: 0.0,
         })
     }
 
@@ -542,7 +552,10 @@ impl ParallelJaw {
     /// beside the contact stays a collision — and by less than the fully open pad, which must
     /// still clear them by half `aperture_clearance`.
     fn pad_rests_on(&self, s: &CloudSurface, g: &Grip3, k: usize, x: f64, r2: f64) -> bool {
-        if g.square == [false, false] {
+        // Only a pad centred on its contact: the allowance is how far a face curving away
+        // from the pad's center can be behind it, and set back (`depth`) the pad is flat
+        // on whatever is proud of the contact beside it.
+        if g.square == [false, false] || g.depth != 0.0 {
             return false;
         }
         let p = &self.params;
@@ -618,8 +631,14 @@ impl ParallelJaw {
         // closing line, the palm at least fl along and within `back` along and half its depth
         // across.
         let cells = s.cells();
-        let jaw_r = fl.max(hw).hypot(hw);
-        let palm_r = back.hypot(palm_half_d);
+        // The pads' centres lie `depth` beyond the contacts: along is measured from them.
+        let depth = g.depth;
+        let jaw_r = (fl - depth).abs().max((hw + depth).abs()).hypot(hw);
+        let palm_r = (back - depth)
+            .abs()
+            .max((palm_front - depth).abs())
+            .hypot(palm_half_d);
+        let palm_lo = (palm_front - depth).max(0.0);
         let near: Vec<(usize, f64, (f64, f64), f64)> = cells
             .balls
             .iter()
@@ -632,7 +651,7 @@ impl ParallelJaw {
                 }
                 let r = q - g.d * x;
                 let len = r.length();
-                let palm = palm_x(x, rho) && len + rho >= palm_front && len - rho <= palm_r;
+                let palm = palm_x(x, rho) && len + rho >= palm_lo && len - rho <= palm_r;
                 let jaw = jaw_x(x, rho) && len - rho <= jaw_r;
                 (palm || jaw).then(|| (cell, x, (r.dot(g.reference), r.dot(e0)), rho))
             })
@@ -646,7 +665,7 @@ impl ParallelJaw {
                 .iter()
                 .filter(|&&(_, x, components, rho)| {
                     let (along, lateral) = turn(components, dir);
-                    let lateral = lateral - rho;
+                    let (along, lateral) = (along - depth, lateral - rho);
                     (palm_x(x, rho)
                         && lateral <= palm_half_d
                         && along + rho >= -back
@@ -666,6 +685,7 @@ impl ParallelJaw {
                     }
                     let r = q - g.d * x;
                     let (along, lateral) = turn((r.dot(g.reference), r.dot(e0)), dir);
+                    let along = along - depth;
                     (in_palm && lateral <= palm_half_d && along >= -back && along <= -palm_front)
                         || (in_jaw
                             && lateral <= hw
@@ -693,7 +713,6 @@ impl ParallelJaw {
         let p = &self.params;
         let hw = p.finger_width / 2.0;
         let fl = p.finger_length;
-        let mid = g.a + g.d * (g.width / 2.0);
         let e0 = g.d.cross(g.reference);
         // Along the closing line: a jaw sweeps from its contact out to the full opening and
         // its thickness.
@@ -705,6 +724,8 @@ impl ParallelJaw {
         for (bit, &(cs, sn)) in dirs.iter().enumerate() {
             let u = g.reference * cs + e0 * sn;
             let axes = [g.d, g.d.cross(u), u];
+            // Between the pads' centres.
+            let mid = g.a + g.d * (g.width / 2.0) + u * g.depth;
             let jaws = [-1.0, 1.0]
                 .map(|side| mid + g.d * (side * (g.width / 2.0 + sweep / 2.0)) + u * jaw_along);
             let palm = mid - u * (fl + p.palm_height / 2.0);
@@ -732,6 +753,13 @@ impl ParallelJaw {
         let clear = CLEARANCE * p.finger_width;
         let band = (2.0 * clear).min(p.finger_depth);
         let rho = (hw * hw + band * band).sqrt();
+        // With the pads' centres `depth` beyond the contacts the jaw spans depth − fl to
+        // depth + hw along any approach: the disc it holds is narrower. The neighbours are
+        // those of the widest radius (a surface tables one), tested against this one.
+        let depth = g.depth;
+        let hw = hw
+            .min(p.finger_length - depth)
+            .min(p.finger_width / 2.0 + depth);
         [(i, true), (j, false)].into_iter().any(|(c, first)| {
             s.near_point(c, rho).iter().any(|&k| {
                 let q = s.points()[k as usize] - g.a;
@@ -747,7 +775,8 @@ impl ParallelJaw {
         })
     }
 
-    /// The free approach directions of a contact pair (at most one with `first_only`).
+    /// The free approach directions of a contact pair (at most one with `first_only`), at
+    /// the first of [`DEPTHS`] that has any.
     fn approaches_3d(
         &self,
         s: &CloudSurface,
@@ -755,18 +784,28 @@ impl ParallelJaw {
         j: usize,
         first_only: bool,
     ) -> Vec<(Grip3, Vec3)> {
-        let Some(g) = self.grip_3d(s, i, j) else {
+        let Some(grip) = self.grip_3d(s, i, j) else {
             return Vec::new();
         };
-        if self.blocked_near(s, &g, i, j) {
-            return Vec::new();
+        // The first of DEPTHS at which some approach is free, and its free approaches.
+        for depth in DEPTHS {
+            let g = Grip3 {
+                depth: depth * self.params.finger_width / 2.0,
+                ..grip
+            };
+            if self.blocked_near(s, &g, i, j) {
+                continue;
+            }
+            let free = self.free_approaches(s, &g, first_only);
+            if free != 0 {
+                return (0..APPROACHES)
+                    .filter(|k| free & (1 << k) != 0)
+                    .take(if first_only { 1 } else { APPROACHES })
+                    .map(|k| (g, Self::approach(&g, k)))
+                    .collect();
+            }
         }
-        let free = self.free_approaches(s, &g, first_only);
-        (0..APPROACHES)
-            .filter(|k| free & (1 << k) != 0)
-            .take(if first_only { 1 } else { APPROACHES })
-            .map(|k| (g, Self::approach(&g, k)))
-            .collect()
+        Vec::new()
     }
 }
 
@@ -825,7 +864,8 @@ impl Hand for ParallelJaw {
                 .map(|(g, u)| {
                     // Right-handed: x closes the jaws, z comes in, y = z × x.
                     let e = u.cross(g.d);
-                    let m = g.a + g.d * (g.width / 2.0);
+                    // Between the pads' centres.
+                    let m = g.a + g.d * (g.width / 2.0) + u * g.depth;
                     let approach = crate::geometry::cloud::angle3(u, g.reference);
                     Configuration {
                         pose: Pose {
@@ -1487,14 +1527,33 @@ mod tests {
         // A flat pad square to a face may rest a little behind its contact where the face
         // curves away from it (the inside of a bowl), not on a step 3 mm high a few
         // millimetres beside it: the pad stops on the step, not on the contact.
+        // Set back half a half pad (DEPTHS), the pad's tip ends 5.25 mm past the contact,
+        // before the step's part proud by more than the clearance: that grasp is free.
         let hand = ParallelJaw::new(ParallelJawParams::FRANKA).unwrap();
+        let centred = |s: &Surface, [i, j]: [usize; 2]| {
+            let Surface::Cloud(c) = s else { unreachable!() };
+            let g = hand.grip_3d(c, i, j).unwrap();
+            assert_eq!(g.depth, 0.0);
+            hand.free_approaches(c, &g, false)
+        };
         let (flat, pair) = plate(false);
         assert!(hand.reachable(&flat, &pair), "the plain plate is pinched");
+        assert_ne!(centred(&flat, pair), 0);
         let (stepped, pair) = plate(true);
-        assert!(
-            !hand.reachable(&stepped, &pair),
-            "the pad would land on the step"
-        );
+        assert_eq!(centred(&stepped, pair), 0, "the pad would land on the step");
+        let set_back = DEPTHS[1].abs() * ParallelJawParams::FRANKA.finger_width / 2.0;
+        let Surface::Cloud(c) = &stepped else {
+            unreachable!()
+        };
+        let contacts = (c.points()[pair[0]] + c.points()[pair[1]]) * 0.5;
+        for conf in hand.configurations(&stepped, &pair) {
+            let at = Vec3::new(
+                conf.pose.position[0],
+                conf.pose.position[1],
+                conf.pose.position[2],
+            );
+            assert!(((at - contacts).length() - set_back).abs() < 1e-9);
+        }
     }
 
     /// [`ParallelJaw::free_approaches`] as a plain scan: every point against every
@@ -1520,7 +1579,7 @@ mod tests {
             let in_palm = (x - c).abs() <= p.palm_width / 2.0 + PALM_MARGIN;
             for (bit, &(cs, sn)) in dirs.iter().enumerate() {
                 let u = g.reference * cs + e0 * sn;
-                let (along, lateral) = (r.dot(u), r.dot(g.d.cross(u)).abs());
+                let (along, lateral) = (r.dot(u) - g.depth, r.dot(g.d.cross(u)).abs());
                 let palm = in_palm
                     && lateral <= p.palm_depth / 2.0 + PALM_MARGIN
                     && along >= -back
@@ -1565,6 +1624,11 @@ mod tests {
                 let Some(g) = hand.grip_3d(s, i, j) else {
                     continue;
                 };
+                // At every depth the jaw tries.
+                let g = Grip3 {
+                    depth: DEPTHS[grips % DEPTHS.len()] * hand.params.finger_width / 2.0,
+                    ..g
+                };
                 grips += 1;
                 let plain = free_by_scan(&hand, s, &g);
                 assert_eq!(hand.free_approaches(s, &g, false), plain, "pair {i}, {j}");
@@ -1599,6 +1663,7 @@ mod tests {
             width: 0.04,
             square: [false, false],
             reference: -Vec3::Z,
+            depth: 0.0,
         };
         let free_from_above = |gap: f64| {
             let mut points = Vec::new();
@@ -1616,5 +1681,67 @@ mod tests {
         };
         assert!(!free_from_above(0.0005), "the palm grazes the top");
         assert!(free_from_above(0.002), "2 mm is clear of the top");
+    }
+
+    #[test]
+    fn a_contact_low_above_the_table_is_held_near_the_fingertips() {
+        // A 20 mm wide block on a table, its sides pinched 8 mm up: with the pads' centres at
+        // the contacts the fingertips (half a pad, 10.5 mm, beyond them) would reach under
+        // the table whatever the approach; with the centres half a half pad back towards the
+        // palm they stop 2.75 mm above it, coming from above.
+        let hand = ParallelJaw::new(ParallelJawParams::FRANKA).unwrap();
+        let (mut points, mut normals) = (Vec::new(), Vec::new());
+        for a in 0..=20 {
+            for b in 0..=15 {
+                let (y, z) = (-0.02 + 0.002 * a as f64, 0.002 * b as f64);
+                points.extend([[0.0, y, z], [0.02, y, z]]);
+                normals.extend([[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]]);
+            }
+            for b in 1..10 {
+                let (y, x) = (-0.02 + 0.002 * a as f64, 0.002 * b as f64);
+                points.push([x, y, 0.03]);
+                normals.push([0.0, 0.0, 1.0]);
+            }
+        }
+        let s = with_normals(
+            points,
+            normals,
+            Some(crate::geometry::Support::Plane([0.0, 0.0, 1.0, 0.0])),
+        );
+        let Surface::Cloud(c) = &s else {
+            unreachable!()
+        };
+        let nearest = |q: Vec3| {
+            (0..c.len())
+                .min_by(|&a, &b| {
+                    (c.points()[a] - q)
+                        .length()
+                        .total_cmp(&(c.points()[b] - q).length())
+                })
+                .unwrap()
+        };
+        let (i, j) = (
+            nearest(Vec3::new(0.0, 0.0, 0.008)),
+            nearest(Vec3::new(0.02, 0.0, 0.008)),
+        );
+        let contact_z = c.points()[i].z;
+        assert!((contact_z - 0.008).abs() < 0.0015, "{contact_z}");
+        let g = hand.grip_3d(c, i, j).unwrap();
+        assert_eq!(g.depth, 0.0);
+        assert_eq!(
+            hand.free_approaches(c, &g, false),
+            0,
+            "no approach at the contacts"
+        );
+        let set = if i < j { [i, j] } else { [j, i] };
+        assert!(hand.reachable(&s, &set));
+        let configurations = hand.configurations(&s, &set);
+        assert!(!configurations.is_empty());
+        let back = DEPTHS[1].abs() * ParallelJawParams::FRANKA.finger_width / 2.0;
+        for conf in &configurations {
+            // Between the pads' centres: above the contacts by that much, from above.
+            let z = conf.pose.position[2];
+            assert!((z - (contact_z + back)).abs() < 1e-3, "{z} {contact_z}");
+        }
     }
 }

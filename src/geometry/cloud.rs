@@ -805,6 +805,7 @@ impl CloudSurface {
         // today: the jaw asks for neighbours at plan time).
         self.near = OnceLock::new();
         self.spreads = OnceLock::new();
+        self.cells = OnceLock::new();
         Ok(())
     }
 

@@ -6,8 +6,10 @@
 //! the closing line enters the cloud at both contacts within 45° of their normals, and for at least one of 8 approach
 //! directions u ⟂ (b − a) the two jaws and the palm are free of cloud points. Each jaw is a
 //! box behind its contact: `finger_depth` thick along the closing line, `finger_width` wide,
-//! from half a pad beyond the contact along u to `finger_length` behind it along −u, where the
-//! palm joins the jaws.
+//! from half a pad beyond the pad's center along u to `finger_length` behind it along −u,
+//! where the palm joins the jaws; the palm is grown by [`PALM_MARGIN`] on its sides and face.
+//! The pads' centres are at the contacts, or when no approach is free there, set back towards
+//! the palm ([`DEPTHS`]).
 //! A point within [`CLEARANCE`] · `finger_width` of a jaw's inner face is taken for the surface
 //! under the pad (sensor noise), not a collision. Across two opposed faces whose contacts lie
 //! within a quarter pad of each other, the jaws close square to the faces rather than along
@@ -335,7 +337,8 @@ pub const CLEARANCE: f64 = 0.1;
 /// above the table).
 pub const DEPTHS: [f64; 2] = [0.0, -0.5];
 
-/// How far (metres) beyond the palm's box a cloud point still blocks it: a cloud samples a
+/// How far (metres) beyond the palm's box, on its sides and its face towards the object, a
+/// cloud point still blocks it (not the support plane or keep-out boxes): a cloud samples a
 /// surface every few millimetres, and a palm face closer than that to the surface may cut it
 /// between samples (the real-mesh eval's physics judge found open palms 0–1 mm into the can
 /// and the bottle with no cloud point inside).
@@ -480,7 +483,8 @@ struct Grip3 {
     square: [bool; 2],
     /// The reference the `approach` angle is measured from (unit, ⟂ d).
     reference: Vec3,
-    /// How far the pads' centres lie beyond the contacts along the approach ([`DEPTHS`]).
+    /// How far (metres) the pads' centres lie beyond the contacts along the approach: one of
+    /// [`DEPTHS`] times half a pad.
     depth: f64,
 }
 
@@ -579,11 +583,12 @@ impl ParallelJaw {
     /// of the obstacles (bit k: direction k); with `first_only`, at most the first such
     /// direction. The body is three boxes:
     /// - each jaw, `finger_width` wide across the closing line, from `finger_length` behind
-    ///   its contact to half a pad beyond it along the approach, and along the closing line
-    ///   over the whole sweep of its finger: from fully open (`max_aperture`, centered on the
-    ///   grasp, plus `finger_depth` for the finger's own thickness) in to the contact;
-    /// - the palm, `palm_width` × `palm_depth` × `palm_height`, centered between the pads,
-    ///   behind the fingers' roots.
+    ///   its pad's center to half a pad beyond it along the approach (the pad's center is
+    ///   `g.depth` beyond the contact), and along the closing line over the whole sweep of
+    ///   its finger: from fully open (`max_aperture`, centered on the grasp, plus
+    ///   `finger_depth` for the finger's own thickness) in to the contact;
+    /// - the palm, `palm_width` × `palm_depth` × `palm_height` grown by [`PALM_MARGIN`] on
+    ///   its sides and face, centered between the pads, behind the fingers' roots.
     ///
     /// The cloud is taken by the cells of [`CloudSurface::cells`]: a cell whose ball cannot
     /// meet a jaw or the palm for any direction is dropped once (most of an object lies
@@ -627,9 +632,9 @@ impl ParallelJaw {
             (ra * cs + rb * sn, (rb * cs - ra * sn).abs())
         };
         // The cells that may meet a jaw or the palm for some direction: their balls' x,
-        // components and radius. A jaw lies within max(fl, hw) along and hw across of the
-        // closing line, the palm at least fl along and within `back` along and half its depth
-        // across.
+        // components and radius. From the contacts, a jaw lies from depth − fl to depth + hw
+        // along and within hw across of the closing line, the palm (with its margin) from
+        // depth − back to depth − palm_front along and within half its depth across.
         let cells = s.cells();
         // The pads' centres lie `depth` beyond the contacts: along is measured from them.
         let depth = g.depth;

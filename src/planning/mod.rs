@@ -75,7 +75,7 @@ pub struct PlannerSettings {
     /// step 1 keeping its `relaxed_fraction` most probable points (when the hand's candidate
     /// budget allows fewer, that many spread over the object: the most probable of each
     /// cell of a grid) and step 3 ranking every reachable set by its nearest good example
-    /// (the tree's admission skipped); when those points reach nothing, once more with as
+    /// (the tree's admission skipped); when those points give no grasp, once more with as
     /// many points as the budget allows spread over the whole object, whatever the point
     /// tree says of them (on a small object, all of them). The plan says so in `relaxed`. With
     /// `prefer_force_closure`, also when the strict pass's best grasps are robust force
@@ -569,7 +569,6 @@ impl Tiers {
     }
 }
 
-/// The largest k ≤ `count` with C(k, n) ≤ `budget` (at least n when count ≥ n).
 /// Which pass of the planner a run of the four steps is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Pass {
@@ -581,6 +580,7 @@ enum Pass {
     Spread,
 }
 
+/// The largest k ≤ `count` with C(k, n) ≤ `budget` (at least n when count ≥ n).
 fn within_budget(count: usize, n: usize, budget: f64) -> usize {
     let mut k = count;
     while k > n && binomial(k, n) > budget {
@@ -767,8 +767,10 @@ impl<'a> Planner<'a> {
             return Ok(self.relaxed_for_lever(surface, settings, deadline, strict, t_all));
         }
         let mut plan = self.stages(surface, settings, Pass::Relaxed, deadline);
-        // The most probable points reached nothing: points spread over the whole object, as
-        // many as the budget allows, when they are more than the relaxed pass searched.
+        // The most probable points gave no grasp: points spread over the whole object, as
+        // many as the budget allows, when they are more than the relaxed pass searched. (Not
+        // tried when the strict pass's points already held the relaxed ones and none was
+        // reachable: the early return above.)
         if plan.grasps.is_empty()
             && !relaxed_spreads
             && self.spread_count(surface.len()) > relaxed_points

@@ -8,8 +8,7 @@
 //! `JUDGE=1`: each first grasp's open hand placed as the physics judge places it, and for
 //! each box that overlaps the decomposition or holds cloud points, whether it overlaps the
 //! true mesh, by how many whole millimetres, and how many of the cloud's points lie in it).
-use grasp_synth::eval::real::{RealSettings, camera, leave_out, operator_examples, row_seed};
-use grasp_synth::geometry::Support;
+use grasp_synth::eval::real::{RealSettings, leave_out, operator_examples, row_cloud, row_seed};
 use grasp_synth::geometry::Vec3;
 use grasp_synth::hands::{ParallelJaw, ParallelJawParams};
 use grasp_synth::planning::{Planner, PlannerSettings};
@@ -27,7 +26,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let seed: u64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(1);
     let objects = load_objects(&objects_dir())?;
     let hand = ParallelJaw::new(ParallelJawParams::FRANKA)?;
-    let table = Support::Plane([0.0, 0.0, 1.0, 0.0]);
     let mut rng = SplitMix64::new(seed);
     let settings = RealSettings::full(seed);
     let mut shown = Vec::new();
@@ -54,20 +52,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
             let mut rng = SplitMix64::new(row_seed(seed, 0, target, mode_index));
             for k in 0..settings.plans {
-                let mut cloud = if mode == "full" {
-                    object.full_cloud(settings.full_points, settings.noise, false, &mut rng)
-                } else {
-                    let at = camera(object, k, &mut rng);
-                    object.view(
-                        at,
-                        settings.view_spacing,
-                        settings.noise,
-                        settings.view_points,
-                        mode == "view+com",
-                        &mut rng,
-                    )
-                };
-                cloud.input.support = Some(table);
+                let cloud = row_cloud(object, &settings, mode, k, &mut rng);
                 for (label, filter) in [("learned", true), ("no filter", false)] {
                     let settings = PlannerSettings {
                         point_filter: filter,
@@ -116,7 +101,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                             }
                             let s = &plan.stages;
                             println!(
-                                "{} {mode} #{k} {label}: grasps {} relaxed {:?} z {} z' {} candidates {} reachable {} admitted {} reason {:?}",
+                                "{} {mode} #{k} {label}: grasps {} relaxed {:?} z {} z' {} candidates {} reachable {} admitted {} step 2 {:.0} ms, plan {:.0} ms, reason {:?}",
                                 object.name,
                                 plan.grasps.len(),
                                 plan.relaxed.as_ref().map(|r| format!("{:?}", r.stage)),
@@ -125,6 +110,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                                 s.candidate_sets,
                                 s.reachable_sets,
                                 s.admitted_sets,
+                                plan.timings_us.set_enumeration as f64 / 1e3,
+                                plan.timings_us.total as f64 / 1e3,
                                 plan.reason
                                     .as_ref()
                                     .map(|r| format!("{:?}: {}", r.stage, r.reason)),

@@ -342,23 +342,7 @@ pub fn leave_one_real_object_out(
                     judged: Vec::new(),
                 };
                 for k in 0..settings.plans {
-                    let mut cloud: MeshCloud = match mode {
-                        "full" => {
-                            object.full_cloud(settings.full_points, settings.noise, false, &mut rng)
-                        }
-                        _ => {
-                            let at = camera(object, k, &mut rng);
-                            object.view(
-                                at,
-                                settings.view_spacing,
-                                settings.noise,
-                                settings.view_points,
-                                mode == "view+com",
-                                &mut rng,
-                            )
-                        }
-                    };
-                    cloud.input.support = Some(TABLE);
+                    let cloud = row_cloud(object, settings, mode, k, &mut rng);
                     if cloud.input.points.len() < 10 {
                         row.plans += 1;
                         continue;
@@ -426,6 +410,32 @@ pub fn leave_one_real_object_out(
         oracle,
         seconds: started.elapsed().as_secs_f64(),
     })
+}
+
+/// Plan `k` of a row's cloud of `object` in `mode` (`full`, `view+com` or `view`), drawn
+/// from the row's draws ([`row_seed`]), on the table as a client tells the service.
+pub fn row_cloud(
+    object: &MeshObject,
+    settings: &RealSettings,
+    mode: &str,
+    k: usize,
+    rng: &mut SplitMix64,
+) -> MeshCloud {
+    let mut cloud = if mode == "full" {
+        object.full_cloud(settings.full_points, settings.noise, false, rng)
+    } else {
+        let at = camera(object, k, rng);
+        object.view(
+            at,
+            settings.view_spacing,
+            settings.noise,
+            settings.view_points,
+            mode == "view+com",
+            rng,
+        )
+    };
+    cloud.input.support = Some(TABLE);
+    cloud
 }
 
 /// The seed of one row's draws (hand, left-out object, mode): the run's seed mixed with

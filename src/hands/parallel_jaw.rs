@@ -344,6 +344,15 @@ pub const DEPTHS: [f64; 2] = [0.0, -0.5];
 /// and the bottle with no cloud point inside).
 pub const PALM_MARGIN: f64 = 0.001;
 
+/// The cosine and sine of each of the [`APPROACHES`] directions' angle about the closing
+/// line, from a grip's reference.
+fn approach_dirs() -> [(f64, f64); APPROACHES] {
+    std::array::from_fn(|k| {
+        let phi = std::f64::consts::TAU * k as f64 / APPROACHES as f64;
+        (phi.cos(), phi.sin())
+    })
+}
+
 /// The `parallel_jaw` plugin.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct ParallelJawPlugin;
@@ -575,8 +584,8 @@ impl ParallelJaw {
     /// Approach direction k of a grip.
     fn approach(g: &Grip3, k: usize) -> Vec3 {
         let e = g.d.cross(g.reference);
-        let phi = std::f64::consts::TAU * k as f64 / APPROACHES as f64;
-        g.reference * phi.cos() + e * phi.sin()
+        let (cs, sn) = approach_dirs()[k];
+        g.reference * cs + e * sn
     }
 
     /// Which of the [`APPROACHES`] directions leave the hand's body free of cloud points and
@@ -612,10 +621,7 @@ impl ParallelJaw {
         let (x_lo, x_hi) = (jaw_lo.min(c - palm_half_w), jaw_hi.max(c + palm_half_w));
         let back = fl + p.palm_height;
         let e0 = g.d.cross(g.reference);
-        let dirs: [(f64, f64); APPROACHES] = std::array::from_fn(|k| {
-            let phi = std::f64::consts::TAU * k as f64 / APPROACHES as f64;
-            (phi.cos(), phi.sin())
-        });
+        let dirs = approach_dirs();
         let blocked = self.blocked_by_obstacles(s, g, &dirs);
         if blocked == ((1u16 << APPROACHES) - 1) as u8 {
             return 0;
@@ -1570,10 +1576,7 @@ mod tests {
         let reach = p.max_aperture / 2.0 + p.finger_depth;
         let back = fl + p.palm_height;
         let e0 = g.d.cross(g.reference);
-        let dirs: [(f64, f64); APPROACHES] = std::array::from_fn(|k| {
-            let phi = std::f64::consts::TAU * k as f64 / APPROACHES as f64;
-            (phi.cos(), phi.sin())
-        });
+        let dirs = approach_dirs();
         let mut blocked = hand.blocked_by_obstacles(s, g, &dirs);
         for (k, point) in s.points().iter().enumerate() {
             let q = *point - g.a;

@@ -1166,14 +1166,27 @@ impl<'a> Planner<'a> {
     /// C(z′, 3) grows fast: a quarter of 2,048 cloud points would be 22 million sets); at
     /// least n.
     pub fn relaxed_count(&self, z: usize, settings: &PlannerSettings) -> usize {
+        self.within_relaxed_budget(self.relaxed_wanted(z, settings), z)
+    }
+
+    /// At most `wanted` of `z` points, no more than leave a quarter of
+    /// [`Hand::candidate_budget`] sets, at least n.
+    fn within_relaxed_budget(&self, wanted: usize, z: usize) -> usize {
         let n = self.hand.fingers();
-        within_budget(
-            self.relaxed_wanted(z, settings),
-            n,
-            self.hand.candidate_budget() / 4.0,
-        )
-        .max(n)
-        .min(z)
+        within_budget(wanted, n, self.hand.candidate_budget() / 4.0)
+            .max(n)
+            .min(z)
+    }
+
+    /// `count` points spread over the whole object (the most probable of each cell of a
+    /// grid), whatever the point tree says of them.
+    fn spread_over_all(&self, surface: &Surface, count: usize) -> PointFilterOutput {
+        let all = PointFilterOutput {
+            features: surface.local_features(),
+            valid: (0..surface.len()).collect(),
+        };
+        let valid = self.spread(surface, &all, count);
+        PointFilterOutput { valid, ..all }
     }
 
     /// Step 1 of the relaxed pass: [`Planner::relaxed_count`] points, the most probable
@@ -1187,12 +1200,7 @@ impl<'a> Planner<'a> {
         let z = surface.len();
         let count = self.relaxed_count(z, settings);
         if count < self.relaxed_wanted(z, settings) {
-            let all = PointFilterOutput {
-                features: surface.local_features(),
-                valid: (0..z).collect(),
-            };
-            let valid = self.spread(surface, &all, count);
-            PointFilterOutput { valid, ..all }
+            self.spread_over_all(surface, count)
         } else {
             self.most_probable_points(surface, count)
         }
@@ -1201,22 +1209,14 @@ impl<'a> Planner<'a> {
     /// How many points the relaxed pass's last resort spreads over the object: as many of
     /// `z` as leave a quarter of [`Hand::candidate_budget`] sets (at least n).
     fn spread_count(&self, z: usize) -> usize {
-        let n = self.hand.fingers();
-        within_budget(z, n, self.hand.candidate_budget() / 4.0)
-            .max(n)
-            .min(z)
+        self.within_relaxed_budget(z, z)
     }
 
     /// The relaxed pass's last resort when its most probable points reach nothing:
     /// [`Planner::spread_count`] points spread over the whole object (the most probable of
     /// each cell of a grid), whatever the point tree says of them.
     fn spread_point_filter(&self, surface: &Surface) -> PointFilterOutput {
-        let all = PointFilterOutput {
-            features: surface.local_features(),
-            valid: (0..surface.len()).collect(),
-        };
-        let valid = self.spread(surface, &all, self.spread_count(surface.len()));
-        PointFilterOutput { valid, ..all }
+        self.spread_over_all(surface, self.spread_count(surface.len()))
     }
 
     /// `relaxed_fraction` of `z` points, before the hand's budget.

@@ -653,8 +653,8 @@ impl CloudSurface {
             surface.mirror_hidden_side()?;
         }
         let l = surface.length_scale();
-        for f in settings.scales.clone() {
-            let (means, smoothed) = surface.ball_means(f * l);
+        let radii: Vec<f64> = settings.scales.iter().map(|f| f * l).collect();
+        for (means, smoothed) in surface.ball_means(&radii) {
             surface.means.push(means);
             surface.normals.push(smoothed);
         }
@@ -1113,36 +1113,53 @@ impl CloudSurface {
             .collect()
     }
 
-    /// Per point, the mean of the ball of radius `h` and its mean normal (renormalised; the
-    /// point's own normal when they cancel).
-    fn ball_means(&self, h: f64) -> (Vec<Vec3>, Vec<Vec3>) {
+    /// Per radius `h` of `radii`, per point, the mean of the ball of radius `h` and its mean
+    /// normal (renormalised; the point's own normal when they cancel). One query per point,
+    /// of the largest ball: a smaller ball's points are those of it within its radius (the
+    /// distance squared as the tree measures it, so the same points).
+    fn ball_means(&self, radii: &[f64]) -> Vec<(Vec<Vec3>, Vec<Vec3>)> {
         use rayon::prelude::*;
-        self.points
+        let largest = radii.iter().copied().fold(0.0, f64::max);
+        let squared: Vec<f64> = radii.iter().map(|h| h * h).collect();
+        let per_point: Vec<Vec<(Vec3, Vec3)>> = self
+            .points
             .par_iter()
             .enumerate()
             .map(|(i, &p)| {
-                let ball = self.within(p, h);
-                let (mut sp, mut sn) = (Vec3::ZERO, Vec3::ZERO);
+                let ball = self.within(p, largest);
+                let mut sums = vec![(Vec3::ZERO, Vec3::ZERO, 0usize); radii.len()];
                 for &j in &ball {
-                    sp += self.points[j];
-                    sn += self.normals[0][j];
+                    let q = self.points[j];
+                    let d2 = (p.x - q.x) * (p.x - q.x)
+                        + (p.y - q.y) * (p.y - q.y)
+                        + (p.z - q.z) * (p.z - q.z);
+                    for (sum, &h2) in sums.iter_mut().zip(&squared) {
+                        if d2 <= h2 {
+                            sum.0 += q;
+                            sum.1 += self.normals[0][j];
+                            sum.2 += 1;
+                        }
+                    }
                 }
-                let mean = if ball.is_empty() {
-                    p
-                } else {
-                    sp / ball.len() as f64
-                };
-                let n = sn.normalize_or_zero();
-                (
-                    mean,
-                    if n == Vec3::ZERO {
-                        self.normals[0][i]
-                    } else {
-                        n
-                    },
-                )
+                sums.into_iter()
+                    .map(|(sp, sn, count)| {
+                        let mean = if count == 0 { p } else { sp / count as f64 };
+                        let n = sn.normalize_or_zero();
+                        (
+                            mean,
+                            if n == Vec3::ZERO {
+                                self.normals[0][i]
+                            } else {
+                                n
+                            },
+                        )
+                    })
+                    .collect()
             })
-            .unzip()
+            .collect();
+        (0..radii.len())
+            .map(|s| per_point.iter().map(|row| row[s]).unzip())
+            .collect()
     }
 
     /// Local features, row-major: `d_com`, `conv_1..S` (and with `extended`, `d_rel`,

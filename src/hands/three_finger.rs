@@ -277,6 +277,10 @@ struct Screens {
     proximal: Option<([f64; 2], f64)>,
     /// The cosines of a spread in [0, π] that may be within the spread limits.
     spread: Option<[f64; 2]>,
+    /// At each of [`PALM_HEIGHTS`], the tip offsets ρ (outward along the finger's plane) at
+    /// which the joints may put a fingertip at that height ([`tip_slice`]); `None`: at none.
+    /// A finger whose contact lies outside has no solution there, whatever its normal.
+    slices: [Option<(f64, f64)>; 2],
 }
 
 impl Screens {
@@ -294,8 +298,72 @@ impl Screens {
             distal: [cosines(dl, dh), cosines(-dh, -dl)],
             proximal: (half < PI - 1e-3).then(|| ([middle.cos(), middle.sin()], half.cos())),
             spread: cosines(p.spread_limits[0], p.spread_limits[1]),
+            slices: PALM_HEIGHTS.map(|frac| tip_slice(p, frac * (p.link1 + p.link2))),
         }
     }
+
+    /// Whether ρ may be a fingertip's at palm height `k` of [`PALM_HEIGHTS`].
+    fn in_slice(&self, k: usize, rho: f64) -> bool {
+        self.slices[k].is_some_and(|(lo, hi)| rho >= lo && rho <= hi)
+    }
+}
+
+/// The least and the greatest tip offset ρ (outward along the finger's plane; the tip's
+/// `inward` of [`ThreeFinger::fingertip`] is −ρ) at which some joint values within the
+/// limits put a fingertip at height `h` along its plane's z, widened a hair; `None` when
+/// none does. The tip's workspace is the image of the rectangle of joint limits; its slice at
+/// height `h` is compact, so its ends lie on the workspace's boundary, which lies within the
+/// images of the rectangle's edges and of its singular configurations (the distal joint at
+/// 0 or ±π): circular arcs, whose crossings with the line `along = h` hold the ends. Angles
+/// are taken modulo a turn and the limits widened by 1e-9, so the interval holds every
+/// solution [`ThreeFinger::finger_ik`] finds (the test
+/// `every_solution_of_the_exact_ik_lies_in_its_heights_slice`).
+fn tip_slice(p: &ThreeFingerParams, h: f64) -> Option<(f64, f64)> {
+    use std::f64::consts::TAU;
+    const WIDEN: f64 = 1e-9;
+    let [pl, ph] = [p.proximal_limits[0] - WIDEN, p.proximal_limits[1] + WIDEN];
+    let [dl, dh] = [p.distal_limits[0] - WIDEN, p.distal_limits[1] + WIDEN];
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    // The points at `along = h` of the arc of centre c (along, inward), radius r, angles
+    // [from, to] (cosine along, sine inward).
+    let mut arc = |c: (f64, f64), r: f64, from: f64, to: f64| {
+        let mut take = |inward: f64| {
+            lo = lo.min(-inward);
+            hi = hi.max(-inward);
+        };
+        if r < 1e-15 {
+            if (c.0 - h).abs() <= 1e-12 {
+                take(c.1);
+            }
+            return;
+        }
+        let cos = (h - c.0) / r;
+        if cos.abs() > 1.0 + 1e-12 {
+            return;
+        }
+        let a = cos.clamp(-1.0, 1.0).acos();
+        for theta in [a, -a] {
+            if to - from >= TAU - 1e-12 || (theta - from).rem_euclid(TAU) <= to - from + 1e-12 {
+                take(c.1 + r * theta.sin());
+            }
+        }
+    };
+    // The distal joint held (at a limit or singular): the tip turns about the base with
+    // the proximal joint, at the elbow's reach, shifted by its angle β.
+    let mut distal = vec![dl, dh];
+    distal.extend([0.0, PI, -PI].into_iter().filter(|q| (dl..=dh).contains(q)));
+    for q2 in distal {
+        let (ex, ey) = (p.link1 + p.link2 * q2.cos(), p.link2 * q2.sin());
+        let beta = ey.atan2(ex);
+        arc((0.0, 0.0), ex.hypot(ey), pl + beta, ph + beta);
+    }
+    // The proximal joint at a limit: the tip turns about the elbow with the distal joint.
+    for q1 in [pl, ph] {
+        let elbow = (p.link1 * q1.cos(), p.link1 * q1.sin());
+        arc(elbow, p.link2, q1 + dl, q1 + dh);
+    }
+    let margin = 1e-9 * (p.link1 + p.link2) + 1e-12;
+    (lo <= hi).then_some((lo - margin, hi + margin))
 }
 
 /// One way the hand holds a contact triple.
@@ -644,9 +712,21 @@ impl ThreeFinger {
                 // The palm positions t at which every finger's contact may be within its reach
                 // at each palm height ([`ThreeFinger::reach_along`]): none, and this turn is
                 // done.
+                // The thumb's tip is at ρ = t − finger_base for t in [0, t_max]: a height whose
+                // slice ([`tip_slice`]) misses that range is none of this turn's.
+                let rho_span = (-p.finger_base, t_max - p.finger_base);
+                let margin = 1e-9 * (t_max + p.finger_base);
                 let spans = if screened {
-                    reach_heights
-                        .map(|d2| self.reach_along(pts, thumb, [(f1, w), (f2, -w)], x, y, d2))
+                    std::array::from_fn::<_, 2, _>(|hk| {
+                        self.screens.slices[hk]
+                            .filter(|&(lo, hi)| {
+                                hi >= rho_span.0 - margin && lo <= rho_span.1 + margin
+                            })
+                            .and_then(|_| {
+                                let d2 = reach_heights[hk];
+                                self.reach_along(pts, thumb, [(f1, w), (f2, -w)], x, y, d2)
+                            })
+                    })
                 } else {
                     [Some((f64::NEG_INFINITY, f64::INFINITY)); 2]
                 };
@@ -662,6 +742,7 @@ impl ThreeFinger {
                     let thumb_may = std::array::from_fn::<bool, 2, _>(|hk| {
                         !screened
                             || (spans[hk].is_some_and(|(lo, hi)| t >= lo && t <= hi)
+                                && self.screens.in_slice(hk, t - p.finger_base)
                                 && self.finger_may_reach(
                                     t - p.finger_base,
                                     PALM_HEIGHTS[hk] * reach,
@@ -716,7 +797,9 @@ impl ThreeFinger {
                     }
                     // The spread's angle, once some height passes the screens.
                     let mut spread = None;
-                    for (frac, thumb_may) in PALM_HEIGHTS.into_iter().zip(thumb_may) {
+                    for (hk, (frac, thumb_may)) in
+                        PALM_HEIGHTS.into_iter().zip(thumb_may).enumerate()
+                    {
                         let h = frac * reach;
                         let palm = m - z * h;
                         let mut joints = [[0.0; 2]; 3];
@@ -724,7 +807,13 @@ impl ThreeFinger {
                             && (!screened
                                 || (1..3).all(|k| {
                                     let n = normals[order[k]];
-                                    self.finger_may_reach(rho[k], h, n.dot(z), n.dot(planes[k]))
+                                    self.screens.in_slice(hk, rho[k])
+                                        && self.finger_may_reach(
+                                            rho[k],
+                                            h,
+                                            n.dot(z),
+                                            n.dot(planes[k]),
+                                        )
                                 }));
                         if !may {
                             continue;
@@ -1055,6 +1144,64 @@ mod tests {
             found > 1_000 && refused > 10_000,
             "{found} found, {refused} refused"
         );
+    }
+
+    #[test]
+    fn every_solution_of_the_exact_ik_lies_in_its_heights_slice() {
+        // Random hands, tips and normals: wherever the exact IK finds joints, the tip's ρ
+        // lies within the slice of its height; and the slices are not the whole reach (they
+        // refuse tips the IK would try).
+        let mut rng = crate::rng::SplitMix64::new(11);
+        let (mut found, mut outside) = (0, 0);
+        for _ in 0..200 {
+            let h = random_hand(&mut rng);
+            let reach = h.params.link1 + h.params.link2;
+            for _ in 0..500 {
+                let (rho, height) = (rng.range(-reach, reach), rng.range(-0.2, 1.0) * reach);
+                let normal =
+                    Vec3::new(rng.normal(), rng.normal(), rng.normal()).normalize_or_zero();
+                let slice = tip_slice(&h.params, height);
+                let inside = slice.is_some_and(|(lo, hi)| rho >= lo && rho <= hi);
+                if h.finger_ik(rho, height, Vec3::X, Vec3::Z, normal).is_some() {
+                    found += 1;
+                    assert!(inside, "rho {rho} h {height} {slice:?}: {:?}", h.params);
+                } else if !inside {
+                    outside += 1;
+                }
+            }
+        }
+        assert!(
+            found > 1_000 && outside > 10_000,
+            "{found} found, {outside} outside"
+        );
+        // Tips put exactly at the limits by forward kinematics (0 and ±π among them): each
+        // lies in its height's slice.
+        for limits in [
+            [0.0, 1.6],
+            [0.0, PI],
+            [-PI, 0.0],
+            [-0.5, 0.5],
+            [1.0, 1.0 + 1e-9],
+        ] {
+            for proximal in [limits, [-0.8, 2.44], [-PI, PI]] {
+                let p = ThreeFingerParams {
+                    distal_limits: limits,
+                    proximal_limits: proximal,
+                    ..ThreeFingerParams::EXAMPLE
+                };
+                for q1 in [proximal[0], proximal[1], 0.5 * (proximal[0] + proximal[1])] {
+                    for q2 in [limits[0], limits[1], 0.5 * (limits[0] + limits[1])] {
+                        let along = p.link1 * q1.cos() + p.link2 * (q1 + q2).cos();
+                        let inward = p.link1 * q1.sin() + p.link2 * (q1 + q2).sin();
+                        let slice = tip_slice(&p, along);
+                        assert!(
+                            slice.is_some_and(|(lo, hi)| -inward >= lo && -inward <= hi),
+                            "limits {limits:?} {proximal:?} q {q1} {q2}: {slice:?}"
+                        );
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -1293,8 +1293,8 @@ impl CloudSurface {
         super::wrench::force_closure(&w)
     }
 
-    /// Radians the normals of point `i`'s [`NORMAL_NEIGHBOURS`] nearest points turn away from
-    /// its own, at most: how far its normal is to be trusted. A few degrees on a face or a
+    /// Radians the normals of point `i`'s [`NORMAL_NEIGHBOURS`] nearest points on its own
+    /// sheet turn away from its own, at most: how far its normal is to be trusted. A few degrees on a face or a
     /// smooth surface; near a sharp edge up to the angle between the faces (90° on a box),
     /// whose true normal there is either face's. Within one neighbourhood of such an edge a
     /// contact's cone in [`CloudSurface::robust_force_closure`] narrows to nothing, and the
@@ -1309,11 +1309,20 @@ impl CloudSurface {
         }
     }
 
-    /// [`CloudSurface::normal_spread`], computed.
+    /// [`CloudSurface::normal_spread`], computed. A neighbour facing the other way across
+    /// the point's normal (the step to it more than 30° off the tangent plane) lies on
+    /// another sheet — the far face of a thin wall, the other side of a narrow gap — whose
+    /// normal says nothing of this one's; a neighbour turned over beside the point on its
+    /// own sheet does count.
     fn spread_of(&self, i: usize) -> f64 {
-        let n = self.normals[0][i];
-        self.nearest(self.points[i], NORMAL_NEIGHBOURS)
+        let (p, n) = (self.points[i], self.normals[0][i]);
+        self.nearest(p, NORMAL_NEIGHBOURS)
             .into_iter()
+            .filter(|&j| {
+                let (q, m) = (self.points[j], self.normals[0][j]);
+                let step = q - p;
+                n.dot(m) >= 0.0 || step.dot(n).abs() <= 0.5 * step.length()
+            })
             .map(|j| n.dot(self.normals[0][j]).clamp(-1.0, 1.0).acos())
             .fold(0.0, f64::max)
     }
@@ -2944,6 +2953,51 @@ mod tests {
             quads.push(([o0[k], o0[m], i0[m], i0[k]], Vec3::NEG_Z));
         }
         quads
+    }
+
+    #[test]
+    fn the_far_face_of_a_thin_wall_does_not_widen_a_normals_spread() {
+        // A 3 mm wall sampled every 2 mm, each face with its own outward normal given: the
+        // far face's points are among every point's 16 nearest, and say nothing of its
+        // normal. A point on the top face beside one turned over on its own face keeps that
+        // neighbour's 180°.
+        let (mut points, mut normals) = (Vec::new(), Vec::new());
+        for i in 0..21 {
+            for j in 0..21 {
+                let (x, y) = (i as f64 * 0.002, j as f64 * 0.002);
+                for (z, nz) in [(0.0015, 1.0), (-0.0015, -1.0)] {
+                    points.push([x, y, z]);
+                    normals.push([0.0, 0.0, nz]);
+                }
+            }
+        }
+        let flipped = 2 * (21 * 5 + 5);
+        normals[flipped] = [0.0, 0.0, -1.0];
+        let s = CloudSurface::new(
+            &CloudInput {
+                points: points.clone(),
+                normals: Some(normals),
+                center_of_mass: Some([0.02, 0.02, 0.0]),
+                viewpoint: None,
+                support: None,
+                keep_out: Vec::new(),
+            },
+            &Sampling::Count(100_000),
+            &FeatureSettings::default(),
+            false,
+        )
+        .unwrap();
+        let at = |p: [f64; 3]| s.index_of_source(points.iter().position(|&q| q == p).unwrap());
+        for p in [
+            [0.02, 0.02, 0.0015],
+            [0.02, 0.02, -0.0015],
+            [0.03, 0.01, 0.0015],
+        ] {
+            let i = at(p).unwrap();
+            assert!(s.normal_spread(i) < 1e-6, "{p:?}: {}", s.normal_spread(i));
+        }
+        let beside = at([0.012, 0.010, 0.0015]).unwrap();
+        assert!(s.normal_spread(beside) > 3.1, "{}", s.normal_spread(beside));
     }
 
     #[test]

@@ -1375,6 +1375,14 @@ impl CloudSurface {
         })
     }
 
+    /// Whether every contact's friction cone, narrowed by its normal spread, keeps some
+    /// width: else [`CloudSurface::robust_force_closure`] is false without a wrench.
+    pub fn robust_possible(&self, contacts: &[usize], mu: f64) -> bool {
+        contacts
+            .iter()
+            .all(|&i| mu.atan() - self.normal_spread(i) > 0.0)
+    }
+
     /// Whether a contact set stays force closure when each contact's friction cone is
     /// narrowed by its [`CloudSurface::normal_spread`]: half-angle `atan μ − spread`. A
     /// contact whose spread reaches `atan μ` fails the set: its true normal may lie anywhere
@@ -1382,6 +1390,9 @@ impl CloudSurface {
     /// friction can be counted on there. A set on faces passes as
     /// [`CloudSurface::force_closure`] does; a set relying on an edge's averaged normal fails.
     pub fn robust_force_closure(&self, contacts: &[usize], mu: f64) -> bool {
+        if !self.robust_possible(contacts, mu) {
+            return false;
+        }
         let mut narrowed = Vec::with_capacity(contacts.len());
         for &i in contacts {
             let half_angle = mu.atan() - self.normal_spread(i);

@@ -367,6 +367,16 @@ impl Surface {
         }
     }
 
+    /// Whether [`Surface::robust_force_closure`] may hold: false when some contact's cone
+    /// narrows to nothing ([`CloudSurface::robust_possible`]), a test of cached spreads that
+    /// computes no wrench.
+    pub fn robust_possible(&self, contacts: &[usize], mu: f64) -> bool {
+        match self {
+            Self::Contour(_) => true,
+            Self::Cloud(c) => c.robust_possible(contacts, mu),
+        }
+    }
+
     /// Gravity's lever about a two-contact grasp's closing line on a cloud
     /// ([`CloudSurface::gravity_lever`]); `None` on a contour and for other than two contacts.
     pub fn gravity_lever(&self, contacts: &[usize]) -> Option<f64> {

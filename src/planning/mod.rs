@@ -1458,6 +1458,11 @@ impl<'a> Planner<'a> {
                 .with_min_len(TIER_CHUNK / 8)
                 .for_each(|slot| slot.0 = Some(tier(slot.1)));
             let mut found = head.iter().filter(|h| h.0 == Some(0)).count();
+            // Past the window only the first tier is looked for: a set whose robust force
+            // closure cannot hold (a contact's cone narrowed to nothing) is not tiered.
+            let may_lead = |c: &RankedSet| {
+                surface.robust_possible(&sets[c.set * n..(c.set + 1) * n], settings.mu)
+            };
             'search: for chunk in tail.chunks_mut(TIER_CHUNK) {
                 if found >= settings.top_k || deadline.is_some_and(|d| Instant::now() >= d) {
                     break;
@@ -1465,6 +1470,7 @@ impl<'a> Planner<'a> {
                 chunk
                     .par_iter()
                     .with_min_len(TIER_CHUNK / 8)
+                    .filter(|slot| may_lead(slot.1))
                     .for_each(|slot| {
                         tier(slot.1);
                     });
@@ -1472,7 +1478,7 @@ impl<'a> Planner<'a> {
                     if found >= settings.top_k {
                         break 'search;
                     }
-                    if tier(slot.1) == 0 {
+                    if may_lead(slot.1) && tier(slot.1) == 0 {
                         slot.0 = Some(0);
                         found += 1;
                     }

@@ -1293,8 +1293,9 @@ impl CloudSurface {
         super::wrench::force_closure(&w)
     }
 
-    /// Radians the normals of point `i`'s [`NORMAL_NEIGHBOURS`] nearest points on its own
-    /// sheet turn away from its own, at most: how far its normal is to be trusted. A few degrees on a face or a
+    /// Radians the normals of point `i`'s [`NORMAL_NEIGHBOURS`] nearest points turn away from
+    /// its own, at most, leaving out those on another sheet (see `spread_of`): how far its
+    /// normal is to be trusted. A few degrees on a face or a
     /// smooth surface; near a sharp edge up to the angle between the faces (90° on a box),
     /// whose true normal there is either face's. Within one neighbourhood of such an edge a
     /// contact's cone in [`CloudSurface::robust_force_closure`] narrows to nothing, and the
@@ -1309,19 +1310,21 @@ impl CloudSurface {
         }
     }
 
-    /// [`CloudSurface::normal_spread`], computed. A neighbour facing the other way across
-    /// the point's normal (the step to it more than 30° off the tangent plane) lies on
-    /// another sheet — the far face of a thin wall, the other side of a narrow gap — whose
-    /// normal says nothing of this one's; a neighbour turned over beside the point on its
-    /// own sheet does count.
+    /// [`CloudSurface::normal_spread`], computed. A neighbour whose normal is turned more
+    /// than 150° from the point's and the step to which runs more than 30° off the tangent
+    /// plane lies on another sheet — the far face of a thin wall, the other side of a
+    /// narrow gap — whose normal says nothing of this one's. A neighbour turned over beside
+    /// the point on its own sheet (or at the point itself) counts, and so does the other
+    /// face at an edge, however sharp, up to 150°.
     fn spread_of(&self, i: usize) -> f64 {
         let (p, n) = (self.points[i], self.normals[0][i]);
+        let opposed = -(150f64.to_radians().cos().abs());
         self.nearest(p, NORMAL_NEIGHBOURS)
             .into_iter()
             .filter(|&j| {
                 let (q, m) = (self.points[j], self.normals[0][j]);
                 let step = q - p;
-                n.dot(m) >= 0.0 || step.dot(n).abs() <= 0.5 * step.length()
+                n.dot(m) >= opposed || step.dot(n).abs() <= 0.5 * step.length()
             })
             .map(|j| n.dot(self.normals[0][j]).clamp(-1.0, 1.0).acos())
             .fold(0.0, f64::max)
@@ -1395,11 +1398,7 @@ impl CloudSurface {
         }
         let mut narrowed = Vec::with_capacity(contacts.len());
         for &i in contacts {
-            let half_angle = mu.atan() - self.normal_spread(i);
-            if half_angle <= 0.0 {
-                return false;
-            }
-            narrowed.push(half_angle.tan());
+            narrowed.push((mu.atan() - self.normal_spread(i)).tan());
         }
         let w = super::quality::wrenches_3d_each(
             &self.contacts(contacts),

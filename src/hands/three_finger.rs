@@ -278,8 +278,9 @@ struct Screens {
     /// The cosines of a spread in [0, π] that may be within the spread limits.
     spread: Option<[f64; 2]>,
     /// At each of [`PALM_HEIGHTS`], the tip offsets ρ (outward along the finger's plane) at
-    /// which the joints may put a fingertip at that height ([`tip_slice`]); `None`: at none.
-    /// A finger whose contact lies outside has no solution there, whatever its normal.
+    /// which the joints may put a fingertip at that height ([`tip_slice`]; computed once
+    /// with trigonometry, widened by 1e-9 rather than [`SCREEN`]); `None`: at none. A finger
+    /// whose contact lies outside has no solution there, whatever its normal.
     slices: [Option<(f64, f64)>; 2],
 }
 
@@ -1152,6 +1153,8 @@ mod tests {
         // lies within the slice of its height; and the slices are not the whole reach (they
         // refuse tips the IK would try).
         let mut rng = crate::rng::SplitMix64::new(11);
+        // `outside`: tips within the links' reach (the elbow's cosine in [−1, 1]) that the
+        // slice refuses, so that it refuses more than the reach does.
         let (mut found, mut outside) = (0, 0);
         for _ in 0..200 {
             let h = random_hand(&mut rng);
@@ -1162,10 +1165,13 @@ mod tests {
                     Vec3::new(rng.normal(), rng.normal(), rng.normal()).normalize_or_zero();
                 let slice = tip_slice(&h.params, height);
                 let inside = slice.is_some_and(|(lo, hi)| rho >= lo && rho <= hi);
+                let p = &h.params;
+                let c2 = (rho * rho + height * height - p.link1 * p.link1 - p.link2 * p.link2)
+                    / (2.0 * p.link1 * p.link2);
                 if h.finger_ik(rho, height, Vec3::X, Vec3::Z, normal).is_some() {
                     found += 1;
                     assert!(inside, "rho {rho} h {height} {slice:?}: {:?}", h.params);
-                } else if !inside {
+                } else if !inside && (-1.0..=1.0).contains(&c2) {
                     outside += 1;
                 }
             }

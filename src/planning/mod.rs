@@ -1421,7 +1421,9 @@ impl<'a> Planner<'a> {
     /// ([`Planner::tier`] 0). `tiers` keeps each set's tier across passes over the same
     /// sets (one [`Tiers`] per plan). Past the window, tiers are computed in parallel chunks
     /// of [`TIER_CHUNK`] sets, then read in rank order, so the grasps are those of a
-    /// sequential search (before the deadline).
+    /// sequential search (before the deadline); there only first-tier sets are looked for,
+    /// and a set whose robust force closure cannot hold ([`Surface::robust_possible`]) is
+    /// not tiered.
     #[allow(clippy::too_many_arguments)]
     pub fn hand_configuration(
         &self,

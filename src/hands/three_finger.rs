@@ -279,7 +279,7 @@ struct Screens {
     spread: Option<[f64; 2]>,
     /// At each of [`PALM_HEIGHTS`], the tip offsets ρ (outward along the finger's plane) at
     /// which the joints may put a fingertip at that height ([`tip_slice`]; computed once
-    /// with trigonometry, widened by 1e-9 rather than [`SCREEN`]); `None`: at none. A finger
+    /// with trigonometry, widened by 1e-7 of the links' length); `None`: at none. A finger
     /// whose contact lies outside has no solution there, whatever its normal.
     slices: [Option<(f64, f64)>; 2],
 }
@@ -316,7 +316,8 @@ impl Screens {
 /// height `h` is compact, so its ends lie on the workspace's boundary, which lies within the
 /// images of the rectangle's edges and of its singular configurations (the distal joint at
 /// 0 or ±π): circular arcs, whose crossings with the line `along = h` hold the ends. Angles
-/// are taken modulo a turn and the limits widened by 1e-9, so the interval holds every
+/// are taken modulo a turn, the limits widened by 1e-9 and the arcs and the interval by
+/// 1e-7 (of a turn, of the links' length), so the interval holds every
 /// solution [`ThreeFinger::finger_ik`] finds (the test
 /// `every_solution_of_the_exact_ik_lies_in_its_heights_slice`).
 fn tip_slice(p: &ThreeFingerParams, h: f64) -> Option<(f64, f64)> {
@@ -342,9 +343,12 @@ fn tip_slice(p: &ThreeFingerParams, h: f64) -> Option<(f64, f64)> {
         if cos.abs() > 1.0 + 1e-12 {
             return;
         }
+        // Near a tangent `acos` turns a rounding of its argument into ~1e-8 rad: the arc's
+        // ends and the slice's are widened by more than that.
         let a = cos.clamp(-1.0, 1.0).acos();
         for theta in [a, -a] {
-            if to - from >= TAU - 1e-12 || (theta - from).rem_euclid(TAU) <= to - from + 1e-12 {
+            let ahead = (theta + 1e-7 - from).rem_euclid(TAU);
+            if to - from >= TAU - 1e-7 || ahead <= to - from + 2e-7 {
                 take(c.1 + r * theta.sin());
             }
         }
@@ -363,7 +367,7 @@ fn tip_slice(p: &ThreeFingerParams, h: f64) -> Option<(f64, f64)> {
         let elbow = (p.link1 * q1.cos(), p.link1 * q1.sin());
         arc(elbow, p.link2, q1 + dl, q1 + dh);
     }
-    let margin = 1e-9 * (p.link1 + p.link2) + 1e-12;
+    let margin = 1e-7 * (p.link1 + p.link2) + 1e-12;
     (lo <= hi).then_some((lo - margin, hi + margin))
 }
 

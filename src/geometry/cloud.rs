@@ -1318,15 +1318,14 @@ impl CloudSurface {
     /// face at an edge, however sharp, up to 150°.
     fn spread_of(&self, i: usize) -> f64 {
         let (p, n) = (self.points[i], self.normals[0][i]);
-        let opposed = -(150f64.to_radians().cos().abs());
+        let opposed = 150f64.to_radians().cos();
         self.nearest(p, NORMAL_NEIGHBOURS)
             .into_iter()
-            .filter(|&j| {
-                let (q, m) = (self.points[j], self.normals[0][j]);
-                let step = q - p;
-                n.dot(m) >= opposed || step.dot(n).abs() <= 0.5 * step.length()
+            .filter_map(|j| {
+                let (step, cos) = (self.points[j] - p, n.dot(self.normals[0][j]));
+                (cos >= opposed || step.dot(n).abs() <= 0.5 * step.length())
+                    .then(|| cos.clamp(-1.0, 1.0).acos())
             })
-            .map(|j| n.dot(self.normals[0][j]).clamp(-1.0, 1.0).acos())
             .fold(0.0, f64::max)
     }
 

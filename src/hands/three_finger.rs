@@ -1118,32 +1118,47 @@ mod tests {
         .unwrap()
     }
 
-    #[test]
-    fn the_finger_screen_takes_every_solution_the_exact_ik_finds() {
-        let mut rng = crate::rng::SplitMix64::new(5);
-        let (mut found, mut refused) = (0, 0);
+    /// 200 random hands ([`random_hand`]) × 500 tips (ρ across the reach, heights from a
+    /// fifth of it below the base to its whole above) with random normals, each given to `f`.
+    fn for_random_tips(seed: u64, mut f: impl FnMut(&ThreeFinger, f64, f64, Vec3)) {
+        let mut rng = crate::rng::SplitMix64::new(seed);
         for _ in 0..200 {
             let h = random_hand(&mut rng);
             let reach = h.params.link1 + h.params.link2;
             for _ in 0..500 {
                 let (rho, height) = (rng.range(-reach, reach), rng.range(-0.2, 1.0) * reach);
-                let u = Vec3::X;
-                let z = Vec3::Z;
                 let normal =
                     Vec3::new(rng.normal(), rng.normal(), rng.normal()).normalize_or_zero();
-                let may = h.finger_may_reach(rho, height, normal.dot(z), normal.dot(u));
-                if h.finger_ik(rho, height, u, z, normal).is_some() {
-                    found += 1;
-                    assert!(
-                        may,
-                        "rho {rho} h {height} normal {normal:?}: {:?}",
-                        h.params
-                    );
-                } else if !may {
-                    refused += 1;
-                }
+                f(&h, rho, height, normal);
             }
         }
+    }
+
+    /// The tip of joints (q1, q2) in the finger's plane: along z and inward (towards −u).
+    fn tip(p: &ThreeFingerParams, q1: f64, q2: f64) -> (f64, f64) {
+        (
+            p.link1 * q1.cos() + p.link2 * (q1 + q2).cos(),
+            p.link1 * q1.sin() + p.link2 * (q1 + q2).sin(),
+        )
+    }
+
+    #[test]
+    fn the_finger_screen_takes_every_solution_the_exact_ik_finds() {
+        let (mut found, mut refused) = (0, 0);
+        for_random_tips(5, |h, rho, height, normal| {
+            let (u, z) = (Vec3::X, Vec3::Z);
+            let may = h.finger_may_reach(rho, height, normal.dot(z), normal.dot(u));
+            if h.finger_ik(rho, height, u, z, normal).is_some() {
+                found += 1;
+                assert!(
+                    may,
+                    "rho {rho} h {height} normal {normal:?}: {:?}",
+                    h.params
+                );
+            } else if !may {
+                refused += 1;
+            }
+        });
         // Both kinds of case occur: the test sees solutions, and the screen does refuse.
         assert!(
             found > 1_000 && refused > 10_000,
@@ -1156,30 +1171,22 @@ mod tests {
         // Random hands, tips and normals: wherever the exact IK finds joints, the tip's ρ
         // lies within the slice of its height; and the slices are not the whole reach (they
         // refuse tips the IK would try).
-        let mut rng = crate::rng::SplitMix64::new(11);
         // `outside`: tips within the links' reach (the elbow's cosine in [−1, 1]) that the
         // slice refuses, so that it refuses more than the reach does.
         let (mut found, mut outside) = (0, 0);
-        for _ in 0..200 {
-            let h = random_hand(&mut rng);
-            let reach = h.params.link1 + h.params.link2;
-            for _ in 0..500 {
-                let (rho, height) = (rng.range(-reach, reach), rng.range(-0.2, 1.0) * reach);
-                let normal =
-                    Vec3::new(rng.normal(), rng.normal(), rng.normal()).normalize_or_zero();
-                let slice = tip_slice(&h.params, height);
-                let inside = slice.is_some_and(|(lo, hi)| rho >= lo && rho <= hi);
-                let p = &h.params;
-                let c2 = (rho * rho + height * height - p.link1 * p.link1 - p.link2 * p.link2)
-                    / (2.0 * p.link1 * p.link2);
-                if h.finger_ik(rho, height, Vec3::X, Vec3::Z, normal).is_some() {
-                    found += 1;
-                    assert!(inside, "rho {rho} h {height} {slice:?}: {:?}", h.params);
-                } else if !inside && (-1.0..=1.0).contains(&c2) {
-                    outside += 1;
-                }
+        for_random_tips(11, |h, rho, height, normal| {
+            let slice = tip_slice(&h.params, height);
+            let inside = slice.is_some_and(|(lo, hi)| rho >= lo && rho <= hi);
+            let p = &h.params;
+            let c2 = (rho * rho + height * height - p.link1 * p.link1 - p.link2 * p.link2)
+                / (2.0 * p.link1 * p.link2);
+            if h.finger_ik(rho, height, Vec3::X, Vec3::Z, normal).is_some() {
+                found += 1;
+                assert!(inside, "rho {rho} h {height} {slice:?}: {:?}", h.params);
+            } else if !inside && (-1.0..=1.0).contains(&c2) {
+                outside += 1;
             }
-        }
+        });
         assert!(
             found > 1_000 && outside > 10_000,
             "{found} found, {outside} outside"
@@ -1201,8 +1208,7 @@ mod tests {
                 };
                 for q1 in [proximal[0], proximal[1], 0.5 * (proximal[0] + proximal[1])] {
                     for q2 in [limits[0], limits[1], 0.5 * (limits[0] + limits[1])] {
-                        let along = p.link1 * q1.cos() + p.link2 * (q1 + q2).cos();
-                        let inward = p.link1 * q1.sin() + p.link2 * (q1 + q2).sin();
+                        let (along, inward) = tip(&p, q1, q2);
                         let slice = tip_slice(&p, along);
                         assert!(
                             slice.is_some_and(|(lo, hi)| -inward >= lo && -inward <= hi),
@@ -1237,8 +1243,7 @@ mod tests {
             let p = h.params;
             for &q1 in &[limits[0], limits[1], 0.5 * (limits[0] + limits[1])] {
                 for &q2 in &[limits[0], limits[1]] {
-                    let along = p.link1 * q1.cos() + p.link2 * (q1 + q2).cos();
-                    let inward = p.link1 * q1.sin() + p.link2 * (q1 + q2).sin();
+                    let (along, inward) = tip(&p, q1, q2);
                     let (u, z) = (Vec3::X, Vec3::Z);
                     let phi = q1 + q2;
                     let push = -z * phi.sin() - u * phi.cos();

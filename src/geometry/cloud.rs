@@ -439,13 +439,17 @@ impl CloudSurface {
     ///
     /// With `complete`, a one-sided cloud (a single view: the mean of its outward unit
     /// normals is at least [`ONE_SIDED_MEAN_NORMAL`] long) whose caller gave the center of
-    /// mass gets its hidden side by symmetry, as in Bohg et al., "Mind the gap" (ICRA 2011),
-    /// here about the center: each point p with normal n adds 2c − p with normal −n, unless a
-    /// seen point lies within two point spacings of it or the camera would have seen it
-    /// (outside the silhouette or in front of the seen points, see
-    /// `CloudSurface::camera_test`). The box, cylinder, sphere, ellipsoid
-    /// and torus are exactly symmetric so; for others the mirrored side is a guess, and the
-    /// plan marks the contacts it puts there (`observed: false`). Without the center the
+    /// mass gets its hidden side by symmetry, as in Bohg et al., "Mind the gap" (ICRA 2011):
+    /// on a support, by half a turn about the vertical through the center (each point keeps
+    /// its height: a bowl, a bottle or a pan, not symmetric top to bottom, mirrors onto
+    /// itself); without one, by the point reflection through the center (p with normal n
+    /// adds 2c − p with normal −n) — unless a seen point lies within two point spacings of
+    /// it or the camera would have seen it (outside the silhouette or in front of the seen
+    /// points, see `CloudSurface::camera_test`). On a support, what is still missing then
+    /// hangs from the rim of the seen footprint down to it (`CloudSurface::hanging_sides`).
+    /// The box, cylinder, sphere, ellipsoid and torus are exactly symmetric so; for others
+    /// the hidden side is a guess, and the plan marks the contacts it puts there
+    /// (`observed: false`). Without the center the
     /// points' centroid would lie in front of the hidden side, so nothing is mirrored —
     /// unless the cloud has a `viewpoint` and a support (given or detected): then the
     /// center is estimated from the view on its support ([`CloudSurface::estimated_center`])
@@ -650,7 +654,7 @@ impl CloudSurface {
             }
         }
         if complete && (object.center_of_mass.is_some() || surface.center_estimated) {
-            surface.mirror_hidden_side()?;
+            surface.mirror_hidden_side(object.viewpoint.as_ref().map(vec3))?;
         }
         let l = surface.length_scale();
         let radii: Vec<f64> = settings.scales.iter().map(|f| f * l).collect();
@@ -739,9 +743,10 @@ impl CloudSurface {
         mean.length() >= ONE_SIDED_MEAN_NORMAL
     }
 
-    /// Adds the hidden side of a one-sided cloud by symmetry about the center of mass (see
-    /// [`CloudSurface::new`]); a cloud that is not one-sided is left alone.
-    fn mirror_hidden_side(&mut self) -> Result<(), GeometryError> {
+    /// Adds the hidden side of a one-sided cloud by symmetry (see [`CloudSurface::new`]), and
+    /// on a support the walls [`CloudSurface::hanging_sides`] finds; a cloud that is not
+    /// one-sided is left alone. `viewpoint`: the camera, for the free-space test.
+    fn mirror_hidden_side(&mut self, viewpoint: Option<Vec3>) -> Result<(), GeometryError> {
         if !self.is_one_sided() {
             return Ok(());
         }
@@ -761,10 +766,23 @@ impl CloudSurface {
         gaps.sort_by(f64::total_cmp);
         let spacing = gaps.get(gaps.len() / 2).copied().unwrap_or(0.0);
         let clear = 2.0 * spacing;
-        let seen_by_camera = self.camera_test(clear);
+        let seen_by_camera = self.camera_test(clear, viewpoint);
+        // On a support, half a turn about a vertical axis (heights kept) found near the
+        // center; without one, the point reflection through the center.
+        let up = self.obstacles.support.map(|plane| plane.normal);
+        let turn = |d: Vec3| match up {
+            Some(u) => 2.0 * d.dot(u) * u - d,
+            None => -d,
+        };
+        let axis = match up {
+            Some(u) if self.center_estimated => {
+                self.symmetry_axis(c, u, viewpoint, clear, &seen_by_camera)
+            }
+            _ => c,
+        };
         let hidden: Vec<(usize, Vec3)> = (0..z)
             .filter_map(|i| {
-                let q = 2.0 * c - self.points[i];
+                let q = axis + turn(self.points[i] - axis);
                 // The object does not reach through what it stands on.
                 if self
                     .obstacles
@@ -780,15 +798,27 @@ impl CloudSurface {
                 (free && !seen_by_camera(q)).then_some((i, q))
             })
             .collect();
+        let mut added: Vec<(usize, Vec3, Vec3)> = hidden
+            .into_iter()
+            .map(|(i, q)| (i, q, turn(self.normals[0][i])))
+            .collect();
+        if let Some(plane) = self.obstacles.support {
+            let mirrored: Vec<Vec3> = added.iter().map(|&(_, q, _)| q).collect();
+            added.extend(self.hanging_sides(plane, spacing, clear, &mirrored, &seen_by_camera));
+        }
         drop(seen_by_camera);
-        let added = hidden.len();
-        for (i, q) in hidden {
+        // An estimated center lies on the axis found.
+        if self.center_estimated {
+            self.center_of_mass = axis;
+        }
+        let c = self.center_of_mass;
+        let count = added.len();
+        for (i, q, n) in added {
             self.points.push(q);
-            let n = -self.normals[0][i];
             self.normals[0].push(n);
             self.source.push(self.source[i]);
         }
-        if added == 0 {
+        if count == 0 {
             return Ok(());
         }
         self.radius = self
@@ -809,35 +839,263 @@ impl CloudSurface {
         Ok(())
     }
 
-    /// For a one-sided cloud: whether the camera would have seen a point, had the object
-    /// had one there. The camera looks along −v (v: the mean of the seen normals). It would
-    /// have seen a point that no seen point lies within `clear` of across the view (outside
-    /// the silhouette), or that lies in front of the seen points there by more than `clear`
-    /// — the free-space test Bohg et al. score a symmetry with.
-    fn camera_test(&self, clear: f64) -> impl Fn(Vec3) -> bool + '_ {
+    /// The table as a bound, for the hidden sides a single view on its support keeps after
+    /// the mirror: under each seen point on the rim of the seen points' footprint on the
+    /// support (looked at from above, a point whose neighbours within three spacings leave
+    /// more than 120° of directions empty), a vertical wall down to the support, facing out
+    /// of the footprint, one point per cell two spacings wide — unless a `mirrored` point,
+    /// or a seen one more than two spacings lower, lies within five spacings of that rim
+    /// point looked at from above (the mirror gave that side, or the view shows what is
+    /// below: a wall would stand outside a bowl narrowing downwards), and where no seen
+    /// point lies within `clear` and the camera would not have seen it. A pan's handle seen from above and one side, which the mirror turns to the
+    /// far side of the pan, gets its other side so; a box or a can, whose far sides the
+    /// mirror gave, gets nothing. Returns (the seen point hung from, the point, its normal).
+    fn hanging_sides(
+        &self,
+        plane: Plane,
+        spacing: f64,
+        clear: f64,
+        mirrored: &[Vec3],
+        seen_by_camera: &impl Fn(Vec3) -> bool,
+    ) -> Vec<(usize, Vec3, Vec3)> {
+        let mut out = Vec::new();
+        if spacing <= 0.0 {
+            return out;
+        }
+        let z = self.observed;
+        let up = plane.normal;
+        let e1 = up.any_orthonormal_vector();
+        let e2 = up.cross(e1);
+        let flat: Vec<[f64; 2]> = self.points[..z]
+            .iter()
+            .map(|p| [p.dot(e1), p.dot(e2)])
+            .collect();
+        let Ok(footprint) = ImmutableKdTree::<f64, 2>::new_from_slice(&flat) else {
+            return out;
+        };
+        let others = ImmutableKdTree::<f64, 2>::new_from_slice(
+            &mirrored
+                .iter()
+                .map(|q| [q.dot(e1), q.dot(e2)])
+                .collect::<Vec<_>>(),
+        )
+        .ok()
+        .filter(|_| !mirrored.is_empty());
+        let reach = 3.0 * spacing;
+        let covered = 5.0 * spacing;
+        let mut taken = std::collections::HashSet::new();
+        let free = |q: Vec3| {
+            self.nearest(q, 1)
+                .first()
+                .is_none_or(|&j| (self.points[j] - q).length() > clear)
+        };
+        // Whether the mirror put something above or below this spot of the footprint.
+        let mirrored_near = |at: &[f64; 2]| {
+            others.as_ref().is_some_and(|others| {
+                others
+                    .query(at)
+                    .nearest_n::<SquaredEuclidean<f64>>(NonZeroUsize::MIN)
+                    .execute()
+                    .first()
+                    .is_some_and(|r| r.distance <= covered * covered)
+            })
+        };
+        for (i, &at) in flat.iter().enumerate() {
+            let mut angles: Vec<f64> = footprint
+                .query(&at)
+                .within::<SquaredEuclidean<f64>>(reach * reach)
+                .unsorted()
+                .execute()
+                .into_iter()
+                .filter(|hit| hit.item as usize != i)
+                .filter_map(|hit| {
+                    let o = flat[hit.item as usize];
+                    let (dx, dy) = (o[0] - at[0], o[1] - at[1]);
+                    (dx * dx + dy * dy > 1e-18).then(|| dy.atan2(dx))
+                })
+                .collect();
+            if angles.len() < 3 {
+                continue;
+            }
+            angles.sort_by(f64::total_cmp);
+            let (mut gap, mut middle) = (0.0f64, 0.0f64);
+            for k in 0..angles.len() {
+                let a = angles[k];
+                let b = if k + 1 < angles.len() {
+                    angles[k + 1]
+                } else {
+                    angles[0] + std::f64::consts::TAU
+                };
+                if b - a > gap {
+                    (gap, middle) = (b - a, 0.5 * (a + b));
+                }
+            }
+            if gap < 120f64.to_radians() || mirrored_near(&at) {
+                continue;
+            }
+            // A seen surface going down beside this rim point (a can's flank, a bowl's
+            // inside) says what is below it better than a wall.
+            let height = plane.distance(self.points[i]);
+            let seen_below = footprint
+                .query(&at)
+                .within::<SquaredEuclidean<f64>>(covered * covered)
+                .unsorted()
+                .execute()
+                .into_iter()
+                .any(|hit| plane.distance(self.points[hit.item as usize]) < height - 2.0 * spacing);
+            if seen_below {
+                continue;
+            }
+            let out_normal = e1 * middle.cos() + e2 * middle.sin();
+            let p = self.points[i];
+            // One point per cell two spacings wide: a guess needs no finer sampling, and the
+            // rim is a band some points wide.
+            let cell = 2.0 * spacing;
+            let mut q = p - up * cell;
+            while plane.distance(q) > 0.5 * spacing {
+                let key = voxel_key(q, cell);
+                if !taken.contains(&key) && free(q) && !seen_by_camera(q) {
+                    taken.insert(key);
+                    out.push((i, q, out_normal));
+                }
+                q -= up * cell;
+            }
+        }
+        out
+    }
+
+    /// For a single view whose center was estimated on its support: where the vertical axis
+    /// (along `up`, the support's normal) of the half turn that mirrors it passes. The
+    /// estimate `c` takes the middle of the seen extents along the camera's horizontal line
+    /// of sight, right when the camera sees the far edge of the top (a box, a can); a round
+    /// object narrowing upwards (a bottle, a lemon) hides its far flank's widest part, and
+    /// its axis lies half its seen width behind its near flank. Of the two, the one whose
+    /// turned points agree better with the view: a truncated chamfer distance of a sample
+    /// of at most 256 seen points turned about it (each turned point's distance to the
+    /// nearest seen one when within `clear`; `clear` where nothing was seen, no evidence
+    /// either way; four times that where the camera would have seen it, the free-space test
+    /// of Bohg et al.).
+    fn symmetry_axis(
+        &self,
+        c: Vec3,
+        up: Vec3,
+        viewpoint: Option<Vec3>,
+        clear: f64,
+        seen_by_camera: &impl Fn(Vec3) -> bool,
+    ) -> Vec3 {
         let z = self.observed;
         let seen = &self.points[..z];
-        let view = (self.normals[0][..z].iter().copied().sum::<Vec3>()).normalize_or_zero();
+        let toward = match viewpoint {
+            Some(v) => v - c,
+            None => self.normals[0][..z].iter().copied().sum(),
+        };
+        let flat = toward - up * toward.dot(up);
+        let along = if flat.length() > 1e-6 * toward.length() {
+            flat.normalize()
+        } else {
+            up.any_orthonormal_vector()
+        };
+        let across = up.cross(along);
+        let extent = |axis: Vec3| {
+            seen.iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &p| {
+                    (lo.min(p.dot(axis)), hi.max(p.dot(axis)))
+                })
+        };
+        // `along` points at the camera: the near flank reaches furthest along it.
+        let (_, near) = extent(along);
+        let (left, right) = extent(across);
+        let round = c + along * (near - 0.5 * (right - left) - c.dot(along));
+        let sample: Vec<Vec3> = seen.iter().step_by((z / 256).max(1)).copied().collect();
+        let cost = |a: Vec3| {
+            sample
+                .iter()
+                .map(|&p| {
+                    let d = p - a;
+                    let q = a + 2.0 * d.dot(up) * up - d;
+                    let near = self
+                        .nearest(q, 1)
+                        .first()
+                        .map_or(f64::INFINITY, |&j| (self.points[j] - q).length());
+                    if near <= clear {
+                        near
+                    } else if seen_by_camera(q) {
+                        4.0 * clear
+                    } else {
+                        clear
+                    }
+                })
+                .sum::<f64>()
+        };
+        if cost(round) < cost(c) { round } else { c }
+    }
+
+    /// For a one-sided cloud: whether the camera would have seen a point, had the object
+    /// had one there: when no seen point lies within `clear` of it across the view (outside
+    /// the silhouette), or when it lies nearer the camera than the seen points there by more
+    /// than `clear` — the free-space test Bohg et al. score a symmetry with. With the
+    /// `viewpoint`, through a pinhole there (across the view: the directions from it);
+    /// without, looking along −v (v: the mean of the seen normals).
+    fn camera_test(&self, clear: f64, viewpoint: Option<Vec3>) -> impl Fn(Vec3) -> bool + '_ {
+        let z = self.observed;
+        let seen = &self.points[..z];
+        // The camera's axis, and how a point is seen: its image coordinates (metres at unit
+        // depth with a pinhole, at any depth without), the scale from metres at the point to
+        // image units, and its distance to the camera along the ray.
+        let view = match viewpoint {
+            Some(v) => {
+                (v - seen.iter().copied().sum::<Vec3>() / z.max(1) as f64).normalize_or_zero()
+            }
+            None => (self.normals[0][..z].iter().copied().sum::<Vec3>()).normalize_or_zero(),
+        };
         let helper = if view.x.abs() < 0.9 { Vec3::X } else { Vec3::Y };
         let a = view.cross(helper).normalize_or_zero();
         let b = view.cross(a);
-        let flat: Vec<[f64; 2]> = seen.iter().map(|p| [p.dot(a), p.dot(b)]).collect();
+        let image = move |q: Vec3| -> Option<([f64; 2], f64, f64)> {
+            match viewpoint {
+                Some(v) => {
+                    let w = q - v;
+                    let depth = -w.dot(view);
+                    (depth > 1e-9).then(|| {
+                        (
+                            [w.dot(a) / depth, w.dot(b) / depth],
+                            1.0 / depth,
+                            w.length(),
+                        )
+                    })
+                }
+                None => Some(([q.dot(a), q.dot(b)], 1.0, -q.dot(view))),
+            }
+        };
+        let projected: Vec<([f64; 2], f64)> = seen
+            .iter()
+            .map(|&p| image(p).map_or(([f64::NAN; 2], f64::INFINITY), |(at, _, d)| (at, d)))
+            .collect();
+        let flat: Vec<[f64; 2]> = projected
+            .iter()
+            .map(|&(at, _)| if at[0].is_nan() { [1e300, 1e300] } else { at })
+            .collect();
         let tree = ImmutableKdTree::<f64, 2>::new_from_slice(&flat).ok();
         move |q: Vec3| {
             // Without a spacing there is no silhouette to test against: keep everything.
             let Some(tree) = tree.as_ref().filter(|_| clear > 0.0) else {
                 return false;
             };
+            // Behind the camera: not seen.
+            let Some((at, scale, range)) = image(q) else {
+                return false;
+            };
+            let r = clear * scale;
             let front = tree
-                .query(&[q.dot(a), q.dot(b)])
-                .within::<SquaredEuclidean<f64>>(clear * clear)
+                .query(&at)
+                .within::<SquaredEuclidean<f64>>(r * r)
                 .unsorted()
                 .execute()
                 .into_iter()
-                .map(|r| seen[r.item as usize].dot(view))
-                .fold(f64::NEG_INFINITY, f64::max);
-            // No seen point there (−∞): outside the silhouette.
-            q.dot(view) > front + clear
+                .map(|hit| projected[hit.item as usize].1)
+                .fold(f64::INFINITY, f64::min);
+            // No seen point there (+∞): outside the silhouette.
+            range < front - clear
         }
     }
 
@@ -2863,6 +3121,141 @@ mod tests {
         let bare = view(None);
         assert!(!bare.is_center_estimated());
         assert_eq!(bare.len(), bare.observed_len());
+    }
+
+    /// OBJ text of a closed frustum standing on z = 0: radius `r0` at the bottom, `r1` at
+    /// height `h`, `n` sides.
+    fn frustum_obj(r0: f64, r1: f64, h: f64, n: usize) -> String {
+        let ring = |r: f64, z: f64| {
+            (0..n).map(move |k| {
+                let a = std::f64::consts::TAU * k as f64 / n as f64;
+                format!("v {} {} {z}\n", r * a.cos(), r * a.sin())
+            })
+        };
+        let mut text: String = ring(r0, 0.0).chain(ring(r1, h)).collect();
+        for k in 0..n {
+            let (a, b) = (k + 1, (k + 1) % n + 1);
+            text.push_str(&format!("f {a} {b} {} {}\n", b + n, a + n));
+        }
+        let bottom: Vec<String> = (1..=n).rev().map(|k| k.to_string()).collect();
+        let top: Vec<String> = (n + 1..=2 * n).map(|k| k.to_string()).collect();
+        text.push_str(&format!("f {}\nf {}\n", bottom.join(" "), top.join(" ")));
+        text
+    }
+
+    /// A single view of an object on the table, as the camera at `camera` sees it.
+    fn view_on_table(mesh: &crate::sim::mesh::MeshObject, camera: Vec3, seed: u64) -> CloudSurface {
+        let mut rng = SplitMix64::new(seed);
+        let mut cloud = mesh.view(camera, 0.002, 0.0002, 4000, true, &mut rng);
+        cloud.input.support = Some(Support::Plane([0.0, 0.0, 1.0, 0.0]));
+        CloudSurface::new(
+            &cloud.input,
+            &Sampling::default(),
+            &FeatureSettings::default(),
+            true,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn a_view_on_a_table_is_mirrored_about_the_vertical_keeping_heights() {
+        use crate::sim::mesh::MeshObject;
+        // A bucket: 20 mm across the bottom, 35 mm across the top, 40 mm tall. Turned
+        // through its center its wide top would land at its narrow bottom.
+        let mesh = MeshObject::from_obj("frustum", &frustum_obj(0.02, 0.035, 0.04, 48)).unwrap();
+        assert!(mesh.is_closed());
+        for (seed, camera) in [
+            (1, Vec3::new(0.3, 0.1, 0.25)),
+            (2, Vec3::new(-0.2, 0.25, 0.3)),
+        ] {
+            let s = view_on_table(&mesh, camera, seed);
+            // The turned flank, its normals still tilted down (a point reflection turns
+            // them up); the rest hangs from the rim where the view and the turn leave gaps.
+            let (turned, hung): (Vec<usize>, Vec<usize>) =
+                (s.observed_len()..s.len()).partition(|&i| s.normal(i).z < -0.2);
+            assert!(turned.len() > s.observed_len() / 5, "{}", turned.len());
+            let off = |i: usize| (mesh.nearest(s.points()[i]).0 - s.points()[i]).length();
+            let on = turned.iter().filter(|&&i| off(i) < 0.003).count();
+            assert!(
+                on * 100 >= turned.len() * 95,
+                "{on} of {} turned points within 3 mm of the bucket",
+                turned.len()
+            );
+            // A wall is 7.5 mm out per 20 mm down the flank: the gaps are near the rim.
+            for i in hung {
+                assert!(
+                    off(i) < 0.012,
+                    "{:?} {} mm off",
+                    s.points()[i],
+                    off(i) * 1e3
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_round_object_narrowing_upwards_gets_its_axis_behind_its_near_flank() {
+        use crate::sim::mesh::MeshObject;
+        // 70 mm across at the table, 30 mm at the top, 60 mm tall: the camera above sees
+        // the near flank and the top, the far flank's wide part is hidden.
+        let mesh = MeshObject::from_obj("cone", &frustum_obj(0.035, 0.015, 0.06, 48)).unwrap();
+        for (seed, camera) in [
+            (1, Vec3::new(0.3, 0.1, 0.25)),
+            (2, Vec3::new(-0.2, 0.25, 0.3)),
+        ] {
+            let mut rng = SplitMix64::new(seed);
+            let mut cloud = mesh.view(camera, 0.002, 0.0002, 4000, false, &mut rng);
+            cloud.input.support = Some(Support::Plane([0.0, 0.0, 1.0, 0.0]));
+            let s = CloudSurface::new(
+                &cloud.input,
+                &Sampling::default(),
+                &FeatureSettings::default(),
+                true,
+            )
+            .unwrap();
+            assert!(s.is_center_estimated());
+            let c = s.center_of_mass();
+            assert!(c.truncate().length() < 0.003, "{c:?}");
+        }
+    }
+
+    #[test]
+    fn a_handle_seen_from_one_side_gets_its_other_side_hung_from_its_top() {
+        use crate::sim::mesh::MeshObject;
+        let mm = 0.001;
+        // A pan: a low body and a handle 24 mm wide, 15 to 30 mm above the table, reaching
+        // out along +x. The camera sees the handle's top and its -y side.
+        let quads = [
+            box_quads(Vec3::new(-0.04, -0.04, 0.0), Vec3::new(0.04, 0.04, 0.03)),
+            box_quads(
+                Vec3::new(0.04, -12.0 * mm, 15.0 * mm),
+                Vec3::new(0.14, 12.0 * mm, 30.0 * mm),
+            ),
+        ]
+        .concat();
+        let mesh = MeshObject::from_obj("pan", &obj_of(&quads)).unwrap();
+        let s = view_on_table(&mesh, Vec3::new(0.09, -0.3, 0.3), 3);
+        let far_side = (s.observed_len()..s.len())
+            .filter(|&i| {
+                let p = s.points()[i];
+                (p.y - 12.0 * mm).abs() < 3.0 * mm
+                    && (0.05..0.13).contains(&p.x)
+                    && (16.0 * mm..29.0 * mm).contains(&p.z)
+            })
+            .collect::<Vec<_>>();
+        assert!(
+            far_side.len() >= 20,
+            "{} points on the handle's far side",
+            far_side.len()
+        );
+        for &i in &far_side {
+            assert!(s.normal(i).dot(Vec3::Y) > 0.9, "{:?}", s.normal(i));
+        }
+        // Nothing seen is on that side.
+        assert!((0..s.observed_len()).all(|i| {
+            let p = s.points()[i];
+            !((p.y - 12.0 * mm).abs() < 1.0 * mm && p.x > 0.05 && p.z < 29.0 * mm)
+        }));
     }
 
     /// OBJ text of quads, each wound so that its normal points along its `out` direction.

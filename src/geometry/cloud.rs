@@ -843,11 +843,12 @@ impl CloudSurface {
     /// the mirror: under each seen point on the rim of the seen points' footprint on the
     /// support (looked at from above, a point whose neighbours within three spacings leave
     /// more than 120° of directions empty), a vertical wall down to the support, facing out
-    /// of the footprint, one point per cell two spacings wide — unless a `mirrored` point,
-    /// or a seen one more than two spacings lower, lies within five spacings of that rim
-    /// point looked at from above (the mirror gave that side, or the view shows what is
-    /// below: a wall would stand outside a bowl narrowing downwards), and where no seen
-    /// point lies within `clear` and the camera would not have seen it. A pan's handle seen from above and one side, which the mirror turns to the
+    /// of the footprint, one point per cell two spacings wide — unless a `mirrored` point
+    /// lies within five spacings of that rim point looked at from above (the mirror gave
+    /// that side: a wall would stand outside a bowl narrowing downwards), and where no seen
+    /// point lies within `clear` and the camera would not have seen it. Where neither the
+    /// view nor the mirror reaches (a bucket's flanks beside the silhouette) the wall stands
+    /// vertical under the rim: off by the flank's slope. A pan's handle seen from above and one side, which the mirror turns to the
     /// far side of the pan, gets its other side so; a box or a can, whose far sides the
     /// mirror gave, gets nothing. Returns (the seen point hung from, the point, its normal).
     fn hanging_sides(
@@ -933,19 +934,6 @@ impl CloudSurface {
             if gap < 120f64.to_radians() || mirrored_near(&at) {
                 continue;
             }
-            // A seen surface going down beside this rim point (a can's flank, a bowl's
-            // inside) says what is below it better than a wall.
-            let height = plane.distance(self.points[i]);
-            let seen_below = footprint
-                .query(&at)
-                .within::<SquaredEuclidean<f64>>(covered * covered)
-                .unsorted()
-                .execute()
-                .into_iter()
-                .any(|hit| plane.distance(self.points[hit.item as usize]) < height - 2.0 * spacing);
-            if seen_below {
-                continue;
-            }
             let out_normal = e1 * middle.cos() + e2 * middle.sin();
             let p = self.points[i];
             // One point per cell two spacings wide: a guess needs no finer sampling, and the
@@ -1006,6 +994,10 @@ impl CloudSurface {
         let (_, near) = extent(along);
         let (left, right) = extent(across);
         let round = c + along * (near - 0.5 * (right - left) - c.dot(along));
+        // The far extreme lies on the silhouette, met at a grazing angle: the last ray falls
+        // on average half a ray step short of it, a step of `clear` / 2 / sin(elevation).
+        let elevation = toward.normalize_or_zero().dot(up).clamp(0.3, 1.0);
+        let c = c - along * (0.125 * clear / elevation);
         let sample: Vec<Vec3> = seen.iter().step_by((z / 256).max(1)).copied().collect();
         let cost = |a: Vec3| {
             sample

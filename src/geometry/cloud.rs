@@ -445,8 +445,9 @@ impl CloudSurface {
     /// itself); without one, by the point reflection through the center (p with normal n
     /// adds 2c − p with normal −n) — unless a seen point lies within two point spacings of
     /// it or the camera would have seen it (outside the silhouette or in front of the seen
-    /// points, see `CloudSurface::camera_test`). On a support, what is still missing then
-    /// hangs from the rim of the seen footprint down to it (`CloudSurface::hanging_sides`).
+    /// points, see `CloudSurface::camera_test`). On a support, in a view from a `viewpoint`,
+    /// what is still missing then hangs from the rim of the seen footprint down to it
+    /// (`CloudSurface::hanging_sides`).
     /// The box, cylinder, sphere, ellipsoid and torus are exactly symmetric so; for others
     /// the hidden side is a guess, and the plan marks the contacts it puts there
     /// (`observed: false`). Without the center the
@@ -744,7 +745,8 @@ impl CloudSurface {
     }
 
     /// Adds the hidden side of a one-sided cloud by symmetry (see [`CloudSurface::new`]), and
-    /// on a support the walls [`CloudSurface::hanging_sides`] finds; a cloud that is not
+    /// for a view from a `viewpoint` on a support the walls [`CloudSurface::hanging_sides`]
+    /// finds; a cloud that is not
     /// one-sided is left alone. `viewpoint`: the camera, for the free-space test.
     fn mirror_hidden_side(&mut self, viewpoint: Option<Vec3>) -> Result<(), GeometryError> {
         if !self.is_one_sided() {
@@ -802,7 +804,9 @@ impl CloudSurface {
             .into_iter()
             .map(|(i, q)| (i, q, turn(self.normals[0][i])))
             .collect();
-        if let Some(plane) = self.obstacles.support {
+        // Walls only for a camera's view: a scan lying on its support (all but its bottom
+        // seen) is one-sided too, and its sides were seen.
+        if let (Some(plane), Some(_)) = (self.obstacles.support, viewpoint) {
             let mirrored: Vec<Vec3> = added.iter().map(|&(_, q, _)| q).collect();
             added.extend(self.hanging_sides(plane, spacing, clear, &mirrored, &seen_by_camera));
         }

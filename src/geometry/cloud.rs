@@ -847,7 +847,8 @@ impl CloudSurface {
     /// the mirror: under each seen point on the rim of the seen points' footprint on the
     /// support (looked at from above, a point whose neighbours within three spacings leave
     /// more than 120° of directions empty), a vertical wall down to the support, facing out
-    /// of the footprint, one point per cell two spacings wide — unless a `mirrored` point
+    /// of the footprint, one point per cell two spacings wide (each cell tried once, from the
+    /// first rim point whose wall reaches it) — unless a `mirrored` point
     /// lies within five spacings of that rim point looked at from above (the mirror gave
     /// that side: a wall would stand outside a bowl narrowing downwards), and where no seen
     /// point lies within `clear` and the camera would not have seen it. Where neither the
@@ -888,7 +889,7 @@ impl CloudSurface {
         .filter(|_| !mirrored.is_empty());
         let reach = 3.0 * spacing;
         let covered = 5.0 * spacing;
-        let mut taken = std::collections::HashSet::new();
+        let mut tried = std::collections::HashSet::new();
         let free = |q: Vec3| {
             self.nearest(q, 1)
                 .first()
@@ -945,9 +946,8 @@ impl CloudSurface {
             let cell = 2.0 * spacing;
             let mut q = p - up * cell;
             while plane.distance(q) > 0.5 * spacing {
-                let key = voxel_key(q, cell);
-                if !taken.contains(&key) && free(q) && !seen_by_camera(q) {
-                    taken.insert(key);
+                // Each cell is tried once, from the first rim point whose wall reaches it.
+                if tried.insert(voxel_key(q, cell)) && free(q) && !seen_by_camera(q) {
                     out.push((i, q, out_normal));
                 }
                 q -= up * cell;

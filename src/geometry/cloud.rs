@@ -138,6 +138,9 @@ pub const ONE_SIDED_MEAN_NORMAL: f64 = 0.3;
 
 /// Fewest distinct points a cloud must have.
 pub const MIN_CLOUD_POINTS: usize = 10;
+/// The most cells a wall hung under a view's rim reaches down (`CloudSurface::hanging_sides`):
+/// 256 cells of two spacings, half a metre at 1 mm.
+const MAX_WALL_CELLS: usize = 256;
 /// Neighbours of the PCA normal estimate (the point itself included).
 const NORMAL_NEIGHBOURS: usize = 16;
 /// Under [`Sampling::Auto`], a cloud keeps at most this many times `max` points.
@@ -784,15 +787,8 @@ impl CloudSurface {
         };
         let hidden: Vec<(usize, Vec3)> = (0..z)
             .filter_map(|i| {
+                // (The half turn keeps heights: nothing goes through the support.)
                 let q = axis + turn(self.points[i] - axis);
-                // The object does not reach through what it stands on.
-                if self
-                    .obstacles
-                    .support
-                    .is_some_and(|plane| plane.distance(q) < 0.0)
-                {
-                    return None;
-                }
                 let free = self
                     .nearest(q, 1)
                     .first()
@@ -822,14 +818,16 @@ impl CloudSurface {
             self.normals[0].push(n);
             self.source.push(self.source[i]);
         }
-        if count == 0 {
-            return Ok(());
-        }
+        // From the center as it now is (an estimated one moved to the axis), points added
+        // or not.
         self.radius = self
             .points
             .iter()
             .map(|p| (*p - c).length())
             .fold(0.0, f64::max);
+        if count == 0 {
+            return Ok(());
+        }
         let coords: Vec<[f64; 3]> = self.points.iter().map(|p| [p.x, p.y, p.z]).collect();
         self.tree = Arc::new(
             ImmutableKdTree::new_from_slice(&coords)
@@ -846,7 +844,8 @@ impl CloudSurface {
     /// The table as a bound, for the hidden sides a single view on its support keeps after
     /// the mirror: under each seen point on the rim of the seen points' footprint on the
     /// support (looked at from above, a point whose neighbours within three spacings leave
-    /// more than 120° of directions empty), a vertical wall down to the support, facing out
+    /// more than 120° of directions empty), a vertical wall down to the support (not below
+    /// the lowest seen point, at most [`MAX_WALL_CELLS`] cells), facing out
     /// of the footprint, one point per cell two spacings wide (each cell tried once, from the
     /// first rim point whose wall reaches it) — unless a `mirrored` point
     /// lies within five spacings of that rim point looked at from above (the mirror gave
@@ -889,6 +888,11 @@ impl CloudSurface {
         .filter(|_| !mirrored.is_empty());
         let reach = 3.0 * spacing;
         let covered = 5.0 * spacing;
+        let cell = 2.0 * spacing;
+        let lowest = self.points[..z]
+            .iter()
+            .map(|&p| plane.distance(p))
+            .fold(f64::INFINITY, f64::min);
         let mut tried = std::collections::HashSet::new();
         let free = |q: Vec3| {
             self.nearest(q, 1)
@@ -943,9 +947,14 @@ impl CloudSurface {
             let p = self.points[i];
             // One point per cell two spacings wide: a guess needs no finer sampling, and the
             // rim is a band some points wide.
-            let cell = 2.0 * spacing;
             let mut q = p - up * cell;
-            while plane.distance(q) > 0.5 * spacing {
+            // Down to the support, but not below the lowest seen point (a support given far
+            // below the object) and at most MAX_WALL_CELLS cells.
+            for _ in 0..MAX_WALL_CELLS {
+                let height = plane.distance(q);
+                if height <= 0.5 * spacing || height < lowest - cell {
+                    break;
+                }
                 // Each cell is tried once, from the first rim point whose wall reaches it.
                 if tried.insert(voxel_key(q, cell)) && free(q) && !seen_by_camera(q) {
                     out.push((i, q, out_normal));
@@ -962,11 +971,12 @@ impl CloudSurface {
     /// of sight, right when the camera sees the far edge of the top (a box, a can); a round
     /// object narrowing upwards (a bottle, a lemon) hides its far flank's widest part, and
     /// its axis lies half its seen width behind its near flank. Of the two, the one whose
-    /// turned points agree better with the view: a truncated chamfer distance of a sample
-    /// of at most 256 seen points turned about it (each turned point's distance to the
-    /// nearest seen one when within `clear`; `clear` where nothing was seen, no evidence
-    /// either way; four times that where the camera would have seen it, the free-space test
-    /// of Bohg et al.).
+    /// turned points agree better with the view: a truncated chamfer distance of every
+    /// (z / 256)-th seen point (256 to 511 of them) turned about it (each turned point's
+    /// distance to the nearest seen one when within `clear`; `clear` where nothing was seen,
+    /// no evidence either way; four times that where the camera would have seen it, the
+    /// free-space test of Bohg et al.). Also moves the estimate a quarter ray step away from
+    /// the camera first (see the code).
     fn symmetry_axis(
         &self,
         c: Vec3,
@@ -3178,6 +3188,10 @@ mod tests {
                 turned.len()
             );
             // A wall is 7.5 mm out per 20 mm down the flank: the gaps are near the rim.
+            assert!(
+                !hung.is_empty(),
+                "the flanks beside the silhouette get walls"
+            );
             for i in hung {
                 assert!(
                     off(i) < 0.012,
@@ -3187,6 +3201,51 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn a_support_far_below_a_view_bounds_its_walls() {
+        use crate::sim::mesh::MeshObject;
+        let mm = 0.001;
+        let quads = [
+            box_quads(Vec3::new(-0.04, -0.04, 0.0), Vec3::new(0.04, 0.04, 0.03)),
+            box_quads(
+                Vec3::new(0.04, -12.0 * mm, 15.0 * mm),
+                Vec3::new(0.14, 12.0 * mm, 30.0 * mm),
+            ),
+        ]
+        .concat();
+        let mesh = MeshObject::from_obj("pan", &obj_of(&quads)).unwrap();
+        let mut rng = SplitMix64::new(3);
+        let mut cloud = mesh.view(
+            Vec3::new(0.09, -0.3, 0.3),
+            0.002,
+            0.0002,
+            4000,
+            true,
+            &mut rng,
+        );
+        // A support a kilometre below: walls would reach down to it.
+        cloud.input.support = Some(Support::Plane([0.0, 0.0, 1.0, 1000.0]));
+        let s = CloudSurface::new(
+            &cloud.input,
+            &Sampling::default(),
+            &FeatureSettings::default(),
+            true,
+        )
+        .unwrap();
+        // Nothing hangs below the lowest seen point by more than a cell.
+        let lowest = s.points()[..s.observed_len()]
+            .iter()
+            .map(|p| p.z)
+            .fold(f64::INFINITY, f64::min);
+        assert!(s.points().iter().all(|p| p.z > lowest - 0.01), "{lowest}");
+        assert!(
+            s.len() < 4 * s.observed_len(),
+            "{} of {}",
+            s.len(),
+            s.observed_len()
+        );
     }
 
     #[test]

@@ -3203,9 +3203,9 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_support_far_below_a_view_bounds_its_walls() {
-        use crate::sim::mesh::MeshObject;
+    /// A pan: a low body and a handle 24 mm wide, 15 to 30 mm above the table, reaching out
+    /// along +x.
+    fn pan_with_handle() -> crate::sim::mesh::MeshObject {
         let mm = 0.001;
         let quads = [
             box_quads(Vec3::new(-0.04, -0.04, 0.0), Vec3::new(0.04, 0.04, 0.03)),
@@ -3215,7 +3215,12 @@ mod tests {
             ),
         ]
         .concat();
-        let mesh = MeshObject::from_obj("pan", &obj_of(&quads)).unwrap();
+        crate::sim::mesh::MeshObject::from_obj("pan", &obj_of(&quads)).unwrap()
+    }
+
+    #[test]
+    fn a_support_far_below_a_view_bounds_its_walls() {
+        let mesh = pan_with_handle();
         let mut rng = SplitMix64::new(3);
         let mut cloud = mesh.view(
             Vec3::new(0.09, -0.3, 0.3),
@@ -3276,19 +3281,9 @@ mod tests {
 
     #[test]
     fn a_handle_seen_from_one_side_gets_its_other_side_hung_from_its_top() {
-        use crate::sim::mesh::MeshObject;
         let mm = 0.001;
-        // A pan: a low body and a handle 24 mm wide, 15 to 30 mm above the table, reaching
-        // out along +x. The camera sees the handle's top and its -y side.
-        let quads = [
-            box_quads(Vec3::new(-0.04, -0.04, 0.0), Vec3::new(0.04, 0.04, 0.03)),
-            box_quads(
-                Vec3::new(0.04, -12.0 * mm, 15.0 * mm),
-                Vec3::new(0.14, 12.0 * mm, 30.0 * mm),
-            ),
-        ]
-        .concat();
-        let mesh = MeshObject::from_obj("pan", &obj_of(&quads)).unwrap();
+        // The camera sees the handle's top and its -y side.
+        let mesh = pan_with_handle();
         let s = view_on_table(&mesh, Vec3::new(0.09, -0.3, 0.3), 3);
         let far_side = (s.observed_len()..s.len())
             .filter(|&i| {

@@ -3149,11 +3149,24 @@ mod tests {
         text
     }
 
-    /// A single view of an object on the table, as the camera at `camera` sees it.
+    /// A single view of an object on the table, as the camera at `camera` sees it, with the
+    /// mesh's center of mass.
     fn view_on_table(mesh: &crate::sim::mesh::MeshObject, camera: Vec3, seed: u64) -> CloudSurface {
+        view_on_support(mesh, camera, seed, true, [0.0, 0.0, 1.0, 0.0])
+    }
+
+    /// A single view of `mesh` from `camera` on the support `plane`, with its center of mass
+    /// or without.
+    fn view_on_support(
+        mesh: &crate::sim::mesh::MeshObject,
+        camera: Vec3,
+        seed: u64,
+        with_center: bool,
+        plane: [f64; 4],
+    ) -> CloudSurface {
         let mut rng = SplitMix64::new(seed);
-        let mut cloud = mesh.view(camera, 0.002, 0.0002, 4000, true, &mut rng);
-        cloud.input.support = Some(Support::Plane([0.0, 0.0, 1.0, 0.0]));
+        let mut cloud = mesh.view(camera, 0.002, 0.0002, 4000, with_center, &mut rng);
+        cloud.input.support = Some(Support::Plane(plane));
         CloudSurface::new(
             &cloud.input,
             &Sampling::default(),
@@ -3221,24 +3234,14 @@ mod tests {
     #[test]
     fn a_support_far_below_a_view_bounds_its_walls() {
         let mesh = pan_with_handle();
-        let mut rng = SplitMix64::new(3);
-        let mut cloud = mesh.view(
-            Vec3::new(0.09, -0.3, 0.3),
-            0.002,
-            0.0002,
-            4000,
-            true,
-            &mut rng,
-        );
         // A support a kilometre below: walls would reach down to it.
-        cloud.input.support = Some(Support::Plane([0.0, 0.0, 1.0, 1000.0]));
-        let s = CloudSurface::new(
-            &cloud.input,
-            &Sampling::default(),
-            &FeatureSettings::default(),
+        let s = view_on_support(
+            &mesh,
+            Vec3::new(0.09, -0.3, 0.3),
+            3,
             true,
-        )
-        .unwrap();
+            [0.0, 0.0, 1.0, 1000.0],
+        );
         // Nothing hangs below the lowest seen point by more than a cell.
         let lowest = s.points()[..s.observed_len()]
             .iter()
@@ -3263,16 +3266,7 @@ mod tests {
             (1, Vec3::new(0.3, 0.1, 0.25)),
             (2, Vec3::new(-0.2, 0.25, 0.3)),
         ] {
-            let mut rng = SplitMix64::new(seed);
-            let mut cloud = mesh.view(camera, 0.002, 0.0002, 4000, false, &mut rng);
-            cloud.input.support = Some(Support::Plane([0.0, 0.0, 1.0, 0.0]));
-            let s = CloudSurface::new(
-                &cloud.input,
-                &Sampling::default(),
-                &FeatureSettings::default(),
-                true,
-            )
-            .unwrap();
+            let s = view_on_support(&mesh, camera, seed, false, [0.0, 0.0, 1.0, 0.0]);
             assert!(s.is_center_estimated());
             let c = s.center_of_mass();
             assert!(c.truncate().length() < 0.003, "{c:?}");

@@ -1,10 +1,13 @@
-//! The three-finger hand: step 4 follows the operator's finger posture.
+//! The three-finger hand: step 4 follows the operator's finger posture; a plan with no force
+//! closure in the strict pass looks past the point filter.
 
 use grasp_synth::geometry::{FeatureSettings, Object, Sampling, Surface};
 use grasp_synth::hands::{Configuration, Hand, ThreeFinger, ThreeFingerParams};
 use grasp_synth::planning::{Planner, PlannerSettings};
 use grasp_synth::rng::SplitMix64;
-use grasp_synth::sim::{SOLIDS, Solid, THREE_FINGER_SCALE, sample_cloud, scripted_examples_3d};
+use grasp_synth::sim::{
+    COMPOUNDS, SOLIDS, Solid, THREE_FINGER_SCALE, sample_cloud, scripted_examples_3d,
+};
 use grasp_synth::training::{TrainingSettings, train};
 
 /// How curled a configuration's fingers are: the sum of the distal joints.
@@ -15,6 +18,14 @@ fn curl(c: &Configuration) -> f64 {
         .sum()
 }
 
+/// The four solids at the three-finger hand's scale.
+fn scaled_solids() -> Vec<Solid> {
+    SOLIDS
+        .iter()
+        .map(|s| s.scaled(THREE_FINGER_SCALE))
+        .collect()
+}
+
 fn surface(object: &Object) -> Surface {
     Surface::from_input(object, &Sampling::default(), &FeatureSettings::default()).unwrap()
 }
@@ -22,10 +33,7 @@ fn surface(object: &Object) -> Surface {
 #[test]
 fn step_4_follows_the_operators_finger_posture() {
     let hand = ThreeFinger::new(ThreeFingerParams::EXAMPLE).unwrap();
-    let solids: Vec<Solid> = SOLIDS
-        .iter()
-        .map(|s| s.scaled(THREE_FINGER_SCALE))
-        .collect();
+    let solids = scaled_solids();
     // Examples and plans on spheres of different sizes and poses: joint values compare
     // across objects of one kind (a box's grasps have other joint values than a sphere's
     // whatever the posture).
@@ -102,4 +110,56 @@ fn step_4_follows_the_operators_finger_posture() {
         chosen_curl[0],
         chosen_curl[1]
     );
+}
+
+/// A three-finger hand holds only in force closure: when the strict pass's grasps are not
+/// (the point filter, learned on the primitives, admits points of an everyday object where
+/// three fingertips find none: a mug, a bottle or a hammer here, depending on the cloud), the planner looks past the filter and returns a
+/// force-closure grasp from the relaxed pass (`stages.relaxed_for_closure`); otherwise it
+/// keeps the strict pass's grasps.
+#[test]
+fn a_three_finger_plan_with_no_force_closure_in_the_strict_pass_looks_past_the_filter() {
+    let hand = ThreeFinger::new(ThreeFingerParams::EXAMPLE).unwrap();
+    let solids = scaled_solids();
+    let examples = scripted_examples_3d(&hand, &solids, 6, 1200, 21);
+    let model = train(&hand, "default", &examples, &TrainingSettings::default()).unwrap();
+    let planner = Planner::new(&model, &hand).unwrap();
+    let strict_only = PlannerSettings {
+        relax: false,
+        ..PlannerSettings::default()
+    };
+    let mut rng = SplitMix64::new(22);
+    let mu = PlannerSettings::default().mu;
+    let mut looked_past = 0;
+    for solid in COMPOUNDS.iter().chain(&COMPOUNDS).copied() {
+        let object = Object::Cloud(sample_cloud(solid, 2000, 0.0005, None, &mut rng).input);
+        let s = planner.surface(&object).unwrap();
+        let closure = |plan: &grasp_synth::planning::Plan| {
+            plan.grasps.first().is_some_and(|g| {
+                let set: Vec<usize> = g.contacts.iter().map(|c| c.index).collect();
+                s.force_closure(&set, mu)
+            })
+        };
+        let strict = planner.plan(&object, &strict_only).unwrap();
+        let plan = planner.plan(&object, &PlannerSettings::default()).unwrap();
+        eprintln!(
+            "{solid:?}: strict {} grasps, closure {}; default closure {}, relaxed_for_closure {}",
+            strict.grasps.len(),
+            closure(&strict),
+            closure(&plan),
+            plan.stages.relaxed_for_closure
+        );
+        if plan.stages.relaxed_for_closure {
+            looked_past += 1;
+            // Only from a strict pass with grasps and no force closure, and only for one.
+            assert!(!strict.grasps.is_empty() && !closure(&strict), "{solid:?}");
+            assert!(closure(&plan), "{solid:?}");
+            assert!(plan.relaxed.is_none() && plan.strict_stages.is_some());
+        } else if !strict.grasps.is_empty() && plan.relaxed.is_none() {
+            // Kept: the strict pass's grasps, unless its best was not force closure and the
+            // relaxed pass found none that is either.
+            assert_eq!(closure(&plan), closure(&strict), "{solid:?}");
+        }
+    }
+    assert!(looked_past >= 1, "no plan looked past the filter");
 }

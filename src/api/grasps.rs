@@ -65,7 +65,9 @@ pub struct GraspRequest {
     /// When the strict pass finds nothing, plan again with a relaxed point filter and no
     /// set-tree admission; the answer then says why in `relaxed`. Also when the strict
     /// pass's best grasps are robust force closure but beyond `max_lever` and the relaxed
-    /// pass finds one within it (`stages.relaxed_for_lever`). Default true.
+    /// pass finds one within it (`stages.relaxed_for_lever`), and for a hand that holds only
+    /// in force closure (not a parallel jaw) when none of the strict pass's grasps is force
+    /// closure and the relaxed pass finds one (`stages.relaxed_for_closure`). Default true.
     #[serde(default = "default_true")]
     #[schema(default = true)]
     pub relax: bool,

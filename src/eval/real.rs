@@ -359,6 +359,7 @@ pub fn leave_one_real_object_out(
                     row.strict += usize::from(
                         plan.relaxed.is_none()
                             && !plan.stages.relaxed_for_lever
+                            && !plan.stages.relaxed_for_closure
                             && !plan.grasps.is_empty(),
                     );
                     let Some(g) = plan.grasps.first() else {

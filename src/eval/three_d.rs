@@ -124,8 +124,11 @@ pub fn leave_one_solid_out(
                 times.push(t.elapsed().as_secs_f64() * 1e3);
                 result.plans += 1;
                 result.planned += usize::from(!plan.grasps.is_empty());
-                result.relaxed +=
-                    usize::from(plan.relaxed.is_some() || plan.stages.relaxed_for_lever);
+                result.relaxed += usize::from(
+                    plan.relaxed.is_some()
+                        || plan.stages.relaxed_for_lever
+                        || plan.stages.relaxed_for_closure,
+                );
                 // Built once: both plans of this cloud are judged on it.
                 let truth = cloud.truth();
                 let truly = |g: &crate::planning::Grasp| {

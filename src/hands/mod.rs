@@ -128,6 +128,16 @@ pub trait Hand: Send + Sync + std::fmt::Debug {
     fn avoids_obstacles(&self) -> bool {
         false
     }
+    /// Whether a grasp of this hand holds only in force closure, so that when the strict
+    /// pass's best grasps are not, the planner looks past the learned point filter (the
+    /// relaxed pass, `stages.relaxed_for_closure`). True for fingertips, whose small patches
+    /// hold by the contacts' friction cones; false for flat parallel jaws, whose pads hold by
+    /// their patches' friction where point contacts would not, and whose operators' choices
+    /// the filter keeps (on the real-mesh eval, looking past the filter for closure gave the
+    /// jaw fewer lifts).
+    fn needs_force_closure(&self) -> bool {
+        true
+    }
     /// The hand's own factor on a joint's weight in step 4 (its parameters' `joint_weights`;
     /// 1 by default), on top of a request's.
     fn joint_weight(&self, _joint: &str) -> f64 {

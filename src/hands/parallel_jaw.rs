@@ -845,6 +845,10 @@ impl Hand for ParallelJaw {
         true
     }
 
+    fn needs_force_closure(&self) -> bool {
+        false
+    }
+
     fn contact_patch_radius(&self) -> f64 {
         self.params.finger_width / 2.0
     }

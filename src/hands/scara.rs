@@ -294,6 +294,10 @@ impl Hand for Scara {
         self.params.gripper.finger_width / 2.0
     }
 
+    fn needs_force_closure(&self) -> bool {
+        false
+    }
+
     fn reachable(&self, surface: &Surface, contacts: &[usize]) -> bool {
         let Some((centre, theta, _)) = Self::grasp(surface, contacts) else {
             return false;

@@ -79,7 +79,8 @@ pub struct PlannerSettings {
     /// many points as the budget allows spread over the whole object, whatever the point
     /// tree says of them (on a small object, all of them). The plan says so in `relaxed`. With
     /// `prefer_force_closure`, also when the strict pass's best grasps are robust force
-    /// closure but none within `max_lever` (`stages.relaxed_for_lever`).
+    /// closure but none within `max_lever` (`stages.relaxed_for_lever`), and for a hand that
+    /// holds only in force closure when none of them is (`stages.relaxed_for_closure`).
     pub relax: bool,
     /// Share of the points the relaxed step 1 keeps (at least n).
     pub relaxed_fraction: f64,
@@ -332,6 +333,13 @@ pub struct StageCounts {
     /// relaxed pass's.
     #[serde(default)]
     pub relaxed_for_lever: bool,
+    /// Whether the grasps come from the relaxed pass although the strict one found grasps:
+    /// with `prefer_force_closure` and `relax`, for a hand that holds only in force closure
+    /// (fingertips, not a parallel jaw's flat pads), when none of the strict pass's grasps
+    /// was force closure and the relaxed pass gave one that is. `strict_stages` then holds
+    /// the strict pass's counts, these the relaxed pass's.
+    #[serde(default)]
+    pub relaxed_for_closure: bool,
     /// Share of the C(z′, n) sets (in enumeration order, before the span prune) that step 2
     /// went through: 1 unless it was cut short (then a lower bound).
     #[serde(default = "one")]
@@ -384,8 +392,8 @@ pub struct Plan {
     /// are the relaxed pass's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub relaxed: Option<EmptyReason>,
-    /// With `relaxed` or `stages.relaxed_for_lever`: the strict pass's stage counts (what
-    /// the paper's method alone did).
+    /// With `relaxed`, `stages.relaxed_for_lever` or `stages.relaxed_for_closure`: the strict
+    /// pass's stage counts (what the paper's method alone did).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub strict_stages: Option<StageCounts>,
 }
@@ -764,7 +772,7 @@ impl<'a> Planner<'a> {
                 // The strict pass already searched every reachable set of those points.
                 return Ok(strict);
             }
-            return Ok(self.relaxed_for_lever(surface, settings, deadline, strict, t_all));
+            return Ok(self.relaxed_for_tier(surface, settings, deadline, strict, t_all));
         }
         let mut plan = self.stages(surface, settings, Pass::Relaxed, deadline);
         // The most probable points gave no grasp: points spread over the whole object, as
@@ -806,12 +814,15 @@ impl<'a> Planner<'a> {
             .unwrap_or(u8::MAX)
     }
 
-    /// With `prefer_force_closure` and `relax`, when the strict pass's best grasps are robust
-    /// force closure but none within `max_lever`, and time is left: the relaxed pass, kept
-    /// when it gives one within it. Step 1's filter learns where the operators' grasps were;
-    /// a center of mass asked closer than the examples went may lie where it admits no point
-    /// at or above `point_threshold`.
-    fn relaxed_for_lever(
+    /// With `prefer_force_closure` and `relax`, and time left: the relaxed pass when the
+    /// strict pass's best grasps are robust force closure but none within `max_lever` (kept
+    /// when it gives one within it), or, for a hand that holds only in force closure
+    /// ([`Hand::needs_force_closure`]), when none of them is force closure (kept when it
+    /// gives one that is). Step 1's filter learns where the operators' grasps were; a center
+    /// of mass asked closer than the examples went may lie where it admits no point at or
+    /// above `point_threshold`, and on an object unlike theirs (a paddle, a frying pan) the
+    /// points it admits may hold no three fingertips in force closure.
+    fn relaxed_for_tier(
         &self,
         surface: &Surface,
         settings: &PlannerSettings,
@@ -828,22 +839,28 @@ impl<'a> Planner<'a> {
         {
             return strict;
         }
-        // Only gravity's lever: going past the filter for force closure itself finds grasps
-        // on features the operators never chose, which hold in theory and drop in practice
-        // (every point tried on the real-mesh eval: more force closure, fewer lifts, ten
-        // times the time).
+        // For a parallel jaw only gravity's lever: going past the filter for force closure
+        // itself finds grasps on features the operators never chose, which hold in theory and
+        // drop in practice (every point tried on the real-mesh eval: more force closure,
+        // fewer lifts, ten times the time; the relaxed pass: 2 fewer lifts of 150).
         // Tier 1 needs a grasp beyond the lever: without one, no force-closure test is run.
         let far = |g: &Grasp| g.quality.lever.is_some_and(|l| l > settings.max_lever);
-        if !strict.grasps.iter().any(far) || self.best_tier(surface, &strict, settings) != 1 {
+        let strict_tier = self.best_tier(surface, &strict, settings);
+        // A hand that holds only in force closure, with none among the strict pass's grasps
+        // (tiers 4 and 5): the relaxed pass, kept when it gives one.
+        let for_closure = strict_tier >= 4 && self.hand.needs_force_closure();
+        if !for_closure && (!strict.grasps.iter().any(far) || strict_tier != 1) {
             return strict;
         }
         let mut wide = self.stages(surface, settings, Pass::Relaxed, deadline);
-        if self.best_tier(surface, &wide, settings) != 0 {
+        let wide_tier = self.best_tier(surface, &wide, settings);
+        if (for_closure && wide_tier >= 4) || (!for_closure && wide_tier != 0) {
             let mut strict = strict;
             strict.timings_us.total = micros(t_all);
             return strict;
         }
-        wide.stages.relaxed_for_lever = true;
+        wide.stages.relaxed_for_lever = !for_closure;
+        wide.stages.relaxed_for_closure = for_closure;
         wide.strict_stages = Some(strict.stages);
         wide.timings_us.total = micros(t_all);
         wide
@@ -878,6 +895,7 @@ impl<'a> Planner<'a> {
             timed_out: false,
             beyond_tree: false,
             relaxed_for_lever: false,
+            relaxed_for_closure: false,
             coverage: 1.0,
         };
         let finish = |stages: StageCounts,

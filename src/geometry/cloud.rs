@@ -132,6 +132,17 @@ fn boxes_overlap(c: Vec3, axes: [Vec3; 3], h: [f64; 3], c2: Vec3, h2: Vec3) -> b
             .any(|x| separates(x.normalize())))
 }
 
+/// A single view's flat top ([`CloudSurface::symmetry_axis`]): seen points whose normal is
+/// within this cosine of the support's (18°) near the highest one.
+const TOP_COS: f64 = 0.95;
+
+/// A flat top must hold at least this many seen points to place the axis.
+const TOP_POINTS: usize = 20;
+
+/// A flat top places the axis when it reaches across at least this share of the seen width
+/// (a bottle's cap does not).
+const TOP_SHARE: f64 = 0.6;
+
 /// A cloud whose outward unit normals average to at least this length is one-sided (a
 /// single view; see [`CloudSurface::is_one_sided`]).
 pub const ONE_SIDED_MEAN_NORMAL: f64 = 0.3;
@@ -968,15 +979,22 @@ impl CloudSurface {
     /// For a single view whose center was estimated on its support: where the vertical axis
     /// (along `up`, the support's normal) of the half turn that mirrors it passes. The
     /// estimate `c` takes the middle of the seen extents along the camera's horizontal line
-    /// of sight, right when the camera sees the far edge of the top (a box, a can); a round
-    /// object narrowing upwards (a bottle, a lemon) hides its far flank's widest part, and
-    /// its axis lies half its seen width behind its near flank. Of the two, the one whose
-    /// turned points agree better with the view: a truncated chamfer distance of every
-    /// (z / 256)-th seen point (256 to 511 of them) turned about it (each turned point's
-    /// distance to the nearest seen one when within `clear`; `clear` where nothing was seen,
-    /// no evidence either way; four times that where the camera would have seen it, the
-    /// free-space test of Bohg et al.). Also moves the estimate a quarter ray step away from
-    /// the camera first (see the code).
+    /// of sight, right when the camera sees the far edge of a flat top (a box, a can); a
+    /// round object narrowing upwards hides its far flank's widest part, and its axis lies
+    /// half its seen width behind its near flank. With a flat top across most of the view
+    /// ([`TOP_COS`], [`TOP_POINTS`], [`TOP_SHARE`]), of the two the one whose turned points
+    /// agree better with the view: a truncated chamfer distance of every (z / 256)-th seen
+    /// point (256 to 511 of them) turned about it (each turned point's distance to the
+    /// nearest seen one when within `clear`; `clear` where nothing was seen, no evidence
+    /// either way; four times that where the camera would have seen it, the free-space test
+    /// of Bohg et al.). Without one (a lemon, a bottle, a bowl), the far extreme is where the
+    /// camera's rays graze the object and the middle of the extents lies too near the
+    /// camera (a sphere seen from 45° above: by 0.15 of its radius): the least cost along
+    /// the line of sight, within three `clear` of it in half-`clear` steps and then
+    /// quarter steps, the round candidate among them (on the real-mesh eval's views the
+    /// lemon's center 5.0 / 2.5 → 1.3 / 0.0 mm off, the mustard bottle's 9.0 / 3.4 → 2.2 /
+    /// 1.3 mm; `CENTER=1 cargo run --release --example mirror_real`). Also moves the
+    /// estimate a quarter ray step away from the camera first (see the code).
     fn symmetry_axis(
         &self,
         c: Vec3,
@@ -1033,7 +1051,45 @@ impl CloudSurface {
                 })
                 .sum::<f64>()
         };
-        if cost(round) < cost(c) { round } else { c }
+        // A flat top reaching across most of the seen width (a box's, a can's, a mug's or a
+        // pan's rim; its points: facing up within TOP_COS, within `clear` of the highest
+        // seen point): the camera sees its far edge, and the middle of the extents (or, for
+        // a round object narrowing upwards, the round candidate) is on the axis.
+        let height = |p: &Vec3| p.dot(up);
+        let highest = seen.iter().map(height).fold(f64::NEG_INFINITY, f64::max);
+        let (mut top, mut top_lo, mut top_hi) = (0, f64::INFINITY, f64::NEG_INFINITY);
+        for (p, n) in seen.iter().zip(&self.normals[0][..z]) {
+            if height(p) >= highest - clear && n.dot(up) >= TOP_COS {
+                top += 1;
+                top_lo = top_lo.min(p.dot(across));
+                top_hi = top_hi.max(p.dot(across));
+            }
+        }
+        if top >= TOP_POINTS && top_hi - top_lo >= TOP_SHARE * (right - left) {
+            return if cost(round) < cost(c) { round } else { c };
+        }
+        // Otherwise the far extreme is a silhouette met at a grazing angle (a lemon, a
+        // bottle's shoulder) and the middle of the extents lies too near the camera: the
+        // least cost along the line of sight, in steps of half `clear` within three `clear`
+        // of it, then quarter steps around the best, the round candidate among them.
+        let step = 0.5 * clear;
+        let mut best = (cost(round), round);
+        for k in -6..=6 {
+            let a = c + along * (k as f64 * step);
+            let e = cost(a);
+            if e < best.0 {
+                best = (e, a);
+            }
+        }
+        let centre = best.1;
+        for k in [-1.0, 1.0] {
+            let a = centre + along * (k * 0.5 * step);
+            let e = cost(a);
+            if e < best.0 {
+                best = (e, a);
+            }
+        }
+        best.1
     }
 
     /// For a one-sided cloud: whether the camera would have seen a point, had the object
@@ -3270,6 +3326,58 @@ mod tests {
             assert!(s.is_center_estimated());
             let c = s.center_of_mass();
             assert!(c.truncate().length() < 0.003, "{c:?}");
+        }
+    }
+
+    /// OBJ text of an ellipsoid with semi-axes `a` (x), `b` (y), `c` (z) resting on z = 0,
+    /// `n` segments around and `n / 2` from pole to pole.
+    fn ellipsoid_obj(a: f64, b: f64, c: f64, n: usize) -> String {
+        let rings = n / 2;
+        let mut text = format!("v 0 0 {}\n", 2.0 * c);
+        for i in 1..rings {
+            let t = std::f64::consts::PI * i as f64 / rings as f64;
+            for k in 0..n {
+                let f = std::f64::consts::TAU * k as f64 / n as f64;
+                let (x, y, z) = (a * t.sin() * f.cos(), b * t.sin() * f.sin(), c * t.cos());
+                text.push_str(&format!("v {x} {y} {}\n", z + c));
+            }
+        }
+        text.push_str("v 0 0 0\n");
+        // Vertex numbers: the top pole 1, ring i (1-based) from 2 + (i - 1) n, the bottom last.
+        let at = |i: usize, k: usize| 2 + (i - 1) * n + k % n;
+        let bottom = 2 + (rings - 1) * n;
+        for k in 0..n {
+            text.push_str(&format!("f 1 {} {}\n", at(1, k), at(1, k + 1)));
+            for i in 1..rings - 1 {
+                let (p, q, r, t) = (at(i, k), at(i + 1, k), at(i + 1, k + 1), at(i, k + 1));
+                text.push_str(&format!("f {p} {q} {r} {t}\n"));
+            }
+            text.push_str(&format!(
+                "f {} {bottom} {}\n",
+                at(rings - 1, k),
+                at(rings - 1, k + 1)
+            ));
+        }
+        text
+    }
+
+    #[test]
+    fn a_round_object_without_a_flat_top_gets_its_axis_where_its_turn_fits_the_view() {
+        use crate::sim::mesh::MeshObject;
+        // A lemon lying on the table, 70 × 50 mm across and 50 mm tall, seen from 45° above:
+        // the far extreme of the view is where the camera's rays graze it, about 18 mm behind
+        // the center (its near flank 25 mm in front), so the middle of the extents lies 4 mm
+        // too near the camera; half the seen width behind the near flank is 10 mm too far.
+        let mesh = MeshObject::from_obj("lemon", &ellipsoid_obj(0.025, 0.035, 0.025, 48)).unwrap();
+        assert!(mesh.is_closed());
+        for (seed, camera) in [
+            (1, Vec3::new(0.3, 0.02, 0.3)),
+            (2, Vec3::new(0.28, -0.03, 0.26)),
+        ] {
+            let s = view_on_support(&mesh, camera, seed, false, [0.0, 0.0, 1.0, 0.0]);
+            assert!(s.is_center_estimated());
+            let c = s.center_of_mass();
+            assert!(c.truncate().length() < 0.002, "{c:?}");
         }
     }
 

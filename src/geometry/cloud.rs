@@ -3318,14 +3318,22 @@ mod tests {
         // 70 mm across at the table, 30 mm at the top, 60 mm tall: the camera above sees
         // the near flank and the top, the far flank's wide part is hidden.
         let mesh = MeshObject::from_obj("cone", &frustum_obj(0.035, 0.015, 0.06, 48)).unwrap();
-        for (seed, camera) in [
-            (1, Vec3::new(0.3, 0.1, 0.25)),
-            (2, Vec3::new(-0.2, 0.25, 0.3)),
-        ] {
-            let s = view_on_support(&mesh, camera, seed, false, [0.0, 0.0, 1.0, 0.0]);
+        let cameras = [Vec3::new(0.3, 0.1, 0.25), Vec3::new(-0.2, 0.25, 0.3)];
+        assert_estimated_axis_within(&mesh, &cameras, 0.003);
+    }
+
+    /// Each view of `mesh` (standing on z = 0 about the z axis) from the `cameras`, without
+    /// its center of mass, gets an estimated center within `tolerance` (metres) of the axis.
+    fn assert_estimated_axis_within(
+        mesh: &crate::sim::mesh::MeshObject,
+        cameras: &[Vec3],
+        tolerance: f64,
+    ) {
+        for (seed, &camera) in (1..).zip(cameras) {
+            let s = view_on_support(mesh, camera, seed, false, [0.0, 0.0, 1.0, 0.0]);
             assert!(s.is_center_estimated());
             let c = s.center_of_mass();
-            assert!(c.truncate().length() < 0.003, "{c:?}");
+            assert!(c.truncate().length() < tolerance, "{c:?} from {camera:?}");
         }
     }
 
@@ -3370,15 +3378,8 @@ mod tests {
         // too near the camera; half the seen width behind the near flank is 10 mm too far.
         let mesh = MeshObject::from_obj("lemon", &ellipsoid_obj(0.025, 0.035, 0.025, 48)).unwrap();
         assert!(mesh.is_closed());
-        for (seed, camera) in [
-            (1, Vec3::new(0.3, 0.02, 0.3)),
-            (2, Vec3::new(0.28, -0.03, 0.26)),
-        ] {
-            let s = view_on_support(&mesh, camera, seed, false, [0.0, 0.0, 1.0, 0.0]);
-            assert!(s.is_center_estimated());
-            let c = s.center_of_mass();
-            assert!(c.truncate().length() < 0.002, "{c:?}");
-        }
+        let cameras = [Vec3::new(0.3, 0.02, 0.3), Vec3::new(0.28, -0.03, 0.26)];
+        assert_estimated_axis_within(&mesh, &cameras, 0.002);
     }
 
     #[test]

@@ -149,16 +149,27 @@ fn a_three_finger_plan_with_no_force_closure_in_the_strict_pass_looks_past_the_f
             closure(&plan),
             plan.stages.relaxed_for_closure
         );
+        let contacts = |plan: &grasp_synth::planning::Plan| -> Vec<Vec<usize>> {
+            let set =
+                |g: &grasp_synth::planning::Grasp| g.contacts.iter().map(|c| c.index).collect();
+            plan.grasps.iter().map(set).collect()
+        };
         if plan.stages.relaxed_for_closure {
             looked_past += 1;
             // Only from a strict pass with grasps and no force closure, and only for one.
             assert!(!strict.grasps.is_empty() && !closure(&strict), "{solid:?}");
             assert!(closure(&plan), "{solid:?}");
-            assert!(plan.relaxed.is_none() && plan.strict_stages.is_some());
-        } else if !strict.grasps.is_empty() && plan.relaxed.is_none() {
-            // Kept: the strict pass's grasps, unless its best was not force closure and the
-            // relaxed pass found none that is either.
-            assert_eq!(closure(&plan), closure(&strict), "{solid:?}");
+            assert!(plan.relaxed.is_none() && !plan.stages.relaxed_for_lever);
+            let counts = plan
+                .strict_stages
+                .as_ref()
+                .expect("the strict pass's counts");
+            assert_eq!(counts.valid_points, strict.stages.valid_points);
+            assert_eq!(counts.reachable_sets, strict.stages.reachable_sets);
+        } else if !strict.grasps.is_empty() && !plan.stages.relaxed_for_lever {
+            // Kept: the strict pass's very grasps.
+            assert_eq!(contacts(&plan), contacts(&strict), "{solid:?}");
+            assert!(plan.strict_stages.is_none(), "{solid:?}");
         }
     }
     assert!(looked_past >= 1, "no plan looked past the filter");

@@ -66,7 +66,8 @@ pub struct GraspRequest {
     /// set-tree admission; the answer then says why in `relaxed`. Also when the strict
     /// pass's best grasps are robust force closure but beyond `max_lever` and the relaxed
     /// pass finds one within it (`stages.relaxed_for_lever`), and for a hand that holds only
-    /// in force closure (not a parallel jaw) when none of the strict pass's grasps is force
+    /// in force closure (fingertips: not a parallel jaw nor a two-finger URDF gripper) when
+    /// none of the strict pass's grasps is force
     /// closure and the relaxed pass finds one (`stages.relaxed_for_closure`). Default true.
     #[serde(default = "default_true")]
     #[schema(default = true)]

@@ -143,6 +143,11 @@ const TOP_POINTS: usize = 20;
 /// (a bottle's cap does not).
 const TOP_SHARE: f64 = 0.6;
 
+/// Fewer seen points than this keep the two candidates' choice rather than search the axis
+/// ([`CloudSurface::symmetry_axis`]): too sparse a view says too little about where its
+/// turned points fit.
+const SEARCH_POINTS: usize = 100;
+
 /// A cloud whose outward unit normals average to at least this length is one-sided (a
 /// single view; see [`CloudSurface::is_one_sided`]).
 pub const ONE_SIDED_MEAN_NORMAL: f64 = 0.3;
@@ -984,14 +989,16 @@ impl CloudSurface {
     /// half its seen width behind its near flank. With a flat top across most of the view
     /// ([`TOP_COS`], [`TOP_POINTS`], [`TOP_SHARE`]), of the two the one whose turned points
     /// agree better with the view: a truncated chamfer distance of every (z / 256)-th seen
-    /// point (256 to 511 of them) turned about it (each turned point's distance to the
+    /// point (at most 511 of them) turned about it (each turned point's distance to the
     /// nearest seen one when within `clear`; `clear` where nothing was seen, no evidence
     /// either way; four times that where the camera would have seen it, the free-space test
     /// of Bohg et al.). Without one (a lemon, a bottle, a bowl), the far extreme is where the
     /// camera's rays graze the object and the middle of the extents lies too near the
     /// camera (a sphere seen from 45° above: by 0.15 of its radius): the least cost along
-    /// the line of sight, within three `clear` of it in half-`clear` steps and then
-    /// quarter steps, the round candidate among them (on the real-mesh eval's views the
+    /// the line of sight, from the estimate moved a quarter ray step back, within three
+    /// `clear` of it in half-`clear` steps (on past an end while the cost falls, between the
+    /// seen extremes) and then quarter steps, the round candidate among them; a view of
+    /// fewer than [`SEARCH_POINTS`] points or from straight above keeps the two candidates (on the real-mesh eval's views the
     /// lemon's center 5.0 / 2.5 → 1.3 / 0.0 mm off, the mustard bottle's 9.0 / 3.4 → 2.2 /
     /// 1.3 mm; `CENTER=1 cargo run --release --example mirror_real`). Also moves the
     /// estimate a quarter ray step away from the camera first (see the code).
@@ -1023,7 +1030,9 @@ impl CloudSurface {
                 })
         };
         // `along` points at the camera: the near flank reaches furthest along it.
-        let (_, near) = extent(along);
+        let (far, near) = extent(along);
+        // A line of sight with a horizontal part (not a camera straight above).
+        let sideways = flat.length() > 0.05 * toward.length();
         let (left, right) = extent(across);
         let round = c + along * (near - 0.5 * (right - left) - c.dot(along));
         // The far extreme lies on the silhouette, met at a grazing angle: the last ray falls
@@ -1065,25 +1074,63 @@ impl CloudSurface {
                 top_hi = top_hi.max(p.dot(across));
             }
         }
-        if top >= TOP_POINTS && top_hi - top_lo >= TOP_SHARE * (right - left) {
+        if (top >= TOP_POINTS && top_hi - top_lo >= TOP_SHARE * (right - left))
+            || z < SEARCH_POINTS
+            || !sideways
+        {
             return if cost(round) < cost(c) { round } else { c };
         }
         // Otherwise the far extreme is a silhouette met at a grazing angle (a lemon, a
         // bottle's shoulder) and the middle of the extents lies too near the camera: the
         // least cost along the line of sight, in steps of half `clear` within three `clear`
-        // of it, then quarter steps around the best, the round candidate among them.
+        // of the shifted estimate (and on past an end while the cost falls), then quarter
+        // steps around the best, the round candidate among them, all between the seen
+        // extremes along the line of sight; ties keep the estimate.
+        // Candidates only between the seen extremes along the line of sight.
+        let within = |a: Vec3| (far..=near).contains(&a.dot(along));
         let step = 0.5 * clear;
-        let mut best = (cost(round), round);
-        for k in -6..=6 {
+        let mut best = (cost(c), c);
+        let mut best_k: Option<i32> = Some(0);
+        if within(round) {
+            let e = cost(round);
+            if e < best.0 {
+                best = (e, round);
+                best_k = None;
+            }
+        }
+        for k in (-6..=6).filter(|&k| k != 0) {
             let a = c + along * (k as f64 * step);
+            if !within(a) {
+                continue;
+            }
             let e = cost(a);
             if e < best.0 {
+                best = (e, a);
+                best_k = Some(k);
+            }
+        }
+        // Least at an end of that range: on outwards while the cost falls, for at most as far
+        // again (a view whose near flank reaches far towards the camera, or seen from low).
+        if let Some(edge @ (-6 | 6)) = best_k {
+            let outwards = edge.signum();
+            for k in 1..=12 {
+                let a = c + along * ((edge + outwards * k) as f64 * step);
+                if !within(a) {
+                    break;
+                }
+                let e = cost(a);
+                if e >= best.0 {
+                    break;
+                }
                 best = (e, a);
             }
         }
         let centre = best.1;
         for k in [-1.0, 1.0] {
             let a = centre + along * (k * 0.5 * step);
+            if !within(a) {
+                continue;
+            }
             let e = cost(a);
             if e < best.0 {
                 best = (e, a);
@@ -3340,6 +3387,7 @@ mod tests {
     /// OBJ text of an ellipsoid with semi-axes `a` (x), `b` (y), `c` (z) resting on z = 0,
     /// `n` segments around and `n / 2` from pole to pole.
     fn ellipsoid_obj(a: f64, b: f64, c: f64, n: usize) -> String {
+        assert!(n >= 4);
         let rings = n / 2;
         let mut text = format!("v 0 0 {}\n", 2.0 * c);
         for i in 1..rings {

@@ -131,7 +131,8 @@ pub trait Hand: Send + Sync + std::fmt::Debug {
     /// Whether a grasp of this hand holds only in force closure, so that when the strict
     /// pass's best grasps are not, the planner looks past the learned point filter (the
     /// relaxed pass, `stages.relaxed_for_closure`). True for fingertips, whose small patches
-    /// hold by the contacts' friction cones; false for flat parallel jaws, whose pads hold by
+    /// hold by the contacts' friction cones (and URDF hands of three fingers or more); false
+    /// for flat parallel jaws (and two-finger URDF grippers), whose pads hold by
     /// their patches' friction where point contacts would not, and whose operators' choices
     /// the filter keeps (on the real-mesh eval, looking past the filter for closure gave the
     /// jaw fewer lifts).

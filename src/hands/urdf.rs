@@ -1373,6 +1373,12 @@ impl Hand for UrdfHand {
         self.chains.len()
     }
 
+    /// A two-finger description is a gripper (the Franka hand's, a Robotiq's): its pads
+    /// hold as a parallel jaw's do.
+    fn needs_force_closure(&self) -> bool {
+        self.chains.len() > 2
+    }
+
     fn dims(&self) -> Dims {
         self.params.dims
     }

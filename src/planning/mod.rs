@@ -843,12 +843,17 @@ impl<'a> Planner<'a> {
         // itself finds grasps on features the operators never chose, which hold in theory and
         // drop in practice (every point tried on the real-mesh eval: more force closure,
         // fewer lifts, ten times the time; the relaxed pass: 2 fewer lifts of 150).
-        // Tier 1 needs a grasp beyond the lever: without one, no force-closure test is run.
+        // Tier 1 needs a grasp beyond the lever: without one (and for a hand that does not
+        // need closure), no force-closure test is run.
         let far = |g: &Grasp| g.quality.lever.is_some_and(|l| l > settings.max_lever);
+        let needs_closure = self.hand.needs_force_closure();
+        if !needs_closure && !strict.grasps.iter().any(far) {
+            return strict;
+        }
         let strict_tier = self.best_tier(surface, &strict, settings);
         // A hand that holds only in force closure, with none among the strict pass's grasps
         // (tiers 4 and 5): the relaxed pass, kept when it gives one.
-        let for_closure = strict_tier >= 4 && self.hand.needs_force_closure();
+        let for_closure = strict_tier >= 4 && needs_closure;
         if !for_closure && (!strict.grasps.iter().any(far) || strict_tier != 1) {
             return strict;
         }

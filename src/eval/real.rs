@@ -356,12 +356,7 @@ pub fn leave_one_real_object_out(
                     let Ok(plan) = planned else {
                         continue;
                     };
-                    row.strict += usize::from(
-                        plan.relaxed.is_none()
-                            && !plan.stages.relaxed_for_lever
-                            && !plan.stages.relaxed_for_closure
-                            && !plan.grasps.is_empty(),
-                    );
+                    row.strict += usize::from(!plan.from_relaxed_pass() && !plan.grasps.is_empty());
                     let Some(g) = plan.grasps.first() else {
                         continue;
                     };

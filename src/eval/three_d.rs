@@ -124,11 +124,7 @@ pub fn leave_one_solid_out(
                 times.push(t.elapsed().as_secs_f64() * 1e3);
                 result.plans += 1;
                 result.planned += usize::from(!plan.grasps.is_empty());
-                result.relaxed += usize::from(
-                    plan.relaxed.is_some()
-                        || plan.stages.relaxed_for_lever
-                        || plan.stages.relaxed_for_closure,
-                );
+                result.relaxed += usize::from(plan.from_relaxed_pass());
                 // Built once: both plans of this cloud are judged on it.
                 let truth = cloud.truth();
                 let truly = |g: &crate::planning::Grasp| {

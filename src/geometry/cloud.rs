@@ -132,6 +132,15 @@ fn boxes_overlap(c: Vec3, axes: [Vec3; 3], h: [f64; 3], c2: Vec3, h2: Vec3) -> b
             .any(|x| separates(x.normalize())))
 }
 
+/// The least and greatest of `points` along `axis`.
+fn extent(points: &[Vec3], axis: Vec3) -> (f64, f64) {
+    points
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &p| {
+            (lo.min(p.dot(axis)), hi.max(p.dot(axis)))
+        })
+}
+
 /// A single view's flat top ([`CloudSurface::symmetry_axis`]): seen points whose normal is
 /// within this cosine of the support's (18°) near the highest one.
 const TOP_COS: f64 = 0.95;
@@ -736,11 +745,7 @@ impl CloudSurface {
         // The extremes, not percentiles: a box seen across a corner reaches its far corner
         // with a few points only.
         let middle = |axis: Vec3| {
-            let (lo, hi) = seen
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &p| {
-                    (lo.min(p.dot(axis)), hi.max(p.dot(axis)))
-                });
+            let (lo, hi) = extent(seen, axis);
             (lo + hi) / 2.0
         };
         let base = flat(centroid);
@@ -805,10 +810,7 @@ impl CloudSurface {
             .filter_map(|i| {
                 // (The half turn keeps heights: nothing goes through the support.)
                 let q = axis + turn(self.points[i] - axis);
-                let free = self
-                    .nearest(q, 1)
-                    .first()
-                    .is_none_or(|&j| (self.points[j] - q).length() > clear);
+                let free = self.nearest_distance(q) > clear;
                 (free && !seen_by_camera(q)).then_some((i, q))
             })
             .collect();
@@ -910,11 +912,7 @@ impl CloudSurface {
             .map(|&p| plane.distance(p))
             .fold(f64::INFINITY, f64::min);
         let mut tried = std::collections::HashSet::new();
-        let free = |q: Vec3| {
-            self.nearest(q, 1)
-                .first()
-                .is_none_or(|&j| (self.points[j] - q).length() > clear)
-        };
+        let free = |q: Vec3| self.nearest_distance(q) > clear;
         // Whether the mirror put something above or below this spot of the footprint.
         let mirrored_near = |at: &[f64; 2]| {
             others.as_ref().is_some_and(|others| {
@@ -1023,17 +1021,11 @@ impl CloudSurface {
             up.any_orthonormal_vector()
         };
         let across = up.cross(along);
-        let extent = |axis: Vec3| {
-            seen.iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &p| {
-                    (lo.min(p.dot(axis)), hi.max(p.dot(axis)))
-                })
-        };
         // `along` points at the camera: the near flank reaches furthest along it.
-        let (far, near) = extent(along);
+        let (far, near) = extent(seen, along);
         // A line of sight with a horizontal part (not a camera straight above).
         let sideways = flat.length() > 0.05 * toward.length();
-        let (left, right) = extent(across);
+        let (left, right) = extent(seen, across);
         let round = c + along * (near - 0.5 * (right - left) - c.dot(along));
         // The far extreme lies on the silhouette, met at a grazing angle: the last ray falls
         // on average half a ray step short of it, a step of `clear` / 2 / sin(elevation).
@@ -1046,10 +1038,7 @@ impl CloudSurface {
                 .map(|&p| {
                     let d = p - a;
                     let q = a + 2.0 * d.dot(up) * up - d;
-                    let near = self
-                        .nearest(q, 1)
-                        .first()
-                        .map_or(f64::INFINITY, |&j| (self.points[j] - q).length());
+                    let near = self.nearest_distance(q);
                     if near <= clear {
                         near
                     } else if seen_by_camera(q) {
@@ -1086,55 +1075,42 @@ impl CloudSurface {
         // of the shifted estimate (and on past an end while the cost falls), then quarter
         // steps around the best, the round candidate among them, all between the seen
         // extremes along the line of sight; ties keep the estimate.
-        // Candidates only between the seen extremes along the line of sight.
         let within = |a: Vec3| (far..=near).contains(&a.dot(along));
-        let step = 0.5 * clear;
-        let mut best = (cost(c), c);
-        let mut best_k: Option<i32> = Some(0);
-        if within(round) {
-            let e = cost(round);
-            if e < best.0 {
-                best = (e, round);
-                best_k = None;
-            }
-        }
-        for k in (-6..=6).filter(|&k| k != 0) {
-            let a = c + along * (k as f64 * step);
+        // Whether `a` is a candidate cheaper than the best so far (which it then becomes).
+        let better = |best: &mut (f64, Vec3), a: Vec3| {
             if !within(a) {
-                continue;
+                return false;
             }
             let e = cost(a);
-            if e < best.0 {
-                best = (e, a);
-                best_k = Some(k);
+            let lower = e < best.0;
+            if lower {
+                *best = (e, a);
+            }
+            lower
+        };
+        let step = 0.5 * clear;
+        let at = |k: i32| c + along * (k as f64 * step);
+        let mut best = (cost(c), c);
+        better(&mut best, round);
+        // Which step of the range holds the best (0: the estimate or the round candidate).
+        let mut best_k = 0;
+        for k in (-6..=6).filter(|&k| k != 0) {
+            if better(&mut best, at(k)) {
+                best_k = k;
             }
         }
         // Least at an end of that range: on outwards while the cost falls, for at most as far
         // again (a view whose near flank reaches far towards the camera, or seen from low).
-        if let Some(edge @ (-6 | 6)) = best_k {
-            let outwards = edge.signum();
+        if best_k.abs() == 6 {
             for k in 1..=12 {
-                let a = c + along * ((edge + outwards * k) as f64 * step);
-                if !within(a) {
+                if !better(&mut best, at(best_k + best_k.signum() * k)) {
                     break;
                 }
-                let e = cost(a);
-                if e >= best.0 {
-                    break;
-                }
-                best = (e, a);
             }
         }
         let centre = best.1;
-        for k in [-1.0, 1.0] {
-            let a = centre + along * (k * 0.5 * step);
-            if !within(a) {
-                continue;
-            }
-            let e = cost(a);
-            if e < best.0 {
-                best = (e, a);
-            }
+        for d in [-0.5, 0.5] {
+            better(&mut best, centre + along * (d * step));
         }
         best.1
     }
@@ -1325,6 +1301,13 @@ impl CloudSurface {
     }
 
     /// Indices of the `k` points nearest to `p`.
+    /// Distance from `q` to the nearest point (+∞ without points).
+    fn nearest_distance(&self, q: Vec3) -> f64 {
+        self.nearest(q, 1)
+            .first()
+            .map_or(f64::INFINITY, |&j| (self.points[j] - q).length())
+    }
+
     fn nearest(&self, p: Vec3, k: usize) -> Vec<usize> {
         let k = NonZeroUsize::new(k.min(self.points.len()).max(1)).unwrap_or(NonZeroUsize::MIN);
         self.tree

@@ -398,6 +398,15 @@ pub struct Plan {
     pub strict_stages: Option<StageCounts>,
 }
 
+impl Plan {
+    /// Whether the grasps come from a relaxed pass rather than the strict one (the paper's
+    /// four steps alone): `relaxed`, `stages.relaxed_for_lever` or
+    /// `stages.relaxed_for_closure`.
+    pub fn from_relaxed_pass(&self) -> bool {
+        self.relaxed.is_some() || self.stages.relaxed_for_lever || self.stages.relaxed_for_closure
+    }
+}
+
 /// Output of step 1.
 #[derive(Debug, Clone)]
 pub struct PointFilterOutput {
@@ -845,16 +854,19 @@ impl<'a> Planner<'a> {
         // fewer lifts, ten times the time; the relaxed pass: 2 fewer lifts of 150).
         // Tier 1 needs a grasp beyond the lever: without one (and for a hand that does not
         // need closure), no force-closure test is run.
-        let far = |g: &Grasp| g.quality.lever.is_some_and(|l| l > settings.max_lever);
+        let far = strict
+            .grasps
+            .iter()
+            .any(|g| g.quality.lever.is_some_and(|l| l > settings.max_lever));
         let needs_closure = self.hand.needs_force_closure();
-        if !needs_closure && !strict.grasps.iter().any(far) {
+        if !needs_closure && !far {
             return strict;
         }
         let strict_tier = self.best_tier(surface, &strict, settings);
         // A hand that holds only in force closure, with none among the strict pass's grasps
         // (tiers 4 and 5): the relaxed pass, kept when it gives one.
         let for_closure = strict_tier >= 4 && needs_closure;
-        if !for_closure && (!strict.grasps.iter().any(far) || strict_tier != 1) {
+        if !for_closure && (!far || strict_tier != 1) {
             return strict;
         }
         let mut wide = self.stages(surface, settings, Pass::Relaxed, deadline);

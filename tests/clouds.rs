@@ -204,6 +204,39 @@ fn a_single_view_of_a_box_is_grasped_across_its_mirrored_hidden_side() {
 }
 
 #[test]
+fn the_3d_jaws_last_resort_spreads_every_point_of_a_cloud() {
+    // A threshold no point reaches and a relaxed pass keeping the 2 most probable points:
+    // where those are no reachable pair, the jaw's last resort takes every point of the
+    // cloud (C(z, 2) within its budget), not the 316 a quarter of its step-1 budget leaves,
+    // and answers, saying the strict pass found nothing.
+    let (hand, model) = jaw_trained_on_box_and_cylinder();
+    let planner = Planner::new(&model, &hand).unwrap();
+    let settings = PlannerSettings {
+        point_threshold: 1.0,
+        relaxed_fraction: 0.001,
+        ..PlannerSettings::default()
+    };
+    let mut rng = SplitMix64::new(5);
+    let mut spread = 0;
+    for solid in SOLIDS.iter().take(3) {
+        let cloud = sample_cloud(*solid, 1500, 0.0005, None, &mut rng);
+        let plan = planner.plan(&cloud.input, &settings).unwrap();
+        let Some(strict) = &plan.strict_stages else {
+            continue;
+        };
+        assert!(plan.relaxed.is_some());
+        if plan.stages.valid_points > 2 {
+            spread += 1;
+            assert!(!plan.grasps.is_empty());
+            assert!(strict.valid_points < plan.stages.valid_points);
+            assert_eq!(plan.stages.valid_points, plan.stages.points);
+            assert!(plan.stages.points > 316, "{}", plan.stages.points);
+        }
+    }
+    assert!(spread > 0, "no plan came from the last resort");
+}
+
+#[test]
 fn a_deadline_cuts_step_2_short_and_the_plan_says_how_far_it_got() {
     let hand = ParallelJaw::new(ParallelJawParams::EXAMPLE_3D).unwrap();
     let examples = scripted_examples_3d(&hand, &SOLIDS[1..3], 4, 800, 9);

@@ -203,6 +203,9 @@ pub struct CloudSurface {
     spreads: OnceLock<Vec<OnceLock<f64>>>,
     /// The points by cell of a coarse grid ([`CloudSurface::cells`]), built on first use.
     cells: OnceLock<Cells>,
+    /// The caller's points before thinning (a detected support's removed), each with the
+    /// surface point it went into: what the hand's body is tested against.
+    unthinned: Option<(Vec<Vec3>, Vec<u32>)>,
 }
 
 /// The points of a cloud grouped by the cells of a grid [`CELLS_PER_RADIUS`] cells to its
@@ -215,13 +218,17 @@ pub struct Cells {
     /// Cell c's points are `items[offsets[c]..offsets[c + 1]]`.
     offsets: Vec<usize>,
     items: Vec<u32>,
+    /// The points.
+    points: Vec<Vec3>,
+    /// For each point, the surface point whose normal it takes.
+    surface: Vec<u32>,
 }
 
 /// Cells of [`Cells`] per cloud radius.
 pub const CELLS_PER_RADIUS: f64 = 5.0;
 
 impl Cells {
-    fn new(points: &[Vec3], radius: f64) -> Self {
+    fn new(points: Vec<Vec3>, surface: Vec<u32>, radius: f64) -> Self {
         let edge = (radius / CELLS_PER_RADIUS).max(1e-6);
         let key = |p: Vec3| (p / edge).floor().as_i64vec3().to_array();
         let mut order: Vec<u32> = (0..points.len() as u32).collect();
@@ -251,14 +258,16 @@ impl Cells {
             balls,
             offsets,
             items: order,
+            points,
+            surface,
         }
     }
 
-    /// The points of cell `c`.
-    pub fn points(&self, c: usize) -> impl Iterator<Item = usize> + '_ {
+    /// The points of cell `c`: each with the surface point whose normal it takes.
+    pub fn points(&self, c: usize) -> impl Iterator<Item = (Vec3, usize)> + '_ {
         self.items[self.offsets[c]..self.offsets[c + 1]]
             .iter()
-            .map(|&k| k as usize)
+            .map(|&k| (self.points[k as usize], self.surface[k as usize] as usize))
     }
 }
 
@@ -599,6 +608,10 @@ impl CloudSurface {
                 (0..input.len()).collect(),
             ),
         };
+        // Thinned, the voxels' means lie up to half a voxel from the points they stand for:
+        // the hand's body is tested against the caller's points.
+        let unthinned = (points.len() < input.len())
+            .then(|| (input.clone(), of_source.iter().map(|&k| k as u32).collect()));
         let (source, of_source) = match kept {
             None => (source, of_source),
             Some(keep) => {
@@ -648,6 +661,7 @@ impl CloudSurface {
             cells: OnceLock::new(),
             obstacles,
             center_estimated: false,
+            unthinned,
         };
         surface.observed = surface.points.len();
         let base = match normals0 {
@@ -1257,9 +1271,35 @@ impl CloudSurface {
     }
 
     /// The points by cell of a coarse grid, built on the first call.
+    /// The points are the caller's before thinning (each moved onto the tangent plane of the
+    /// surface point it went into) and the mirrored hidden side's, each with the surface
+    /// point whose normal it takes.
     pub fn cells(&self) -> &Cells {
-        self.cells
-            .get_or_init(|| Cells::new(&self.points, self.radius))
+        self.cells.get_or_init(|| {
+            let (mut points, mut surface) = match &self.unthinned {
+                // Each on its surface point's tangent plane: where a voxel's points reach
+                // along the surface, without their noise across it (which the means had
+                // averaged out, and which would otherwise stand behind a pad's contact).
+                Some((points, surface)) => (
+                    points
+                        .iter()
+                        .zip(surface)
+                        .map(|(&p, &k)| {
+                            let (m, n) = (self.points[k as usize], self.normals[0][k as usize]);
+                            p - n * (p - m).dot(n)
+                        })
+                        .collect(),
+                    surface.clone(),
+                ),
+                None => (
+                    self.points[..self.observed].to_vec(),
+                    (0..self.observed as u32).collect(),
+                ),
+            };
+            points.extend_from_slice(&self.points[self.observed..]);
+            surface.extend(self.observed as u32..self.points.len() as u32);
+            Cells::new(points, surface, self.radius)
+        })
     }
 
     /// Indices of the points within `radius` of surface point `i` (itself included), unsorted.

@@ -119,6 +119,12 @@ pub trait Hand: Send + Sync + std::fmt::Debug {
     fn candidate_budget(&self) -> f64 {
         200_000.0
     }
+    /// Most candidate sets the relaxed pass's last resort (points spread over the whole
+    /// object, when nothing else found a grasp) may leave for step 2: a quarter of
+    /// [`Hand::candidate_budget`] unless the hand rejects most sets cheaply.
+    fn last_resort_budget(&self) -> f64 {
+        self.candidate_budget() / 4.0
+    }
     /// Every configuration (IK solution) that reaches the contacts; empty if none.
     fn configurations(&self, surface: &Surface, contacts: &[usize]) -> Vec<Configuration>;
     /// The joints configurations set, with their distance to the fingertip.

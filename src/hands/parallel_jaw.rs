@@ -344,6 +344,10 @@ pub const DEPTHS: [f64; 2] = [0.0, -0.5];
 /// and the bottle with no cloud point inside).
 pub const PALM_MARGIN: f64 = 0.001;
 
+/// 3D: most candidate sets the relaxed pass's last resort leaves for step 2
+/// ([`Hand::last_resort_budget`]): all pairs of a 3,000-point cloud.
+pub const LAST_RESORT_SETS: f64 = 5_000_000.0;
+
 /// The cosine and sine of each of the [`APPROACHES`] directions' angle about the closing
 /// line, from a grip's reference.
 fn approach_dirs() -> [(f64, f64); APPROACHES] {
@@ -687,8 +691,8 @@ impl ParallelJaw {
                             && along - rho <= hw)
                 })
                 .flat_map(|&(cell, ..)| cells.points(cell))
-                .any(|k| {
-                    let q = s.points()[k] - g.a;
+                .any(|(point, k)| {
+                    let q = point - g.a;
                     let x = q.dot(g.d);
                     let (in_palm, in_jaw) = (palm_x(x, 0.0), jaw_x(x, 0.0));
                     if !in_palm && !in_jaw {
@@ -851,6 +855,16 @@ impl Hand for ParallelJaw {
 
     fn contact_patch_radius(&self) -> f64 {
         self.params.finger_width / 2.0
+    }
+
+    fn last_resort_budget(&self) -> f64 {
+        match self.params.dims {
+            // Most pairs fail on their normals or an early point in the jaw's body (0.03 to
+            // 0.04 µs a candidate pair on the real meshes' clouds): every point of a
+            // 2,048-point cloud, about 60 ms, rather than no grasp.
+            Dims::Three => LAST_RESORT_SETS,
+            Dims::Two => self.candidate_budget() / 4.0,
+        }
     }
 
     fn reachable(&self, surface: &Surface, contacts: &[usize]) -> bool {
@@ -1571,8 +1585,8 @@ mod tests {
         }
     }
 
-    /// [`ParallelJaw::free_approaches`] as a plain scan: every point against every
-    /// direction's boxes, no cells.
+    /// [`ParallelJaw::free_approaches`] as a plain scan: every point the body is tested
+    /// against (the cells', taken all) against every direction's boxes, no culling.
     fn free_by_scan(hand: &ParallelJaw, s: &CloudSurface, g: &Grip3) -> u8 {
         let p = &hand.params;
         let (hw, fl, c) = (p.finger_width / 2.0, p.finger_length, g.width / 2.0);
@@ -1582,8 +1596,9 @@ mod tests {
         let e0 = g.d.cross(g.reference);
         let dirs = approach_dirs();
         let mut blocked = hand.blocked_by_obstacles(s, g, &dirs);
-        for (k, point) in s.points().iter().enumerate() {
-            let q = *point - g.a;
+        let cells = s.cells();
+        for (point, k) in (0..cells.balls.len()).flat_map(|c| cells.points(c)) {
+            let q = point - g.a;
             let x = q.dot(g.d);
             let r = q - g.d * x;
             let in_jaw =
@@ -1693,6 +1708,49 @@ mod tests {
         };
         assert!(!free_from_above(0.0005), "the palm grazes the top");
         assert!(free_from_above(0.002), "2 mm is clear of the top");
+    }
+
+    #[test]
+    fn a_jaw_meets_the_callers_points_that_thinning_moved_out_of_it() {
+        // Six points in a row across the -x jaw's side face (10.5 mm from the closing line),
+        // 9.5 to 14.5 mm out: thinned on a 6 mm grid they are one point at 12 mm, outside the
+        // jaw, but the first of them is inside it. A dozen far points make the cloud.
+        let hand = ParallelJaw::new(ParallelJawParams::FRANKA).unwrap();
+        let g = Grip3 {
+            a: Vec3::ZERO,
+            d: Vec3::X,
+            width: 0.04,
+            square: [false, false],
+            reference: -Vec3::Z,
+            depth: 0.0,
+        };
+        let free_with = |first: f64| {
+            let mut points: Vec<[f64; 3]> = (0..6)
+                .map(|k| [-0.03, first + 0.001 * k as f64, 0.0])
+                .collect();
+            points.extend((0..12).map(|k| [0.3 + 0.01 * k as f64, 0.3, 0.0]));
+            let cloud = crate::geometry::CloudInput {
+                normals: Some(vec![[0.0, 0.0, 1.0]; points.len()]),
+                points,
+                center_of_mass: None,
+                viewpoint: None,
+                support: None,
+                keep_out: Vec::new(),
+            };
+            let s = Surface::from_input(
+                &cloud,
+                &Sampling::Spacing(0.006),
+                &FeatureSettings::default(),
+            )
+            .unwrap();
+            let Surface::Cloud(c) = &s else {
+                unreachable!()
+            };
+            assert_eq!(c.len(), 13, "the row is one point");
+            hand.free_approaches(c, &g, false) & 1 != 0
+        };
+        assert!(!free_with(0.0095), "a point 9.5 mm out is inside the jaw");
+        assert!(free_with(0.011), "11 mm out the row is clear of it");
     }
 
     #[test]

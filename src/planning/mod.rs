@@ -785,11 +785,11 @@ impl<'a> Planner<'a> {
         }
         let mut plan = self.stages(surface, settings, Pass::Relaxed, deadline);
         // The most probable points gave no grasp: points spread over the whole object, as
-        // many as the budget allows, when they are more than the relaxed pass searched. (Not
-        // tried when the strict pass's points already held the relaxed ones and none was
-        // reachable: the early return above.)
+        // many as the hand's last-resort budget allows, when they are more than the relaxed
+        // pass searched (also when it spread its own, fewer: the 3D jaw's last resort takes
+        // every point of a cloud). (Not tried when the strict pass's points already held the
+        // relaxed ones and none was reachable: the early return above.)
         if plan.grasps.is_empty()
-            && !relaxed_spreads
             && self.spread_count(surface.len()) > relaxed_points
             && deadline.is_none_or(|d| Instant::now() < d)
         {
@@ -1242,9 +1242,12 @@ impl<'a> Planner<'a> {
     }
 
     /// How many points the relaxed pass's last resort spreads over the object: as many of
-    /// `z` as leave a quarter of [`Hand::candidate_budget`] sets (at least n).
+    /// `z` as leave [`Hand::last_resort_budget`] sets (at least n).
     fn spread_count(&self, z: usize) -> usize {
-        self.within_relaxed_budget(z, z)
+        let n = self.hand.fingers();
+        within_budget(z, n, self.hand.last_resort_budget())
+            .max(n)
+            .min(z)
     }
 
     /// The relaxed pass's last resort when its most probable points reach nothing:

@@ -203,6 +203,8 @@ pub struct CloudSurface {
     spreads: OnceLock<Vec<OnceLock<f64>>>,
     /// The points by cell of a coarse grid ([`CloudSurface::cells`]), built on first use.
     cells: OnceLock<Cells>,
+    /// The same of the caller's points ([`CloudSurface::body_cells`]).
+    body_cells: OnceLock<Cells>,
     /// The caller's points before thinning (a detected support's removed), each with the
     /// surface point it went into: what the hand's body is tested against.
     unthinned: Option<(Vec<Vec3>, Vec<u32>)>,
@@ -232,7 +234,7 @@ impl Cells {
         let edge = (radius / CELLS_PER_RADIUS).max(1e-6);
         let key = |p: Vec3| (p / edge).floor().as_i64vec3().to_array();
         let mut order: Vec<u32> = (0..points.len() as u32).collect();
-        order.sort_unstable_by_key(|&k| key(points[k as usize]));
+        order.sort_by_cached_key(|&k| key(points[k as usize]));
         let (mut balls, mut offsets) = (Vec::new(), vec![0]);
         let mut start = 0;
         while start < order.len() {
@@ -659,6 +661,7 @@ impl CloudSurface {
             near: OnceLock::new(),
             spreads: OnceLock::new(),
             cells: OnceLock::new(),
+            body_cells: OnceLock::new(),
             obstacles,
             center_estimated: false,
             unthinned,
@@ -870,6 +873,7 @@ impl CloudSurface {
         self.near = OnceLock::new();
         self.spreads = OnceLock::new();
         self.cells = OnceLock::new();
+        self.body_cells = OnceLock::new();
         Ok(())
     }
 
@@ -1270,12 +1274,26 @@ impl CloudSurface {
         }
     }
 
-    /// The points by cell of a coarse grid, built on the first call.
-    /// The points are the caller's before thinning (each moved onto the tangent plane of the
-    /// surface point it went into) and the mirrored hidden side's, each with the surface
-    /// point whose normal it takes.
+    /// The surface's points by cell of a coarse grid, built on the first call.
     pub fn cells(&self) -> &Cells {
         self.cells.get_or_init(|| {
+            Cells::new(
+                self.points.clone(),
+                (0..self.points.len() as u32).collect(),
+                self.radius,
+            )
+        })
+    }
+
+    /// [`CloudSurface::cells`] of the points a hand's body is finally tested against: the
+    /// caller's before thinning (each moved onto the tangent plane of the surface point it
+    /// went into) and the mirrored hidden side's, each with the surface point whose normal it
+    /// takes. The same as `cells` when the cloud was not thinned.
+    pub fn body_cells(&self) -> &Cells {
+        if self.unthinned.is_none() {
+            return self.cells();
+        }
+        self.body_cells.get_or_init(|| {
             let (mut points, mut surface) = match &self.unthinned {
                 // Each on its surface point's tangent plane: where a voxel's points reach
                 // along the surface, without their noise across it (which the means had

@@ -24,6 +24,7 @@ use super::{
     Configuration, Dims, Hand, HandError, HandPlugin, JointInfo, JointKind, ParamReader, Pose,
     schema_metres, schema_object,
 };
+use crate::geometry::cloud::Cells;
 use crate::geometry::{CloudSurface, ContourSurface, Surface, Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -603,12 +604,13 @@ impl ParallelJaw {
     /// - the palm, `palm_width` × `palm_depth` × `palm_height` grown by [`PALM_MARGIN`] on
     ///   its sides and face, centered between the pads, behind the fingers' roots.
     ///
-    /// The cloud is taken by the cells of [`CloudSurface::cells`]: a cell whose ball cannot
+    /// The cloud is taken by `cells` ([`CloudSurface::cells`] or
+    /// [`CloudSurface::body_cells`]): a cell whose ball cannot
     /// meet a jaw or the palm for any direction is dropped once (most of an object lies
     /// within `finger_length` of the closing line and between the jaws), and for each
     /// direction only the points of the cells whose balls may meet that direction's boxes are
     /// tested, until one is inside.
-    fn free_approaches(&self, s: &CloudSurface, g: &Grip3, first_only: bool) -> u8 {
+    fn free_approaches(&self, s: &CloudSurface, g: &Grip3, first_only: bool, cells: &Cells) -> u8 {
         let p = &self.params;
         let hw = p.finger_width / 2.0;
         let clear = CLEARANCE * p.finger_width;
@@ -645,7 +647,6 @@ impl ParallelJaw {
         // components and radius. From the contacts, a jaw lies from depth − fl to depth + hw
         // along and within hw across of the closing line, the palm (with its margin) from
         // depth − back to depth − palm_front along and within half its depth across.
-        let cells = s.cells();
         // The pads' centres lie `depth` beyond the contacts: along is measured from them.
         let depth = g.depth;
         let jaw_r = (fl - depth).abs().max((hw + depth).abs()).hypot(hw);
@@ -811,7 +812,15 @@ impl ParallelJaw {
             if self.blocked_near(s, &g, i, j) {
                 continue;
             }
-            let free = self.free_approaches(s, &g, first_only);
+            // Step 2 asks of every candidate pair whether one approach is free: the thinned
+            // points answer, fast; the sets step 3 ranked get their approaches from the
+            // caller's points, which thinning may have moved out of a jaw.
+            let cells = if first_only {
+                s.cells()
+            } else {
+                s.body_cells()
+            };
+            let free = self.free_approaches(s, &g, first_only, cells);
             if free != 0 {
                 return (0..APPROACHES)
                     .filter(|k| free & (1 << k) != 0)
@@ -1563,7 +1572,7 @@ mod tests {
             let Surface::Cloud(c) = s else { unreachable!() };
             let g = hand.grip_3d(c, i, j).unwrap();
             assert_eq!(g.depth, 0.0);
-            hand.free_approaches(c, &g, false)
+            hand.free_approaches(c, &g, false, c.cells())
         };
         let (flat, pair) = plate(false);
         assert!(hand.reachable(&flat, &pair), "the plain plate is pinched");
@@ -1587,7 +1596,7 @@ mod tests {
 
     /// [`ParallelJaw::free_approaches`] as a plain scan: every point the body is tested
     /// against (the cells', taken all) against every direction's boxes, no culling.
-    fn free_by_scan(hand: &ParallelJaw, s: &CloudSurface, g: &Grip3) -> u8 {
+    fn free_by_scan(hand: &ParallelJaw, s: &CloudSurface, g: &Grip3, cells: &Cells) -> u8 {
         let p = &hand.params;
         let (hw, fl, c) = (p.finger_width / 2.0, p.finger_length, g.width / 2.0);
         let clear = CLEARANCE * p.finger_width;
@@ -1596,7 +1605,6 @@ mod tests {
         let e0 = g.d.cross(g.reference);
         let dirs = approach_dirs();
         let mut blocked = hand.blocked_by_obstacles(s, g, &dirs);
-        let cells = s.cells();
         for (point, k) in (0..cells.balls.len()).flat_map(|c| cells.points(c)) {
             let q = point - g.a;
             let x = q.dot(g.d);
@@ -1628,7 +1636,7 @@ mod tests {
     fn the_cells_free_the_approaches_a_plain_scan_frees() {
         // On the cup's thin wall (square pads resting on its faces) and on a box on a table,
         // pairs of every kind: the culled test gives the plain scan's directions, and with
-        // `first_only` the first of them.
+        // `first_only` the first of them, on the thinned points and on the caller's.
         let hand = ParallelJaw::new(ParallelJawParams::FRANKA).unwrap();
         let boxed = crate::geometry::CloudInput {
             points: cube_points(),
@@ -1657,16 +1665,24 @@ mod tests {
                     ..g
                 };
                 grips += 1;
-                let plain = free_by_scan(&hand, s, &g);
-                assert_eq!(hand.free_approaches(s, &g, false), plain, "pair {i}, {j}");
-                let first = if plain == 0 {
-                    0
-                } else {
-                    1 << plain.trailing_zeros()
-                };
-                assert_eq!(hand.free_approaches(s, &g, true), first, "pair {i}, {j}");
-                some_free += usize::from(plain != 0);
-                some_blocked += usize::from(plain.count_ones() < APPROACHES as u32);
+                // The thinned points and the caller's (both clouds are thinned).
+                for cells in [s.cells(), s.body_cells()] {
+                    let plain = free_by_scan(&hand, s, &g, cells);
+                    let all = hand.free_approaches(s, &g, false, cells);
+                    assert_eq!(all, plain, "pair {i}, {j}");
+                    let first = if plain == 0 {
+                        0
+                    } else {
+                        1 << plain.trailing_zeros()
+                    };
+                    assert_eq!(
+                        hand.free_approaches(s, &g, true, cells),
+                        first,
+                        "pair {i}, {j}"
+                    );
+                    some_free += usize::from(plain != 0);
+                    some_blocked += usize::from(plain.count_ones() < APPROACHES as u32);
+                }
             }
         }
         assert!(
@@ -1704,7 +1720,7 @@ mod tests {
             let Surface::Cloud(c) = &s else {
                 unreachable!()
             };
-            hand.free_approaches(c, &g, false) & 1 != 0
+            hand.free_approaches(c, &g, false, c.cells()) & 1 != 0
         };
         assert!(!free_from_above(0.0005), "the palm grazes the top");
         assert!(free_from_above(0.002), "2 mm is clear of the top");
@@ -1747,7 +1763,12 @@ mod tests {
                 unreachable!()
             };
             assert_eq!(c.len(), 13, "the row is one point");
-            hand.free_approaches(c, &g, false) & 1 != 0
+            assert_eq!(
+                hand.free_approaches(c, &g, false, c.cells()) & 1,
+                1,
+                "the thinned points leave it free"
+            );
+            hand.free_approaches(c, &g, false, c.body_cells()) & 1 != 0
         };
         assert!(!free_with(0.0095), "a point 9.5 mm out is inside the jaw");
         assert!(free_with(0.011), "11 mm out the row is clear of it");
@@ -1799,7 +1820,7 @@ mod tests {
         let g = hand.grip_3d(c, i, j).unwrap();
         assert_eq!(g.depth, 0.0);
         assert_eq!(
-            hand.free_approaches(c, &g, false),
+            hand.free_approaches(c, &g, false, c.cells()),
             0,
             "no approach at the contacts"
         );

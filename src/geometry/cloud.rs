@@ -612,8 +612,9 @@ impl CloudSurface {
         };
         // Thinned, the voxels' means lie up to half a voxel from the points they stand for:
         // the hand's body is tested against the caller's points.
-        let unthinned = (points.len() < input.len())
-            .then(|| (input.clone(), of_source.iter().map(|&k| k as u32).collect()));
+        let unthinned = voxel
+            .is_some()
+            .then(|| (input, of_source.iter().map(|&k| k as u32).collect()));
         let (source, of_source) = match kept {
             None => (source, of_source),
             Some(keep) => {
@@ -1288,32 +1289,24 @@ impl CloudSurface {
     /// [`CloudSurface::cells`] of the points a hand's body is finally tested against: the
     /// caller's before thinning (each moved onto the tangent plane of the surface point it
     /// went into) and the mirrored hidden side's, each with the surface point whose normal it
-    /// takes. The same as `cells` when the cloud was not thinned.
+    /// takes. The same as `cells` when the cloud was not thinned on a voxel grid.
     pub fn body_cells(&self) -> &Cells {
-        if self.unthinned.is_none() {
+        let Some((unthinned, surface)) = &self.unthinned else {
             return self.cells();
-        }
+        };
         self.body_cells.get_or_init(|| {
-            let (mut points, mut surface) = match &self.unthinned {
-                // Each on its surface point's tangent plane: where a voxel's points reach
-                // along the surface, without their noise across it (which the means had
-                // averaged out, and which would otherwise stand behind a pad's contact).
-                Some((points, surface)) => (
-                    points
-                        .iter()
-                        .zip(surface)
-                        .map(|(&p, &k)| {
-                            let (m, n) = (self.points[k as usize], self.normals[0][k as usize]);
-                            p - n * (p - m).dot(n)
-                        })
-                        .collect(),
-                    surface.clone(),
-                ),
-                None => (
-                    self.points[..self.observed].to_vec(),
-                    (0..self.observed as u32).collect(),
-                ),
-            };
+            // Each on its surface point's tangent plane: where a voxel's points reach along
+            // the surface, without their noise across it (which the means had averaged out,
+            // and which would otherwise stand behind a pad's contact).
+            let mut points: Vec<Vec3> = unthinned
+                .iter()
+                .zip(surface)
+                .map(|(&p, &k)| {
+                    let (m, n) = (self.points[k as usize], self.normals[0][k as usize]);
+                    p - n * (p - m).dot(n)
+                })
+                .collect();
+            let mut surface = surface.clone();
             points.extend_from_slice(&self.points[self.observed..]);
             surface.extend(self.observed as u32..self.points.len() as u32);
             Cells::new(points, surface, self.radius)

@@ -346,7 +346,7 @@ pub const DEPTHS: [f64; 2] = [0.0, -0.5];
 pub const PALM_MARGIN: f64 = 0.001;
 
 /// 3D: most candidate sets the relaxed pass's last resort leaves for step 2
-/// ([`Hand::last_resort_budget`]): all pairs of a 3,000-point cloud.
+/// ([`Hand::last_resort_budget`]): all pairs of a 3,162-point cloud.
 pub const LAST_RESORT_SETS: f64 = 5_000_000.0;
 
 /// The cosine and sine of each of the [`APPROACHES`] directions' angle about the closing
@@ -869,8 +869,8 @@ impl Hand for ParallelJaw {
     fn last_resort_budget(&self) -> f64 {
         match self.params.dims {
             // Most pairs fail on their normals or an early point in the jaw's body (0.03 to
-            // 0.04 µs a candidate pair on the real meshes' clouds): every point of a
-            // 2,048-point cloud, about 60 ms, rather than no grasp.
+            // 0.04 µs a candidate pair on the real meshes' clouds): every point of a cloud of
+            // up to 3,162 (a 2,048-point one in about 60 ms) rather than no grasp.
             Dims::Three => LAST_RESORT_SETS,
             Dims::Two => self.candidate_budget() / 4.0,
         }
@@ -1666,6 +1666,7 @@ mod tests {
                 };
                 grips += 1;
                 // The thinned points and the caller's (both clouds are thinned).
+                assert!(!std::ptr::eq(s.cells(), s.body_cells()));
                 for cells in [s.cells(), s.body_cells()] {
                     let plain = free_by_scan(&hand, s, &g, cells);
                     let all = hand.free_approaches(s, &g, false, cells);

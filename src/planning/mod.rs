@@ -617,6 +617,9 @@ pub fn binomial(z: usize, n: usize) -> f64 {
         .round()
 }
 
+/// Most milliseconds the relaxed pass's last resort may take (within the plan's deadline).
+pub const LAST_RESORT_MS: u64 = 1000;
+
 fn micros(t: Instant) -> u64 {
     t.elapsed().as_micros() as u64
 }
@@ -774,7 +777,9 @@ impl<'a> Planner<'a> {
                 Stage::PointFilter => true,
                 Stage::SetEnumeration => new_points,
                 Stage::SetSelection => strict.stages.admitted_sets == 0,
-                Stage::HandConfiguration => false,
+                // Every ranked set rejected by the hand's final test (the 3D jaw's body
+                // against the caller's points): other points may still hold a grasp.
+                Stage::HandConfiguration => new_points,
             });
         if !relaxable {
             if !new_points {
@@ -787,13 +792,17 @@ impl<'a> Planner<'a> {
         // The most probable points gave no grasp: points spread over the whole object, as
         // many as the hand's last-resort budget allows, when they are more than the relaxed
         // pass searched (also when it spread its own, fewer: the 3D jaw's last resort takes
-        // every point of a cloud). (Not tried when the strict pass's points already held the
+        // every point of a cloud of up to 3,162). (Not tried when the strict pass's points already held the
         // relaxed ones and none was reachable: the early return above.)
         if plan.grasps.is_empty()
             && self.spread_count(surface.len()) > relaxed_points
             && deadline.is_none_or(|d| Instant::now() < d)
         {
-            let spread = self.stages(surface, settings, Pass::Spread, deadline);
+            // Up to LAST_RESORT_MS more, within the deadline: millions of sets on an object
+            // where most pairs are reachable would take seconds.
+            let cap = Instant::now() + std::time::Duration::from_millis(LAST_RESORT_MS);
+            let bound = Some(deadline.map_or(cap, |d| d.min(cap)));
+            let spread = self.stages(surface, settings, Pass::Spread, bound);
             if !spread.grasps.is_empty() {
                 plan = spread;
             }
@@ -1529,9 +1538,15 @@ impl<'a> Planner<'a> {
             order.sort_by_key(|slot| slot.0.unwrap_or(u8::MAX));
         }
         let mut first_tier = 0;
-        for (known, cand) in order {
+        for (tried, (known, cand)) in order.into_iter().enumerate() {
             let contacts = &sets[cand.set * n..(cand.set + 1) * n];
             if grasps.len() >= settings.top_k {
+                break;
+            }
+            // A hand may reject many ranked sets here (the 3D jaw tests its body against the
+            // caller's points, step 2 against the thinned ones): past the deadline, answer with
+            // what was found.
+            if tried % 16 == 15 && deadline.is_some_and(|d| Instant::now() >= d) {
                 break;
             }
             if taken

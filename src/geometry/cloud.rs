@@ -222,15 +222,16 @@ pub struct Cells {
     items: Vec<u32>,
     /// The points.
     points: Vec<Vec3>,
-    /// For each point, the surface point whose normal it takes.
-    surface: Vec<u32>,
+    /// For each point, the surface point whose normal it takes (`None`: the points are the
+    /// surface's own, in order).
+    surface: Option<Vec<u32>>,
 }
 
 /// Cells of [`Cells`] per cloud radius.
 pub const CELLS_PER_RADIUS: f64 = 5.0;
 
 impl Cells {
-    fn new(points: Vec<Vec3>, surface: Vec<u32>, radius: f64) -> Self {
+    fn new(points: Vec<Vec3>, surface: Option<Vec<u32>>, radius: f64) -> Self {
         let edge = (radius / CELLS_PER_RADIUS).max(1e-6);
         let key = |p: Vec3| (p / edge).floor().as_i64vec3().to_array();
         let mut order: Vec<u32> = (0..points.len() as u32).collect();
@@ -269,7 +270,13 @@ impl Cells {
     pub fn points(&self, c: usize) -> impl Iterator<Item = (Vec3, usize)> + '_ {
         self.items[self.offsets[c]..self.offsets[c + 1]]
             .iter()
-            .map(|&k| (self.points[k as usize], self.surface[k as usize] as usize))
+            .map(|&k| {
+                let k = k as usize;
+                (
+                    self.points[k],
+                    self.surface.as_ref().map_or(k, |s| s[k] as usize),
+                )
+            })
     }
 }
 
@@ -1277,13 +1284,8 @@ impl CloudSurface {
 
     /// The surface's points by cell of a coarse grid, built on the first call.
     pub fn cells(&self) -> &Cells {
-        self.cells.get_or_init(|| {
-            Cells::new(
-                self.points.clone(),
-                (0..self.points.len() as u32).collect(),
-                self.radius,
-            )
-        })
+        self.cells
+            .get_or_init(|| Cells::new(self.points.clone(), None, self.radius))
     }
 
     /// [`CloudSurface::cells`] of the points a hand's body is finally tested against: the
@@ -1309,7 +1311,7 @@ impl CloudSurface {
             let mut surface = surface.clone();
             points.extend_from_slice(&self.points[self.observed..]);
             surface.extend(self.observed as u32..self.points.len() as u32);
-            Cells::new(points, surface, self.radius)
+            Cells::new(points, Some(surface), self.radius)
         })
     }
 

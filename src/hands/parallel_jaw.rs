@@ -1138,19 +1138,30 @@ mod tests {
     /// The surface of a box's face samples, every point kept.
     fn box_surface(points: Vec<[f64; 3]>, center_of_mass: [f64; 3]) -> Surface {
         let cloud = crate::geometry::CloudInput {
-            points,
-            normals: None,
             center_of_mass: Some(center_of_mass),
+            ..cloud_input(points, None)
+        };
+        sampled(&cloud, Sampling::Count(100_000))
+    }
+
+    /// A cloud of these points (and normals), nothing else given.
+    fn cloud_input(
+        points: Vec<[f64; 3]>,
+        normals: Option<Vec<[f64; 3]>>,
+    ) -> crate::geometry::CloudInput {
+        crate::geometry::CloudInput {
+            points,
+            normals,
+            center_of_mass: None,
             viewpoint: None,
             support: None,
             keep_out: Vec::new(),
-        };
-        Surface::from_input(
-            &cloud,
-            &Sampling::Count(100_000),
-            &FeatureSettings::default(),
-        )
-        .unwrap()
+        }
+    }
+
+    /// The surface of `cloud` sampled so, with the default features.
+    fn sampled(cloud: &crate::geometry::CloudInput, sampling: Sampling) -> Surface {
+        Surface::from_input(cloud, &sampling, &FeatureSettings::default()).unwrap()
     }
 
     /// The samples nearest to `a` and `b`, as a sorted contact set.
@@ -1221,20 +1232,7 @@ mod tests {
     fn a_3d_jaw_closes_across_a_box_with_a_proper_pose() {
         let hand = ParallelJaw::new(ParallelJawParams::EXAMPLE_3D).unwrap();
         assert_eq!(hand.dims(), Dims::Three);
-        let cloud = crate::geometry::CloudInput {
-            points: cube_points(),
-            normals: None,
-            center_of_mass: Some([0.02, 0.02, 0.02]),
-            viewpoint: None,
-            support: None,
-            keep_out: Vec::new(),
-        };
-        let s = Surface::from_input(
-            &cloud,
-            &Sampling::Count(100_000),
-            &FeatureSettings::default(),
-        )
-        .unwrap();
+        let s = box_surface(cube_points(), [0.02, 0.02, 0.02]);
         let near = |p: [f64; 3]| {
             let p = Vec3::from_array(p);
             (0..s.len())
@@ -1279,20 +1277,13 @@ mod tests {
         assert!(!narrow.reachable(&s, &set), "wider than the aperture");
         // A plate 1 cm behind the face x = 0, larger than the jaw can reach around: the jaw
         // at that contact, 2 cm deep, has no room on any approach.
-        let mut walled = cloud.clone();
+        let mut walled = cube_points();
         for a in -30..=50 {
             for b in -30..=50 {
-                walled
-                    .points
-                    .push([-0.01, a as f64 * 0.002, b as f64 * 0.002]);
+                walled.push([-0.01, a as f64 * 0.002, b as f64 * 0.002]);
             }
         }
-        let w = Surface::from_input(
-            &walled,
-            &Sampling::Count(100_000),
-            &FeatureSettings::default(),
-        )
-        .unwrap();
+        let w = box_surface(walled, [0.02, 0.02, 0.02]);
         // The cube's points keep their indices: the plate was appended.
         assert!(!hand.reachable(&w, &set), "a jaw inside the plate");
     }
@@ -1461,14 +1452,10 @@ mod tests {
         support: Option<crate::geometry::Support>,
     ) -> Surface {
         let input = crate::geometry::CloudInput {
-            points,
-            normals: Some(normals),
-            center_of_mass: None,
-            viewpoint: None,
             support,
-            keep_out: Vec::new(),
+            ..cloud_input(points, Some(normals))
         };
-        Surface::from_input(&input, &Sampling::default(), &FeatureSettings::default()).unwrap()
+        sampled(&input, Sampling::default())
     }
 
     /// Pairs across the cup's wall (within `wall` + 2 mm, facing opposite ways) the Franka
@@ -1746,20 +1733,11 @@ mod tests {
                 .map(|k| [-0.03, first + 0.001 * k as f64, 0.0])
                 .collect();
             points.extend((0..12).map(|k| [0.3 + 0.01 * k as f64, 0.3, 0.0]));
-            let cloud = crate::geometry::CloudInput {
-                normals: Some(vec![[0.0, 0.0, 1.0]; points.len()]),
-                points,
-                center_of_mass: None,
-                viewpoint: None,
-                support: None,
-                keep_out: Vec::new(),
-            };
-            let s = Surface::from_input(
-                &cloud,
-                &Sampling::Spacing(0.006),
-                &FeatureSettings::default(),
-            )
-            .unwrap();
+            let normals = vec![[0.0, 0.0, 1.0]; points.len()];
+            let s = sampled(
+                &cloud_input(points, Some(normals)),
+                Sampling::Spacing(0.006),
+            );
             let Surface::Cloud(c) = &s else {
                 unreachable!()
             };

@@ -4,7 +4,8 @@
 //! the share of the mesh's unseen surface (1,000 samples per view more than 3 mm from a seen
 //! point and 5 mm above the table) that a hidden point lies within 3 mm of.
 //! `cargo run --release --example mirror_real [seed]` (`ONLY=name`: one object;
-//! `CENTER=1`: also print how far each estimated center is from the mesh's).
+//! `CENTER=1`: also print how far each estimated center is from the mesh's; `HAND=1`: the
+//! three-finger hand's rows' views, the jaw's by default).
 use grasp_synth::eval::real::{RealSettings, row_cloud, row_seed};
 use grasp_synth::geometry::{FeatureSettings, Sampling, Surface, Vec3};
 use grasp_synth::rng::SplitMix64;
@@ -25,12 +26,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (mut near_all, mut all_all) = (0, 0);
     let (mut cov_all, mut hid_all) = (0, 0);
     let only = std::env::var("ONLY").ok();
+    // Whose rows' views: the jaw's (0) or the three-finger hand's (`HAND=1`).
+    let hand: usize = std::env::var("HAND")
+        .ok()
+        .and_then(|h| h.parse().ok())
+        .unwrap_or(0);
     for (target, object) in objects.iter().enumerate() {
         if only.as_ref().is_some_and(|o| o != &object.name) {
             continue;
         }
         for (mode_index, mode) in [(1, "view+com"), (2, "view")] {
-            let mut rng = SplitMix64::new(row_seed(seed, 0, target, mode_index));
+            let mut rng = SplitMix64::new(row_seed(seed, hand, target, mode_index));
             let (mut near, mut all, mut d) = (0, 0, Vec::new());
             let (mut covered, mut hidden) = (0, 0);
             for k in 0..settings.plans {

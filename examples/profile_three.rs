@@ -1,12 +1,15 @@
 //! The three-finger hand on the real-mesh eval's clouds, stage by stage: the eval's protocol
-//! (the operator's grasps on the other objects), then each named object's full clouds and
-//! views planned, with each plan's stage times and counts.
+//! (the operator's grasps on the other objects), then each named object's rows planned — the
+//! eval's own clouds (`eval::real::row_seed`, the three-finger hand's rows), full clouds,
+//! views with a center and views without — with each plan's stage times and counts.
 //! `cargo run --release --example profile_three -- [names,comma,separated] [plans]`
-//! (all objects, 2 plans each, by default); `REPEAT=n` plans each cloud n more times first,
-//! for a profiler; `SHEETS=0` trains (and so plans) without thin walls kept apart;
-//! `DETAIL=1` prints each plan's first grasp judged on the mesh, contact by contact.
-use grasp_synth::eval::real::{RealSettings, leave_out, operator_examples_all};
-use grasp_synth::geometry::Support;
+//! (all objects, 2 plans each, by default); `MODES=view` (or `full`, `view+com`, comma
+//! separated) picks the rows; `REPEAT=n` plans each cloud n more times first, for a
+//! profiler; `SHEETS=0` trains (and so plans) without thin walls kept apart; `DETAIL=1`
+//! prints each plan's first grasp judged on the mesh, contact by contact.
+use grasp_synth::eval::real::{
+    RealSettings, leave_out, operator_examples_all, row_cloud, row_seed,
+};
 use grasp_synth::hands::{ThreeFinger, ThreeFingerParams};
 use grasp_synth::planning::{Planner, PlannerSettings};
 use grasp_synth::rng::SplitMix64;
@@ -24,7 +27,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let plans: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(2);
     let objects = load_objects(&objects_dir())?;
     let hand = ThreeFinger::new(ThreeFingerParams::EXAMPLE)?;
-    let table = Support::Plane([0.0, 0.0, 1.0, 0.0]);
+    let modes = std::env::var("MODES").unwrap_or_else(|_| "full,view+com,view".into());
+    let modes: Vec<&str> = modes.split(',').collect();
     let settings = RealSettings::full(1);
     let mut rng = SplitMix64::new(1);
     let shown = operator_examples_all(&hand, &objects, &settings, &mut rng);
@@ -42,24 +46,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         training.features.sheets &= std::env::var("SHEETS").map_or(true, |v| v != "0");
         let model = train(&hand, "default", &examples, &training)?;
         let planner = Planner::new(&model, &hand)?;
-        for k in 0..plans {
-            for view in [false, true] {
-                let mut cloud = if view {
-                    let (lo, hi) = object.bounds();
-                    let at = (lo + hi) * 0.5
-                        + grasp_synth::geometry::Vec3::new(0.3, 0.2 * k as f64 - 0.1, 0.35);
-                    object.view(
-                        at,
-                        settings.view_spacing,
-                        settings.noise,
-                        settings.view_points,
-                        false,
-                        &mut rng,
-                    )
-                } else {
-                    object.full_cloud(settings.full_points, settings.noise, false, &mut rng)
-                };
-                cloud.input.support = Some(table);
+        for mode_index in 0..3 {
+            // The eval's own rows (`eval::real::row_seed`, the three-finger hand is hand 1).
+            let mode = ["full", "view+com", "view"][mode_index];
+            if !modes.contains(&mode) {
+                continue;
+            }
+            let mut rng = SplitMix64::new(row_seed(settings.seed, 1, target, mode_index));
+            for k in 0..plans {
+                let cloud = row_cloud(object, &settings, mode, k, &mut rng);
                 // REPEAT=n plans each cloud n more times first (for a profiler).
                 for _ in 0..repeat {
                     planner.plan(&cloud.input, &PlannerSettings::default())?;
@@ -71,9 +66,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let s = &plan.stages;
                 let us = &plan.timings_us;
                 println!(
-                    "{:<24} {} #{k}: {ms:6.1} ms | surface {:>6} filter {:>6} sets {:>7} select {:>7} config {:>7} µs | z {} z' {} cand {} reach {} admit {} relaxed {} grasps {}",
+                    "{:<24} {mode} #{k}: {ms:6.1} ms | surface {:>6} filter {:>6} sets {:>7} select {:>7} config {:>7} µs | z {} z' {} cand {} reach {} admit {} relaxed {} grasps {}",
                     object.name,
-                    if view { "view" } else { "full" },
                     us.surface,
                     us.point_filter,
                     us.set_enumeration,

@@ -157,6 +157,119 @@ const TOP_SHARE: f64 = 0.6;
 /// turned points fit.
 const SEARCH_POINTS: usize = 100;
 
+/// The normal lines of a single view's sides place a round object's axis
+/// ([`normal_lines_axis`]) when they cross from directions spread at least this much: the
+/// smaller eigenvalue of their 2 × 2 normal matrix over the larger (1 for directions all
+/// round, 0.22 for a quarter turn of them, 0 for one face's).
+const LINES_COND: f64 = 0.3;
+
+/// A view's sides are round about an axis when, in each slice of [`ROUND_SLICE`] of height,
+/// their distances from it deviate from the slice's median by at most this share of it (the
+/// median deviation, over the slices' points).
+const ROUND_SPREAD: f64 = 0.04;
+
+/// The height of the slices [`ROUND_SPREAD`] is measured in, metres.
+const ROUND_SLICE: f64 = 0.005;
+
+/// Where the horizontal lines along a view's side normals cross, in the least-squares sense
+/// with Tukey's biweight (six rounds, the cut at four median residuals): on a surface of
+/// revolution about a vertical axis every such line passes through the axis, so a seen
+/// half-turn of a bowl or a bottle places it where the middle of the extents and the search
+/// along the line of sight miss it by 2–3 mm (the far flank is a grazing silhouette). Only
+/// points whose normal is within 25° of horizontal and faces the camera (cosine ≥ 0.2: a
+/// grazing point's normal leans); `None` unless the lines' directions spread
+/// ([`LINES_COND`]) and the sides are round about the crossing ([`ROUND_SPREAD`]) — a box's,
+/// an oval bottle's or a lemon's lying are not. Returns the crossing at `c`'s height.
+fn normal_lines_axis(
+    points: &[Vec3],
+    normals: &[Vec3],
+    up: Vec3,
+    c: Vec3,
+    viewpoint: Option<Vec3>,
+) -> Option<Vec3> {
+    let e1 = up.any_orthonormal_vector();
+    let e2 = up.cross(e1);
+    // (the point across the support, its height, the normal's horizontal direction)
+    let lines: Vec<([f64; 2], f64, [f64; 2])> = points
+        .iter()
+        .zip(normals)
+        .filter_map(|(&p, &n)| {
+            let d = [n.dot(e1), n.dot(e2)];
+            let h = d[0].hypot(d[1]);
+            let facing = viewpoint.is_none_or(|v| n.dot((v - p).normalize_or_zero()) >= 0.2);
+            (h >= 25f64.to_radians().cos() && facing)
+                .then(|| ([p.dot(e1), p.dot(e2)], p.dot(up), [d[0] / h, d[1] / h]))
+        })
+        .collect();
+    if lines.len() < 20 {
+        return None;
+    }
+    let distance = |a: [f64; 2], (p, _, d): &([f64; 2], f64, [f64; 2])| {
+        let v = [a[0] - p[0], a[1] - p[1]];
+        (v[0] * d[1] - v[1] * d[0]).abs()
+    };
+    let mut weights = vec![1.0; lines.len()];
+    let mut out = None;
+    for _ in 0..6 {
+        let (mut m, mut b) = ([[0.0f64; 2]; 2], [0.0f64; 2]);
+        for ((p, _, d), &w) in lines.iter().zip(&weights) {
+            // Distance to the line: the projection across its direction.
+            let across = [
+                [1.0 - d[0] * d[0], -d[0] * d[1]],
+                [-d[0] * d[1], 1.0 - d[1] * d[1]],
+            ];
+            for r in 0..2 {
+                m[r][0] += w * across[r][0];
+                m[r][1] += w * across[r][1];
+                b[r] += w * (across[r][0] * p[0] + across[r][1] * p[1]);
+            }
+        }
+        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        let trace = m[0][0] + m[1][1];
+        if det <= 1e-12 * trace * trace {
+            return None;
+        }
+        let root = ((m[0][0] - m[1][1]).powi(2) + 4.0 * m[0][1] * m[0][1]).sqrt();
+        let a = [
+            (b[0] * m[1][1] - b[1] * m[0][1]) / det,
+            (m[0][0] * b[1] - m[1][0] * b[0]) / det,
+        ];
+        out = Some((a, (trace - root) / (trace + root)));
+        let r: Vec<f64> = lines.iter().map(|l| distance(a, l)).collect();
+        let mut sorted = r.clone();
+        sorted.sort_by(f64::total_cmp);
+        let cut = 4.0 * sorted[sorted.len() / 2].max(1e-6);
+        for (w, r) in weights.iter_mut().zip(&r) {
+            let u = r / cut;
+            *w = if u < 1.0 { (1.0 - u * u).powi(2) } else { 0.0 };
+        }
+    }
+    let (a, cond) = out?;
+    if cond < LINES_COND {
+        return None;
+    }
+    let slice_of = |h: f64| (h / ROUND_SLICE).floor() as i64;
+    let mut slices: std::collections::BTreeMap<i64, Vec<f64>> = Default::default();
+    for (p, h, _) in &lines {
+        let r = (p[0] - a[0]).hypot(p[1] - a[1]);
+        slices.entry(slice_of(*h)).or_default().push(r);
+    }
+    let (mut spread, mut counted) = (0.0, 0usize);
+    for mut r in slices.into_values().filter(|r| r.len() >= 8) {
+        r.sort_by(f64::total_cmp);
+        let median = r[r.len() / 2];
+        let mut off: Vec<f64> = r
+            .iter()
+            .map(|x| (x - median).abs() / median.max(1e-9))
+            .collect();
+        off.sort_by(f64::total_cmp);
+        spread += off[off.len() / 2] * r.len() as f64;
+        counted += r.len();
+    }
+    (counted > 0 && spread <= ROUND_SPREAD * counted as f64)
+        .then(|| e1 * a[0] + e2 * a[1] + up * c.dot(up))
+}
+
 /// A cloud whose outward unit normals average to at least this length is one-sided (a
 /// single view; see [`CloudSurface::is_one_sided`]).
 pub const ONE_SIDED_MEAN_NORMAL: f64 = 0.3;
@@ -1018,7 +1131,9 @@ impl CloudSurface {
     /// either way; four times that where the camera would have seen it, the free-space test
     /// of Bohg et al.). Without one (a lemon, a bottle, a bowl), the far extreme is where the
     /// camera's rays graze the object and the middle of the extents lies too near the
-    /// camera (a sphere seen from 45° above: by 0.15 of its radius): the least cost along
+    /// camera (a sphere seen from 45° above: by 0.15 of its radius): where the lines along
+    /// the side normals cross when the sides are round about it ([`normal_lines_axis`];
+    /// between the seen extremes), or else the least cost along
     /// the line of sight, from the estimate moved a quarter ray step back, within three
     /// `clear` of it in half-`clear` steps (on past an end while the cost falls, between the
     /// seen extremes) and then quarter steps, the round candidate among them; a view of
@@ -1116,6 +1231,13 @@ impl CloudSurface {
         };
         let step = 0.5 * clear;
         let at = |k: i32| c + along * (k as f64 * step);
+        // Round sides place the axis where their normal lines cross (the search below
+        // stops 1–3 mm off it on a bottle's, a bowl's or a ball's view).
+        if let Some(a) = normal_lines_axis(seen, &self.normals[0][..z], up, c, viewpoint)
+            && within(a)
+        {
+            return a;
+        }
         let mut best = (cost(c), c);
         better(&mut best, round);
         // Which step of the range holds the best (0: the estimate or the round candidate).
@@ -3464,6 +3586,84 @@ mod tests {
         assert!(mesh.is_closed());
         let cameras = [Vec3::new(0.3, 0.02, 0.3), Vec3::new(0.28, -0.03, 0.26)];
         assert_estimated_axis_within(&mesh, &cameras, 0.002);
+    }
+
+    #[test]
+    fn a_round_object_without_a_flat_top_gets_its_axis_where_its_side_normals_cross() {
+        use crate::sim::mesh::MeshObject;
+        // A ball 60 mm across seen from 30° and 60° above: the search along the line of
+        // sight stops 1.2–2.6 mm off its axis; the lines along the side normals cross on it.
+        let mesh = MeshObject::from_obj("ball", &ellipsoid_obj(0.03, 0.03, 0.03, 64)).unwrap();
+        let cameras = [
+            Vec3::new(0.26, 0.15, 0.28),
+            Vec3::new(-0.12, 0.2, 0.46),
+            Vec3::new(0.05, -0.3, 0.2),
+        ];
+        assert_estimated_axis_within(&mesh, &cameras, 0.001);
+    }
+
+    #[test]
+    fn the_side_normals_of_a_box_or_an_oval_place_no_axis() {
+        // Two faces of a box seen across its corner, and the arc of an ellipse twice as long
+        // as wide (40 points a slice over 6 slices, ±69° of it): their normal lines cross
+        // (the ellipse's spread by 4.5 % of their distance, barely over ROUND_SPREAD: an
+        // oval less long passes as round), but the sides are not round about the crossing.
+        let up = Vec3::Z;
+        let (mut points, mut normals) = (Vec::new(), Vec::new());
+        for k in 0..6 {
+            let z = 0.01 + 0.005 * k as f64;
+            for i in 0..20 {
+                let t = -0.02 + 0.04 * i as f64 / 19.0;
+                points.push(Vec3::new(0.02, t, z));
+                normals.push(Vec3::X);
+                points.push(Vec3::new(t, 0.03, z));
+                normals.push(Vec3::Y);
+            }
+        }
+        let camera = Some(Vec3::new(0.3, 0.4, 0.3));
+        assert_eq!(
+            normal_lines_axis(&points, &normals, up, Vec3::ZERO, camera),
+            None
+        );
+        let (mut points, mut normals) = (Vec::new(), Vec::new());
+        for k in 0..6 {
+            let z = 0.01 + 0.005 * k as f64;
+            for i in 0..40 {
+                let f = -1.2 + 2.4 * i as f64 / 39.0;
+                let (a, b) = (0.04, 0.02);
+                points.push(Vec3::new(a * f.cos(), b * f.sin(), z));
+                normals.push(Vec3::new(b * f.cos(), a * f.sin(), 0.0).normalize());
+            }
+        }
+        assert_eq!(
+            normal_lines_axis(
+                &points,
+                &normals,
+                up,
+                Vec3::ZERO,
+                Some(Vec3::new(0.5, 0.0, 0.3))
+            ),
+            None
+        );
+        // A circle's arc as wide gives its center.
+        let (mut points, mut normals) = (Vec::new(), Vec::new());
+        for k in 0..6 {
+            for i in 0..40 {
+                let f = -1.2 + 2.4 * i as f64 / 39.0;
+                let n = Vec3::new(f.cos(), f.sin(), 0.0);
+                points.push(n * 0.03 + Vec3::Z * (0.01 + 0.005 * k as f64));
+                normals.push(n);
+            }
+        }
+        let c = normal_lines_axis(
+            &points,
+            &normals,
+            up,
+            Vec3::ZERO,
+            Some(Vec3::new(0.5, 0.0, 0.3)),
+        )
+        .expect("a circle's normals cross at its center");
+        assert!(c.length() < 1e-9, "{c:?}");
     }
 
     #[test]

@@ -2,7 +2,8 @@
 //! with a 6-DoF pose.
 //!
 //! In 3D, a contact pair (a, b) is reachable when the opening |b − a| is within the aperture
-//! less its clearance (`aperture_clearance`: the jaws open past the object to come in),
+//! less its clearance (`aperture_clearance`: the jaws open past the object to come in;
+//! [`HIDDEN_CLEARANCE`] more when a contact is on a single view's hidden side),
 //! the closing line enters the cloud at both contacts within 45° of their normals, and for at least one of 8 approach
 //! directions u ⟂ (b − a) the two jaws and the palm are free of cloud points. Each jaw is a
 //! box behind its contact: `finger_depth` thick along the closing line, `finger_width` wide,
@@ -345,6 +346,13 @@ pub const DEPTHS: [f64; 2] = [0.0, -0.5];
 /// and the bottle with no cloud point inside).
 pub const PALM_MARGIN: f64 = 0.001;
 
+/// How much wider than a grasp the 3D jaw's fingers must open past `aperture_clearance`
+/// when a contact lies on a single view's hidden side (mirrored or hung from the rim),
+/// metres: the hidden side is a guess within a few millimetres (on the real-mesh eval's views
+/// its points' median distance to the true mesh is 0.4–3 mm), and an open finger that clears
+/// the guess by 2.5 mm hit the true tuna can and mug (`eval --real`).
+pub const HIDDEN_CLEARANCE: f64 = 0.003;
+
 /// 3D: most candidate sets the relaxed pass's last resort leaves for step 2
 /// ([`Hand::last_resort_budget`]): all pairs of a 3,162-point cloud.
 pub const LAST_RESORT_SETS: f64 = 5_000_000.0;
@@ -530,7 +538,14 @@ impl ParallelJaw {
             _ => line,
         };
         let width = (b - a).dot(d);
-        let widest = self.params.max_aperture - self.params.aperture_clearance;
+        // A contact on a single view's hidden side lies where the mirror put it, not where
+        // the object is: the jaws open past it by HIDDEN_CLEARANCE more.
+        let hidden = if s.is_observed(i) && s.is_observed(j) {
+            0.0
+        } else {
+            HIDDEN_CLEARANCE
+        };
+        let widest = self.params.max_aperture - self.params.aperture_clearance - hidden;
         if !(width >= self.params.min_aperture && width <= widest) || width <= 0.0 {
             return None;
         }
@@ -1226,6 +1241,68 @@ mod tests {
                 .build(&json!({"max_aperture": 0.004, "aperture_clearance": 0.005}))
                 .is_ok()
         );
+    }
+
+    #[test]
+    fn a_3d_jaw_opens_wider_past_a_contact_on_a_views_hidden_side() {
+        // A box `w` wide along x, 4 cm deep and tall, on the table, seen from the -x side
+        // and above (its top and its x = 0 face) with its center given: the x = w face is
+        // mirrored. Across x, a 75 mm jaw (80 mm less the 5 mm clearance) reaches a 73.5 mm
+        // box when it sees both faces, but not with one of them mirrored; a 71 mm one it
+        // reaches either way.
+        let faces = |w: f64, whole: bool| {
+            let mut points = Vec::new();
+            let n = (w / 0.002).round() as usize;
+            for a in 0..=n {
+                for b in 0..=20 {
+                    points.push([w * a as f64 / n as f64, b as f64 * 0.002, 0.04]);
+                }
+            }
+            for a in 1..20 {
+                for b in 0..=20 {
+                    let (u, v) = (a as f64 * 0.002, b as f64 * 0.002);
+                    points.push([0.0, u, v]);
+                    if whole {
+                        points.push([w, u, v]);
+                    }
+                }
+            }
+            points
+        };
+        let surface = |w: f64, whole: bool| {
+            let cloud = crate::geometry::CloudInput {
+                center_of_mass: Some([w / 2.0, 0.02, 0.02]),
+                viewpoint: (!whole).then_some([-0.3, 0.02, 0.3]),
+                support: Some(crate::geometry::Support::Plane([0.0, 0.0, 1.0, 0.0])),
+                ..cloud_input(faces(w, whole), None)
+            };
+            Surface::from_input_completed(
+                &cloud,
+                &Sampling::Count(100_000),
+                &FeatureSettings::default(),
+                !whole,
+            )
+            .unwrap()
+        };
+        let hand = ParallelJaw::new(ParallelJawParams::EXAMPLE_3D).unwrap();
+        for (w, whole, reached) in [
+            (0.0735, true, true),
+            (0.0735, false, false),
+            (0.071, false, true),
+        ] {
+            let s = surface(w, whole);
+            let set = pair(&s, [0.0, 0.02, 0.02], [w, 0.02, 0.02]);
+            assert_eq!(
+                s.is_observed(set[0]) && s.is_observed(set[1]),
+                whole,
+                "{w} {whole}"
+            );
+            assert_eq!(
+                hand.reachable(&s, &set),
+                reached,
+                "{w} m, both faces seen {whole}"
+            );
+        }
     }
 
     #[test]

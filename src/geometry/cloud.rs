@@ -168,6 +168,11 @@ const LINES_COND: f64 = 0.3;
 /// median deviation, over the slices' points).
 const ROUND_SPREAD: f64 = 0.04;
 
+/// On a view with a flat top whose sides are not round, the half-width guess of the axis
+/// (behind the near flank) replaces the middle of the extents only when its turned points'
+/// cost is under this share of theirs ([`CloudSurface::symmetry_axis`]).
+const ROUND_MARGIN: f64 = 0.9;
+
 /// The height of the slices [`ROUND_SPREAD`] is measured in, metres.
 const ROUND_SLICE: f64 = 0.005;
 
@@ -1124,8 +1129,10 @@ impl CloudSurface {
     /// of sight, right when the camera sees the far edge of a flat top (a box, a can); a
     /// round object narrowing upwards hides its far flank's widest part, and its axis lies
     /// half its seen width behind its near flank. With a flat top across most of the view
-    /// ([`TOP_COS`], [`TOP_POINTS`], [`TOP_SHARE`]), of the two the one whose turned points
-    /// agree better with the view: a truncated chamfer distance of every (z / 256)-th seen
+    /// ([`TOP_COS`], [`TOP_POINTS`], [`TOP_SHARE`]): where the side normals' lines cross when
+    /// the sides are round ([`normal_lines_axis`]), or else the estimate, unless the
+    /// half-width guess agrees clearly better with the view ([`ROUND_MARGIN`]) — their
+    /// agreement measured by a truncated chamfer distance of every (z / 256)-th seen
     /// point (at most 511 of them) turned about it (each turned point's distance to the
     /// nearest seen one when within `clear`; `clear` where nothing was seen, no evidence
     /// either way; four times that where the camera would have seen it, the free-space test
@@ -1208,7 +1215,20 @@ impl CloudSurface {
             || z < SEARCH_POINTS
             || !sideways
         {
-            return if cost(round) < cost(c) { round } else { c };
+            // Round sides place it where their normal lines cross; otherwise the half-width
+            // guess must agree clearly better with the view than the middle of the extents
+            // (its cost under ROUND_MARGIN of theirs: on a box's view the two differ by under
+            // 1 % and the guess lies 4–7 mm off, a box's extents being central).
+            if let Some(a) = normal_lines_axis(seen, &self.normals[0][..z], up, c, viewpoint)
+                && (far..=near).contains(&a.dot(along))
+            {
+                return a;
+            }
+            return if cost(round) < ROUND_MARGIN * cost(c) {
+                round
+            } else {
+                c
+            };
         }
         // Otherwise the far extreme is a silhouette met at a grazing angle (a lemon, a
         // bottle's shoulder) and the middle of the extents lies too near the camera: the
@@ -3435,6 +3455,41 @@ mod tests {
             true,
         )
         .unwrap()
+    }
+
+    #[test]
+    fn a_box_seen_from_above_gets_its_axis_at_the_middle_of_its_extents() {
+        use crate::sim::mesh::MeshObject;
+        // Boxes the sizes of the sugar and the pudding box, turned on the table, each seen
+        // from 30° and 60° above at twelve azimuths: a box's extents are central, and the
+        // guess half the seen width behind the near flank (for round objects narrowing
+        // upwards) must not replace their middle on a margin of its cost.
+        let mut worst: f64 = 0.0;
+        for (k, size) in [[0.038, 0.089, 0.175], [0.11, 0.089, 0.035]]
+            .iter()
+            .enumerate()
+        {
+            let mesh = MeshObject::cuboid("box", *size);
+            for a in 0..12 {
+                for elevation in [30f64, 60f64] {
+                    let (azimuth, e) =
+                        ((a as f64 * 30.0 + 7.0).to_radians(), elevation.to_radians());
+                    let camera =
+                        Vec3::new(e.cos() * azimuth.cos(), e.cos() * azimuth.sin(), e.sin()) * 0.5
+                            + Vec3::Z * (size[2] / 2.0);
+                    let s = view_on_support(
+                        &mesh,
+                        camera,
+                        10 * k as u64 + a,
+                        false,
+                        [0.0, 0.0, 1.0, 0.0],
+                    );
+                    worst = worst.max(s.center_of_mass().truncate().length());
+                }
+            }
+        }
+        // 1.8 mm at worst; 4.6 mm when the guess wins on any margin (checked).
+        assert!(worst < 0.0025, "{:.1} mm off", worst * 1e3);
     }
 
     #[test]

@@ -163,14 +163,15 @@ const SEARCH_POINTS: usize = 100;
 /// round, 0.22 for a quarter turn of them, 0 for one face's).
 const LINES_COND: f64 = 0.3;
 
-/// A view's sides are round about an axis when, in each slice of [`ROUND_SLICE`] of height,
-/// their distances from it deviate from the slice's median by at most this share of it (the
-/// median deviation, over the slices' points).
+/// A view's sides are round about an axis when, in the slices of [`ROUND_SLICE`] of height,
+/// their distances from it deviate from each slice's median by at most this share of it (each
+/// slice's median deviation, averaged over the slices weighted by their points).
 const ROUND_SPREAD: f64 = 0.04;
 
-/// On a view with a flat top whose sides are not round, the half-width guess of the axis
-/// (behind the near flank) replaces the middle of the extents only when its turned points'
-/// cost is under this share of theirs ([`CloudSurface::symmetry_axis`]).
+/// On a view with a flat top (or of fewer than [`SEARCH_POINTS`] points, or from straight
+/// above) whose sides do not place the axis ([`normal_lines_axis`]), the half-width guess of
+/// the axis (behind the near flank) replaces the middle of the extents only when its turned
+/// points' cost is under this share of theirs ([`CloudSurface::symmetry_axis`]).
 const ROUND_MARGIN: f64 = 0.9;
 
 /// The height of the slices [`ROUND_SPREAD`] is measured in, metres.
@@ -181,10 +182,11 @@ const ROUND_SLICE: f64 = 0.005;
 /// revolution about a vertical axis every such line passes through the axis, so a seen
 /// half-turn of a bowl or a bottle places it where the middle of the extents and the search
 /// along the line of sight miss it by 2–3 mm (the far flank is a grazing silhouette). Only
-/// points whose normal is within 25° of horizontal and faces the camera (cosine ≥ 0.2: a
-/// grazing point's normal leans); `None` unless the lines' directions spread
+/// points whose normal is within 25° of horizontal and, with a `viewpoint`, faces the camera
+/// (cosine ≥ 0.2: a grazing point's normal leans); `None` unless the lines' directions spread
 /// ([`LINES_COND`]) and the sides are round about the crossing ([`ROUND_SPREAD`]) — a box's,
-/// an oval bottle's or a lemon's lying are not. Returns the crossing at `c`'s height.
+/// an oval twice as long as wide or a lemon lying are not (a less oval section may pass).
+/// Returns the crossing at `c`'s height.
 fn normal_lines_axis(
     points: &[Vec3],
     normals: &[Vec3],
@@ -1129,7 +1131,8 @@ impl CloudSurface {
     /// of sight, right when the camera sees the far edge of a flat top (a box, a can); a
     /// round object narrowing upwards hides its far flank's widest part, and its axis lies
     /// half its seen width behind its near flank. With a flat top across most of the view
-    /// ([`TOP_COS`], [`TOP_POINTS`], [`TOP_SHARE`]): where the side normals' lines cross when
+    /// ([`TOP_COS`], [`TOP_POINTS`], [`TOP_SHARE`]; and on a view of fewer than
+    /// [`SEARCH_POINTS`] points or from straight above): where the side normals' lines cross when
     /// the sides are round ([`normal_lines_axis`]), or else the estimate, unless the
     /// half-width guess agrees clearly better with the view ([`ROUND_MARGIN`]) — their
     /// agreement measured by a truncated chamfer distance of every (z / 256)-th seen
@@ -1221,6 +1224,7 @@ impl CloudSurface {
             // 1 % and the guess lies 4–7 mm off, a box's extents being central).
             if let Some(a) = normal_lines_axis(seen, &self.normals[0][..z], up, c, viewpoint)
                 && (far..=near).contains(&a.dot(along))
+                && (left..=right).contains(&a.dot(across))
             {
                 return a;
             }
@@ -1255,6 +1259,7 @@ impl CloudSurface {
         // stops 1–3 mm off it on a bottle's, a bowl's or a ball's view).
         if let Some(a) = normal_lines_axis(seen, &self.normals[0][..z], up, c, viewpoint)
             && within(a)
+            && (left..=right).contains(&a.dot(across))
         {
             return a;
         }

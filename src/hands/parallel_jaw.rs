@@ -50,7 +50,8 @@ pub struct ParallelJawParams {
     pub finger_length: f64,
     /// 3D: how much wider than the object the jaws must open to come in around it: a grasp
     /// is at most `max_aperture − aperture_clearance` wide (a jaw that reaches the object
-    /// only at its full opening would close on it edge first, or not get past it).
+    /// only at its full opening would close on it edge first, or not get past it), and
+    /// [`HIDDEN_CLEARANCE`] narrower than that when a contact is on a mirrored hidden side.
     #[serde(default = "default_aperture_clearance")]
     pub aperture_clearance: f64,
     /// 3D: the palm's size along the closing line (the hand's body the fingers slide on),
@@ -346,11 +347,14 @@ pub const DEPTHS: [f64; 2] = [0.0, -0.5];
 /// and the bottle with no cloud point inside).
 pub const PALM_MARGIN: f64 = 0.001;
 
-/// How much wider than a grasp the 3D jaw's fingers must open past `aperture_clearance`
-/// when a contact lies on a single view's hidden side (mirrored or hung from the rim),
-/// metres: the hidden side is a guess within a few millimetres (on the real-mesh eval's views
-/// its points' median distance to the true mesh is 0.4–3 mm), and an open finger that clears
-/// the guess by 2.5 mm hit the true tuna can and mug (`eval --real`).
+/// How much narrower than `max_aperture − aperture_clearance` a 3D jaw's grasp must be when
+/// a contact lies on a one-sided cloud's hidden side (mirrored or hung from the rim: a
+/// single view, or a scan without a viewpoint), metres. The hidden side is a guess within a
+/// few millimetres (on the real-mesh eval's views its points' median distance to the true
+/// mesh is 0.4–3 mm), and an open finger that cleared the guess by 2.5 mm hit the true tuna
+/// can and mug (`eval --real`). The open hand stays centred on the grasp: each finger clears
+/// by 1.5 mm more. A fixed amount: a gripper whose range is under 3 mm above its
+/// `min_aperture` plus clearance reaches no pair with a hidden contact.
 pub const HIDDEN_CLEARANCE: f64 = 0.003;
 
 /// 3D: most candidate sets the relaxed pass's last resort leaves for step 2
@@ -420,7 +424,7 @@ impl HandPlugin for ParallelJawPlugin {
         properties.insert(
             "aperture_clearance".into(),
             schema_metres(
-                "3D: how much wider than the object the jaws must open (a grasp is at most max_aperture − this wide), m",
+                "3D: how much wider than the object the jaws must open (a grasp is at most max_aperture − this wide; 3 mm less with a contact on a mirrored hidden side), m",
                 Some(DEFAULT_APERTURE_CLEARANCE),
             ),
         );

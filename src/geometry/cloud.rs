@@ -3463,6 +3463,43 @@ mod tests {
     }
 
     #[test]
+    fn a_can_seen_from_above_gets_its_axis_where_its_side_normals_cross() {
+        use crate::sim::mesh::MeshObject;
+        // A can 66 mm across and 100 mm tall: its flat top reaches across the view, and its
+        // round sides place the axis (0.4–0.5 mm off; the extents' middle, which the sides
+        // replace here, 0.25 mm: on the real cans' views the crossing was the closer one more
+        // often, the master chef can's 1.4 → 0.2 mm).
+        let mesh = MeshObject::from_obj("can", &frustum_obj(0.033, 0.033, 0.1, 64)).unwrap();
+        for (seed, camera) in [
+            (1, Vec3::new(0.3, 0.1, 0.35)),
+            (2, Vec3::new(-0.1, -0.3, 0.3)),
+        ] {
+            let s = view_on_support(&mesh, camera, seed, false, [0.0, 0.0, 1.0, 0.0]);
+            assert!(s.is_center_estimated());
+            let c = s.center_of_mass();
+            assert!(c.truncate().length() < 0.001, "{c:?} from {camera:?}");
+        }
+        // Sides round about a tilted up: the crossing in the support's frame, at the height
+        // asked.
+        let tilt = 10f64.to_radians();
+        let up = Vec3::new(tilt.sin(), 0.0, tilt.cos());
+        let e1 = up.any_orthonormal_vector();
+        let e2 = up.cross(e1);
+        let points: Vec<Vec3> = (0..240)
+            .map(|i| {
+                let f = -1.3 + 2.6 * (i % 40) as f64 / 39.0;
+                (e1 * f.cos() + e2 * f.sin()) * 0.03 + up * (0.01 + 0.005 * (i / 40) as f64)
+            })
+            .collect();
+        let normals: Vec<Vec3> = points
+            .iter()
+            .map(|p| (*p - up * p.dot(up)).normalize())
+            .collect();
+        let at = normal_lines_axis(&points, &normals, up, up * 0.05, None).expect("round");
+        assert!((at - up * 0.05).length() < 1e-9, "{at:?}");
+    }
+
+    #[test]
     fn a_box_seen_from_above_gets_its_axis_at_the_middle_of_its_extents() {
         use crate::sim::mesh::MeshObject;
         // Boxes the sizes of the sugar and the pudding box, turned on the table, each seen
@@ -3724,6 +3761,18 @@ mod tests {
         )
         .expect("a circle's normals cross at its center");
         assert!(c.length() < 1e-9, "{c:?}");
+        // A sixth of its turn only: the lines come from too narrow a spread of directions.
+        let (p, n): (Vec<Vec3>, Vec<Vec3>) = points
+            .iter()
+            .zip(&normals)
+            .filter(|(p, _)| p.y.atan2(p.x).abs() <= 0.53)
+            .map(|(p, n)| (*p, *n))
+            .unzip();
+        assert!(p.len() >= 20);
+        assert_eq!(
+            normal_lines_axis(&p, &n, up, Vec3::ZERO, Some(Vec3::new(0.5, 0.0, 0.3))),
+            None
+        );
     }
 
     #[test]

@@ -1835,6 +1835,51 @@ mod tests {
     }
 
     #[test]
+    fn a_jaws_final_poses_meet_the_callers_points_its_step_2_does_not() {
+        // Two contacts 40 mm apart across x, the center of mass below them (approach 0 comes
+        // from above, along -z), and the row of the test above beside the -x jaw: 9.7 to
+        // 14.7 mm out, thinned on a 6 mm grid (a far point sets the grid's origin) to one
+        // mean 12.2 mm out. Step 2 asks the thinned points: approach 0 is free. The poses
+        // step 4 returns come from the caller's points: none comes in along approach 0.
+        let hand = ParallelJaw::new(ParallelJawParams::FRANKA).unwrap();
+        let mut points = vec![[0.0, 0.0, 0.0], [0.04, 0.0, 0.0]];
+        let mut normals = vec![[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]];
+        for k in 0..6 {
+            points.push([-0.03, 0.0097 + 0.001 * k as f64, 0.0]);
+            normals.push([0.0, 0.0, 1.0]);
+        }
+        points.push([0.3, -0.0025, 0.0]);
+        normals.push([0.0, 0.0, 1.0]);
+        for k in 0..11 {
+            points.push([0.31 + 0.01 * k as f64, 0.3, 0.0]);
+            normals.push([0.0, 0.0, 1.0]);
+        }
+        let cloud = crate::geometry::CloudInput {
+            center_of_mass: Some([0.02, 0.0, -0.1]),
+            ..cloud_input(points, Some(normals))
+        };
+        let s = sampled(&cloud, Sampling::Spacing(0.006));
+        let Surface::Cloud(c) = &s else {
+            unreachable!()
+        };
+        assert_eq!(c.len(), 15, "the row is one point");
+        let set = pair(&s, [0.0, 0.0, 0.0], [0.04, 0.0, 0.0]);
+        assert!(hand.reachable(&s, &set));
+        let first = hand.approaches_3d(c, set[0], set[1], true);
+        assert!((first[0].1 + Vec3::Z).length() < 1e-9, "{:?}", first[0].1);
+        let poses = hand.configurations(&s, &set);
+        assert!(!poses.is_empty());
+        assert!(
+            poses.iter().all(|p| p.joints["approach"].abs() > 1e-6),
+            "{:?}",
+            poses
+                .iter()
+                .map(|p| p.joints["approach"])
+                .collect::<Vec<_>>()
+        );
+    }
+
+    #[test]
     fn a_contact_low_above_the_table_is_held_near_the_fingertips() {
         // A 20 mm wide block on a table, its sides pinched 8 mm up: with the pads' centres at
         // the contacts the fingertips (half a pad, 10.5 mm, beyond them) would reach under

@@ -217,7 +217,7 @@ fn normal_lines_axis(
     };
     let mut weights = vec![1.0; lines.len()];
     let mut out = None;
-    for _ in 0..6 {
+    for round in 0..6 {
         let (mut m, mut b) = ([[0.0f64; 2]; 2], [0.0f64; 2]);
         for ((p, _, d), &w) in lines.iter().zip(&weights) {
             // Distance to the line: the projection across its direction.
@@ -242,6 +242,9 @@ fn normal_lines_axis(
             (m[0][0] * b[1] - m[1][0] * b[0]) / det,
         ];
         out = Some((a, (trace - root) / (trace + root)));
+        if round == 5 {
+            break;
+        }
         let r: Vec<f64> = lines.iter().map(|l| distance(a, l)).collect();
         let mut sorted = r.clone();
         sorted.sort_by(f64::total_cmp);
@@ -1182,6 +1185,14 @@ impl CloudSurface {
         // on average half a ray step short of it, a step of `clear` / 2 / sin(elevation).
         let elevation = toward.normalize_or_zero().dot(up).clamp(0.3, 1.0);
         let c = c - along * (0.125 * clear / elevation);
+        // Round sides place the axis where their normal lines cross, within the seen extents
+        // (on a bottle's, a bowl's or a ball's view the search below stops 1–3 mm off it).
+        if let Some(a) = normal_lines_axis(seen, &self.normals[0][..z], up, c, viewpoint)
+            && (far..=near).contains(&a.dot(along))
+            && (left..=right).contains(&a.dot(across))
+        {
+            return a;
+        }
         let sample: Vec<Vec3> = seen.iter().step_by((z / 256).max(1)).copied().collect();
         let cost = |a: Vec3| {
             sample
@@ -1218,16 +1229,10 @@ impl CloudSurface {
             || z < SEARCH_POINTS
             || !sideways
         {
-            // Round sides place it where their normal lines cross; otherwise the half-width
-            // guess must agree clearly better with the view than the middle of the extents
-            // (its cost under ROUND_MARGIN of theirs: on a box's view the two differ by under
-            // 1 % and the guess lies 4–7 mm off, a box's extents being central).
-            if let Some(a) = normal_lines_axis(seen, &self.normals[0][..z], up, c, viewpoint)
-                && (far..=near).contains(&a.dot(along))
-                && (left..=right).contains(&a.dot(across))
-            {
-                return a;
-            }
+            // The half-width guess must agree clearly better with the view than the middle of
+            // the extents (its cost under ROUND_MARGIN of theirs: on a box's view the two
+            // differ by under 1 % and the guess lies 4–7 mm off, a box's extents being
+            // central).
             return if cost(round) < ROUND_MARGIN * cost(c) {
                 round
             } else {
@@ -1255,14 +1260,6 @@ impl CloudSurface {
         };
         let step = 0.5 * clear;
         let at = |k: i32| c + along * (k as f64 * step);
-        // Round sides place the axis where their normal lines cross (the search below
-        // stops 1–3 mm off it on a bottle's, a bowl's or a ball's view).
-        if let Some(a) = normal_lines_axis(seen, &self.normals[0][..z], up, c, viewpoint)
-            && within(a)
-            && (left..=right).contains(&a.dot(across))
-        {
-            return a;
-        }
         let mut best = (cost(c), c);
         better(&mut best, round);
         // Which step of the range holds the best (0: the estimate or the round candidate).

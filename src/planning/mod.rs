@@ -1216,10 +1216,14 @@ impl<'a> Planner<'a> {
     /// At most `wanted` of `z` points, no more than leave a quarter of
     /// [`Hand::candidate_budget`] sets, at least n.
     fn within_relaxed_budget(&self, wanted: usize, z: usize) -> usize {
+        self.within_sets(wanted, z, self.hand.candidate_budget() / 4.0)
+    }
+
+    /// As many of `wanted` points as leave at most `budget` candidate sets, at least n and
+    /// at most `z`.
+    fn within_sets(&self, wanted: usize, z: usize, budget: f64) -> usize {
         let n = self.hand.fingers();
-        within_budget(wanted, n, self.hand.candidate_budget() / 4.0)
-            .max(n)
-            .min(z)
+        within_budget(wanted, n, budget).max(n).min(z)
     }
 
     /// `count` points spread over the whole object (the most probable of each cell of a
@@ -1253,10 +1257,7 @@ impl<'a> Planner<'a> {
     /// How many points the relaxed pass's last resort spreads over the object: as many of
     /// `z` as leave [`Hand::last_resort_budget`] sets (at least n).
     fn spread_count(&self, z: usize) -> usize {
-        let n = self.hand.fingers();
-        within_budget(z, n, self.hand.last_resort_budget())
-            .max(n)
-            .min(z)
+        self.within_sets(z, z, self.hand.last_resort_budget())
     }
 
     /// The relaxed pass's last resort when its most probable points reach nothing:

@@ -102,13 +102,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     .filter_map(|x| x.as_f64())
                     .collect()
             };
-            let contacts: Vec<[f64; 3]> = g["contacts"]
+            let contacts: Vec<([f64; 3], [f64; 3])> = g["contacts"]
                 .as_array()
                 .into_iter()
                 .flatten()
                 .map(|c| {
-                    let p = nums(&c["point"]);
-                    [p[0], p[1], p[2]]
+                    let (p, n) = (nums(&c["point"]), nums(&c["normal"]));
+                    ([p[0], p[1], p[2]], [n[0], n[1], n[2]])
                 })
                 .collect();
             let pose = &g["configuration"]["pose"];

@@ -84,8 +84,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 if std::env::var("DETAIL").is_ok_and(|v| v == "1") {
                     for g in plan.grasps.iter().take(1) {
                         let v3 = |v: &[f64]| grasp_synth::geometry::Vec3::new(v[0], v[1], v[2]);
-                        let points: Vec<[f64; 3]> =
-                            g.contacts.iter().map(|c| v3(&c.point).to_array()).collect();
+                        let points: Vec<([f64; 3], [f64; 3])> = g
+                            .contacts
+                            .iter()
+                            .map(|c| (v3(&c.point).to_array(), v3(&c.normal).to_array()))
+                            .collect();
                         println!(
                             "    first grasp: flagged {} confidence {:.2}, on the mesh {}",
                             g.quality.force_closure,

@@ -425,19 +425,40 @@ impl MeshObject {
         (projection.point, self.normals[triangle as usize])
     }
 
-    /// Whether contacts make a force-closure grasp of the real object at friction `mu`: each
-    /// within [`MESH_TOLERANCE`] of the mesh (a contact on a hidden side the planner made up
-    /// fails), judged with the mesh's normals there and its center of mass.
-    pub fn force_closure(&self, contacts: &[[f64; 3]], mu: f64) -> bool {
+    /// Where a fingertip meets the real object when it presses at `point` along `-normal`
+    /// (the plan's contact and outward normal): it comes from [`MESH_TOLERANCE`] outside
+    /// along `normal` and moves along `-normal` at most twice that; the first face it meets
+    /// must face it and lie within [`MESH_TOLERANCE`] of `point`. The point met and that
+    /// face's outward normal; `None` when the finger would start inside the object (the
+    /// first face met faces away), slides past, or meets a face farther off — a contact on a
+    /// hidden side the planner made up, or turned inside out on a solid part. On a wall
+    /// thinner than the tolerance the plan's normal says which face the finger comes to, as
+    /// a robot pressing along it would; the nearest face, which a point's noise decides
+    /// there, does not.
+    pub fn touched(&self, point: [f64; 3], normal: [f64; 3]) -> Option<(Vec3, Vec3)> {
+        let p = Vec3::from_array(point);
+        let n = Vec3::from_array(normal).try_normalize()?;
+        let start = p + n * MESH_TOLERANCE;
+        let ray = Ray::new(start, -n);
+        let hit = self
+            .mesh
+            .cast_local_ray_and_get_normal(&ray, 2.0 * MESH_TOLERANCE, false)?;
+        let face = self.normals.get(hit.subshape as usize).copied()?;
+        let at = start - n * hit.time_of_impact;
+        (face.dot(n) > 0.0 && (at - p).length() <= MESH_TOLERANCE).then_some((at, face))
+    }
+
+    /// Whether contacts (each a point and the plan's outward normal there) make a
+    /// force-closure grasp of the real object at friction `mu`, judged where each fingertip
+    /// meets the mesh ([`MeshObject::touched`]; a contact that meets none fails), with the
+    /// mesh's normals there and its center of mass.
+    pub fn force_closure(&self, contacts: &[([f64; 3], [f64; 3])], mu: f64) -> bool {
         let mut on_surface = Vec::with_capacity(contacts.len());
-        for c in contacts {
-            let c = Vec3::from_array(*c);
-            let (p, n) = self.nearest(c);
-            let off = (p - c).length();
-            if off.is_nan() || off > MESH_TOLERANCE {
+        for &(point, normal) in contacts {
+            let Some((at, face)) = self.touched(point, normal) else {
                 return false;
-            }
-            on_surface.push((c, -n));
+            };
+            on_surface.push((at, -face));
         }
         let w = crate::geometry::quality::wrenches_3d(
             &on_surface,
@@ -544,11 +565,55 @@ mod tests {
     #[test]
     fn an_antipodal_pair_holds_and_a_pair_off_the_surface_does_not() {
         let b = cuboid();
-        assert!(b.force_closure(&[[-0.02, 0.0, 0.01], [0.02, 0.0, 0.01]], 0.5));
+        let (x, y) = ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
+        let minus = |v: [f64; 3]| v.map(|c| -c);
+        assert!(b.force_closure(
+            &[([-0.02, 0.0, 0.01], minus(x)), ([0.02, 0.0, 0.01], x)],
+            0.5
+        ));
         // Two contacts on the same face.
-        assert!(!b.force_closure(&[[0.02, -0.01, 0.01], [0.02, 0.01, 0.01]], 0.5));
+        assert!(!b.force_closure(&[([0.02, -0.01, 0.01], x), ([0.02, 0.01, 0.01], x)], 0.5));
         // Mirrored 1 cm beyond the real face: not on the object.
-        assert!(!b.force_closure(&[[-0.02, 0.0, 0.01], [0.03, 0.0, 0.01]], 0.5));
+        assert!(!b.force_closure(
+            &[([-0.02, 0.0, 0.01], minus(x)), ([0.03, 0.0, 0.01], x)],
+            0.5
+        ));
+        // Normals turned inside out on a solid: each fingertip would start inside.
+        assert!(!b.force_closure(
+            &[([-0.02, 0.0, 0.01], x), ([0.02, 0.0, 0.01], minus(x))],
+            0.5
+        ));
+        // 1.5 mm beside the -x face (the nearest face within the tolerance) but pressing
+        // along y: its line runs beside the box.
+        assert!(!b.force_closure(
+            &[([-0.0215, 0.0, 0.01], minus(y)), ([0.02, 0.0, 0.01], x)],
+            0.5
+        ));
+        assert!(b.force_closure(
+            &[([-0.0215, 0.0, 0.01], minus(x)), ([0.02, 0.0, 0.01], x)],
+            0.5
+        ));
+    }
+
+    #[test]
+    fn a_pinch_across_a_wall_thinner_than_the_tolerance_holds_from_either_side() {
+        // A plate 1.2 mm thick; two points in its middle, 0.6 mm from both faces, so that
+        // the nearest face is the noise's to say. Each fingertip meets the face it presses
+        // on.
+        let plate = MeshObject::cuboid("plate", [0.06, 0.06, 0.0012]);
+        let (up, down) = ([0.0, 0.0, 1.0], [0.0, 0.0, -1.0]);
+        let (a, b) = ([0.0, 0.0, 0.0006], [0.0002, 0.0, 0.0006]);
+        assert!(plate.force_closure(&[(a, up), (b, down)], 0.5));
+        assert!(plate.force_closure(&[(a, down), (b, up)], 0.5));
+        let (at, face) = plate
+            .touched(a, down)
+            .expect("a finger from below meets the plate");
+        assert!(
+            (at.z - 0.0).abs() < 1e-9 && face.z < -0.99,
+            "{at:?} {face:?}"
+        );
+        // Both from above: no closure.
+        assert!(!plate.force_closure(&[(a, up), (b, up)], 0.5));
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! The three-finger hand on the real-mesh eval's clouds, stage by stage: the eval's protocol
-//! (the operator's grasps on the other objects), then each named object's rows planned — the
+//! (the operator's grasps on the other objects, drawn after the jaw's as the eval draws
+//! them, so that the models are the eval's), then each named object's rows planned — the
 //! eval's own clouds (`eval::real::row_seed`, the three-finger hand's rows), full clouds,
 //! views with a center and views without — with each plan's stage times and counts.
 //! `cargo run --release --example profile_three -- [names,comma,separated] [plans]`
@@ -10,7 +11,7 @@
 use grasp_synth::eval::real::{
     RealSettings, leave_out, operator_examples_all, row_cloud, row_seed,
 };
-use grasp_synth::hands::{ThreeFinger, ThreeFingerParams};
+use grasp_synth::hands::{ParallelJaw, ParallelJawParams, ThreeFinger, ThreeFingerParams};
 use grasp_synth::planning::{Planner, PlannerSettings};
 use grasp_synth::rng::SplitMix64;
 use grasp_synth::sim::mesh::{load_objects, objects_dir};
@@ -31,6 +32,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let modes: Vec<&str> = modes.split(',').collect();
     let settings = RealSettings::full(1);
     let mut rng = SplitMix64::new(1);
+    // The eval draws the jaw's operator grasps first, from the same stream.
+    let jaw = ParallelJaw::new(ParallelJawParams::FRANKA)?;
+    operator_examples_all(&jaw, &objects, &settings, &mut rng);
     let shown = operator_examples_all(&hand, &objects, &settings, &mut rng);
     let repeat: usize = std::env::var("REPEAT")
         .ok()

@@ -174,3 +174,71 @@ fn a_three_finger_plan_with_no_force_closure_in_the_strict_pass_looks_past_the_f
     }
     assert!(looked_past >= 1, "no plan looked past the filter");
 }
+
+/// Never a set the planner judges open before one it judges force closure: with friction
+/// low enough (μ 0.2) that no contact's cone survives its normal spread on a noisy sphere,
+/// no set is robust force closure, and examples that teach open sets rank open sets
+/// first; a set force closure by the estimated normals lies past the first ones ranked,
+/// and a hand that holds only in force closure must find it there.
+#[test]
+fn a_three_finger_plan_puts_a_set_it_judges_force_closure_before_open_ones_it_ranks_higher() {
+    let hand = ThreeFinger::new(ThreeFingerParams::EXAMPLE).unwrap();
+    let sphere = scaled_solids()[0];
+    let mu = 0.2;
+    let mut rng = SplitMix64::new(31);
+    // The operator shows grasps the hand reaches that are not force closure (three
+    // contacts on one side).
+    let mut examples = Vec::new();
+    while examples.len() < 8 {
+        let cloud = sample_cloud(sphere, 1500, 0.0005, None, &mut rng).input;
+        let object = Object::Cloud(cloud);
+        let s = surface(&object);
+        for _ in 0..20_000 {
+            let set: Vec<usize> = (0..3).map(|_| rng.below(s.len())).collect();
+            if set[0] != set[1]
+                && set[1] != set[2]
+                && set[0] != set[2]
+                && hand.reachable(&s, &set)
+                && !s.force_closure(&set, mu)
+            {
+                let contacts = set.iter().map(|&i| s.source_index(i)).collect();
+                examples.push(grasp_synth::training::TrainingExample {
+                    id: examples.len() as i64,
+                    object: object.clone(),
+                    contacts,
+                    joints: None,
+                    label: grasp_synth::training::Label::Good,
+                    task: "default".into(),
+                });
+                break;
+            }
+        }
+    }
+    let model = train(&hand, "default", &examples, &TrainingSettings::default()).unwrap();
+    let planner = Planner::new(&model, &hand).unwrap();
+    // (On a sphere the point filter admits nothing: the relaxed pass plans.)
+    let settings = PlannerSettings {
+        top_k: 1,
+        mu,
+        ..PlannerSettings::default()
+    };
+    for _ in 0..4 {
+        let object = Object::Cloud(sample_cloud(sphere, 1500, 0.0005, None, &mut rng).input);
+        let plan = planner.plan(&object, &settings).unwrap();
+        let s = planner.surface(&object).unwrap();
+        let g = plan
+            .grasps
+            .first()
+            .unwrap_or_else(|| panic!("no grasp: {:?} {:?}", plan.stages, plan.reason));
+        let set: Vec<usize> = g.contacts.iter().map(|c| c.index).collect();
+        assert!(
+            !g.quality.force_closure,
+            "robust closure at μ {mu}: {set:?}"
+        );
+        assert!(
+            s.force_closure(&set, mu),
+            "{set:?}: open, with {} reachable sets",
+            plan.stages.reachable_sets
+        );
+    }
+}

@@ -17,7 +17,9 @@
 //! above the contact plane, one of each finger's two elbow solutions must be within its
 //! limits and put the pad against the surface (pushing within [`PUSH_CONE`] of the inward
 //! normal), and no cloud point may lie inside the palm; the palm and each finger's base,
-//! elbow and tip must keep to the free side of a support plane and out of keep-out boxes.
+//! elbow and tip, and each pad's outside (its contact moved by `pad_radius` along the
+//! outward normal: a pad cannot press on a box's underside where the box stands on a
+//! table), must keep to the free side of a support plane and out of keep-out boxes.
 //! Each solution is one configuration. Links are not collision-checked against the cloud.
 //!
 //! The contacts' normals must point away from their centroid (a hand closes on an object
@@ -662,6 +664,21 @@ impl ThreeFinger {
             return out;
         }
         let p = &self.params;
+        // A pad presses from outside its contact: with its outside (the contact moved by
+        // the pad's radius along the outward normal) beyond the support or in a keep-out
+        // box, it cannot get there (under a box standing on a table, say).
+        let obstacles = s.obstacles();
+        if !obstacles.is_empty()
+            && (0..3).any(|k| {
+                obstacles.hit_by_box(
+                    pts[k] + normals[k] * p.pad_radius,
+                    [Vec3::X, Vec3::Y, Vec3::Z],
+                    [0.0; 3],
+                )
+            })
+        {
+            return out;
+        }
         let w = p.finger_separation / 2.0;
         let reach = p.link1 + p.link2;
         let turns = PALM_TURNS.map(f64::sin_cos);
@@ -953,7 +970,7 @@ impl Hand for ThreeFinger {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::{CloudInput, FeatureSettings, Sampling};
+    use crate::geometry::{CloudInput, FeatureSettings, Sampling, Support};
 
     fn hand() -> ThreeFinger {
         ThreeFinger::new(ThreeFingerParams::EXAMPLE).unwrap()
@@ -961,6 +978,11 @@ mod tests {
 
     /// A sphere of radius r on a Fibonacci lattice, exact normals.
     fn sphere(r: f64, n: usize) -> Surface {
+        sphere_on(r, n, None)
+    }
+
+    /// [`sphere`] standing on `support`.
+    fn sphere_on(r: f64, n: usize, support: Option<Support>) -> Surface {
         let golden = PI * (3.0 - 5f64.sqrt());
         let mut points = Vec::new();
         let mut normals = Vec::new();
@@ -977,10 +999,43 @@ mod tests {
             normals: Some(normals),
             center_of_mass: Some([0.0; 3]),
             viewpoint: None,
-            support: None,
+            support,
             keep_out: Vec::new(),
         };
         Surface::from_input(&input, &Sampling::Count(n), &FeatureSettings::default()).unwrap()
+    }
+
+    #[test]
+    fn a_pad_does_not_press_from_beneath_the_support_an_object_stands_on() {
+        // A ball of 3 cm radius standing on the table z = -3 cm: a pad on its underside
+        // would press from inside the table, though the contact itself lies above it.
+        let (r, n) = (0.03, 400);
+        let free = sphere(r, n);
+        let standing = sphere_on(r, n, Some(Support::Plane([0.0, 0.0, 1.0, r])));
+        let Surface::Cloud(c) = &standing else {
+            unreachable!()
+        };
+        let h = hand();
+        let radius = h.params.pad_radius;
+        let beneath = |i: usize| c.points()[i].z + c.normal(i).z * radius < -r;
+        let low: Vec<usize> = (0..c.len()).filter(|&i| beneath(i)).collect();
+        let mut reached_free = 0;
+        for &a in low.iter().step_by(4) {
+            for b in (0..c.len()).step_by(7) {
+                for k in (0..c.len()).step_by(11) {
+                    if a == b || b == k || a == k {
+                        continue;
+                    }
+                    let set = [a, b, k];
+                    reached_free += usize::from(h.reachable(&free, &set));
+                    assert!(!h.reachable(&standing, &set), "{set:?}");
+                }
+            }
+        }
+        assert!(
+            reached_free > 0,
+            "no set with a pad beneath the table is reached even free"
+        );
     }
 
     fn nearest(s: &Surface, p: Vec3) -> usize {

@@ -1469,9 +1469,11 @@ impl<'a> Planner<'a> {
     /// ([`Planner::tier`] 0). `tiers` keeps each set's tier across passes over the same
     /// sets (one [`Tiers`] per plan). Past the window, tiers are computed in parallel chunks
     /// of [`TIER_CHUNK`] sets, then read in rank order, so the grasps are those of a
-    /// sequential search (before the deadline); there only first-tier sets are looked for,
-    /// and a set whose robust force closure cannot hold ([`Surface::robust_possible`]) is
-    /// not tiered.
+    /// sequential search (before the deadline); there the first tier is looked for, and a
+    /// set whose robust force closure cannot hold ([`Surface::robust_possible`]) is not
+    /// tiered — but for a hand that holds only in force closure
+    /// ([`Hand::needs_force_closure`]) every set is, and keeps its tier, so that no set the
+    /// planner judges open goes before one it judges force closure.
     #[allow(clippy::too_many_arguments)]
     pub fn hand_configuration(
         &self,
@@ -1508,10 +1510,16 @@ impl<'a> Planner<'a> {
                 .with_min_len(TIER_CHUNK / 8)
                 .for_each(|slot| slot.0 = Some(tier(slot.1)));
             let mut found = head.iter().filter(|h| h.0 == Some(0)).count();
-            // Past the window only the first tier is looked for: a set whose robust force
-            // closure cannot hold (a contact's cone narrowed to nothing) is not tiered.
+            // Past the window the first tier is looked for: a set whose robust force closure
+            // cannot hold (a contact's cone narrowed to nothing) is not tiered — but for a
+            // hand that holds only in force closure every set is, and keeps its tier, so
+            // that a set force closure by the estimated normals goes before the window's
+            // that are not (the three-finger hand on a noisy can found none robust, and
+            // answered with one the planner itself judged open).
+            let closure_hand = self.hand.needs_force_closure();
             let may_lead = |c: &RankedSet| {
-                surface.robust_possible(&sets[c.set * n..(c.set + 1) * n], settings.mu)
+                closure_hand
+                    || surface.robust_possible(&sets[c.set * n..(c.set + 1) * n], settings.mu)
             };
             'search: for chunk in tail.chunks_mut(TIER_CHUNK) {
                 if found >= settings.top_k || deadline.is_some_and(|d| Instant::now() >= d) {
@@ -1528,14 +1536,18 @@ impl<'a> Planner<'a> {
                     if found >= settings.top_k {
                         break 'search;
                     }
-                    if may_lead(slot.1) && tier(slot.1) == 0 {
-                        slot.0 = Some(0);
-                        found += 1;
+                    if may_lead(slot.1) {
+                        let t = tier(slot.1);
+                        found += usize::from(t == 0);
+                        if t == 0 || closure_hand {
+                            slot.0 = Some(t);
+                        }
                     }
                 }
             }
-            // The first tier (window and past it) in rank order, then the window's other
-            // tiers, then the rest in rank order (stable).
+            // By tier in rank order: the first tier (window and past it), then the others
+            // (the window's, and past it a closure hand's), then the rest in rank order
+            // (stable).
             order.sort_by_key(|slot| slot.0.unwrap_or(u8::MAX));
         }
         let mut first_tier = 0;

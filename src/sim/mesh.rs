@@ -427,25 +427,28 @@ impl MeshObject {
 
     /// Where a fingertip meets the real object when it presses at `point` along `-normal`
     /// (the plan's contact and outward normal): it comes from [`MESH_TOLERANCE`] outside
-    /// along `normal` and moves along `-normal` at most twice that; the first face it meets
-    /// must face it and lie within [`MESH_TOLERANCE`] of `point`. The point met and that
-    /// face's outward normal; `None` when the finger would start inside the object (the
-    /// first face met faces away), slides past, or meets a face farther off — a contact on a
-    /// hidden side the planner made up, or turned inside out on a solid part. On a wall
-    /// thinner than the tolerance the plan's normal says which face the finger comes to, as
-    /// a robot pressing along it would; the nearest face, which a point's noise decides
-    /// there, does not.
+    /// along `normal`, above the table z = 0 the object rests on, and moves along `-normal`
+    /// at most twice that (so it meets nothing farther than the tolerance from `point`); the
+    /// first face it meets must face it. The point met and that face's outward normal;
+    /// `None` when the finger would start below the table or inside the object (the first
+    /// face met faces away), or meets nothing — a contact more than the tolerance off the
+    /// surface along its normal (on a hidden side the planner made up, say), or turned
+    /// inside out on a part thicker than the tolerance. On a wall thinner than the tolerance
+    /// the plan's normal says which face the finger comes to, as a robot pressing along it
+    /// would; the nearest face, which a point's noise decides there, does not.
     pub fn touched(&self, point: [f64; 3], normal: [f64; 3]) -> Option<(Vec3, Vec3)> {
         let p = Vec3::from_array(point);
         let n = Vec3::from_array(normal).try_normalize()?;
         let start = p + n * MESH_TOLERANCE;
+        if start.z < 0.0 {
+            return None;
+        }
         let ray = Ray::new(start, -n);
         let hit = self
             .mesh
             .cast_local_ray_and_get_normal(&ray, 2.0 * MESH_TOLERANCE, false)?;
         let face = self.normals.get(hit.subshape as usize).copied()?;
-        let at = start - n * hit.time_of_impact;
-        (face.dot(n) > 0.0 && (at - p).length() <= MESH_TOLERANCE).then_some((at, face))
+        (face.dot(n) > 0.0).then_some((start - n * hit.time_of_impact, face))
     }
 
     /// Whether contacts (each a point and the plan's outward normal there) make a
@@ -597,23 +600,44 @@ mod tests {
 
     #[test]
     fn a_pinch_across_a_wall_thinner_than_the_tolerance_holds_from_either_side() {
-        // A plate 1.2 mm thick; two points in its middle, 0.6 mm from both faces, so that
-        // the nearest face is the noise's to say. Each fingertip meets the face it presses
-        // on.
+        // A wall 1.2 mm thick standing on the table; two points in its middle, 0.6 mm from
+        // both faces, so that the nearest face is the noise's to say. Each fingertip meets
+        // the face it presses on.
+        let wall = MeshObject::cuboid("wall", [0.0012, 0.06, 0.06]);
+        let (out, back) = ([1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]);
+        let (a, b) = ([0.0, 0.0, 0.03], [0.0, 0.0, 0.0302]);
+        assert!(wall.force_closure(&[(a, out), (b, back)], 0.5));
+        assert!(wall.force_closure(&[(a, back), (b, out)], 0.5));
+        let (at, face) = wall
+            .touched(a, back)
+            .expect("a finger from -x meets the wall");
+        assert!(
+            (at.x + 0.0006).abs() < 1e-9 && face.x < -0.99,
+            "{at:?} {face:?}"
+        );
+        // Both from one side: no closure.
+        assert!(!wall.force_closure(&[(a, out), (b, out)], 0.5));
+        // A plate lying on the table is not reached from below, however thin.
         let plate = MeshObject::cuboid("plate", [0.06, 0.06, 0.0012]);
         let (up, down) = ([0.0, 0.0, 1.0], [0.0, 0.0, -1.0]);
         let (a, b) = ([0.0, 0.0, 0.0006], [0.0002, 0.0, 0.0006]);
-        assert!(plate.force_closure(&[(a, up), (b, down)], 0.5));
-        assert!(plate.force_closure(&[(a, down), (b, up)], 0.5));
-        let (at, face) = plate
-            .touched(a, down)
-            .expect("a finger from below meets the plate");
-        assert!(
-            (at.z - 0.0).abs() < 1e-9 && face.z < -0.99,
-            "{at:?} {face:?}"
+        assert!(plate.touched(a, up).is_some());
+        assert!(plate.touched(a, down).is_none());
+        assert!(!plate.force_closure(&[(a, up), (b, down)], 0.5));
+        // Lifted 5 mm off the table (resting on something else), the pinch holds.
+        let mut text = String::new();
+        for z in [0.005, 0.0062] {
+            for (x, y) in [(-0.03, -0.03), (0.03, -0.03), (0.03, 0.03), (-0.03, 0.03)] {
+                text.push_str(&format!("v {x} {y} {z}\n"));
+            }
+        }
+        text.push_str(
+            "f 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\n\
+             f 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n",
         );
-        // Both from above: no closure.
-        assert!(!plate.force_closure(&[(a, up), (b, up)], 0.5));
+        let lifted = MeshObject::from_obj("lifted", &text).expect("the plate's OBJ text parses");
+        let (a, b) = ([0.0, 0.0, 0.0056], [0.0002, 0.0, 0.0056]);
+        assert!(lifted.force_closure(&[(a, up), (b, down)], 0.5));
     }
 
     #[test]

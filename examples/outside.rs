@@ -5,10 +5,12 @@
 //! `viewpoint`, no center of mass); `judge DIR` reads the service's answer and judges each
 //! grasp on the true mesh and by physics. `OBJECT=name` holds out another mesh; `FULL=1`
 //! plans on a full cloud of it (4,000 points, the table as `support: {"plane": …}`) instead
-//! of the camera's view.
+//! of the camera's view. `HAND=three_finger` registers the three-finger hand instead (named
+//! `three_finger`; its grasps are judged on the mesh only, physics simulates the Franka
+//! hand).
 
 use grasp_synth::geometry::Vec3;
-use grasp_synth::hands::{ParallelJaw, ParallelJawParams};
+use grasp_synth::hands::{Hand, ParallelJaw, ParallelJawParams, ThreeFinger, ThreeFingerParams};
 use grasp_synth::rng::SplitMix64;
 use grasp_synth::sim::mesh::{load_objects, objects_dir};
 use grasp_synth::sim::physics::{FrankaHand, JawGrasp, JudgeSettings, JudgedObject};
@@ -35,14 +37,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .find(|o| o.name == name)
         .ok_or("no such object in tests/data/objects")?;
     let camera = Vec3::new(0.35, -0.2, 0.3);
+    let three = std::env::var("HAND").is_ok_and(|h| h == "three_finger");
     if mode == "make" {
         std::fs::create_dir_all(&dir)?;
-        let params = serde_json::to_value(ParallelJawParams::FRANKA)?;
-        std::fs::write(
-            dir.join("hand.json"),
-            json!({"name": "franka", "plugin": "parallel_jaw", "params": params}).to_string(),
-        )?;
-        let hand = ParallelJaw::new(ParallelJawParams::FRANKA)?;
+        let (hand, description): (Box<dyn Hand>, _) = if three {
+            (
+                Box::new(ThreeFinger::new(ThreeFingerParams::EXAMPLE)?),
+                json!({"name": "three_finger", "plugin": "three_finger",
+                       "params": serde_json::to_value(ThreeFingerParams::EXAMPLE)?}),
+            )
+        } else {
+            (
+                Box::new(ParallelJaw::new(ParallelJawParams::FRANKA)?),
+                json!({"name": "franka", "plugin": "parallel_jaw",
+                       "params": serde_json::to_value(ParallelJawParams::FRANKA)?}),
+            )
+        };
+        std::fs::write(dir.join("hand.json"), description.to_string())?;
+        let hand = hand.as_ref();
         let mut rng = SplitMix64::new(7);
         let mut out = std::fs::File::create(dir.join("examples.ndjson"))?;
         for o in objects.iter().filter(|o| o.name != name) {
@@ -51,7 +63,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 cloud.input.support =
                     Some(grasp_synth::geometry::Support::Plane([0.0, 0.0, 1.0, 0.0]));
                 if let Some(contacts) =
-                    scripted_grasp_on(&hand, &cloud.input, &cloud.normals, 0.5, 1000, &mut rng)
+                    scripted_grasp_on(hand, &cloud.input, &cloud.normals, 0.5, 1000, &mut rng)
                 {
                     writeln!(
                         out,
@@ -112,15 +124,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 })
                 .collect();
             let pose = &g["configuration"]["pose"];
-            let grasp = JawGrasp::from_pose(&nums(&pose["position"]), &nums(&pose["rotation"]))
-                .ok_or("no pose")?;
-            let outcome = judged.judge(&FrankaHand::URDF, &grasp, &JudgeSettings::default());
+            let physics = if three {
+                "not simulated (three fingers)".to_string()
+            } else {
+                let grasp = JawGrasp::from_pose(&nums(&pose["position"]), &nums(&pose["rotation"]))
+                    .ok_or("no pose")?;
+                format!(
+                    "{:?}",
+                    judged.judge(&FrankaHand::URDF, &grasp, &JudgeSettings::default())
+                )
+            };
             println!(
-                "grasp {k}: service force_closure {} confidence {:.2}; mesh force closure {}; physics {:?}",
+                "grasp {k}: service force_closure {} confidence {:.2}; mesh force closure {}; physics {physics}",
                 g["quality"]["force_closure"],
                 g["quality"]["confidence"].as_f64().unwrap_or(0.0),
                 bottle.force_closure(&contacts, 0.5),
-                outcome
             );
         }
     }

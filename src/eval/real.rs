@@ -110,9 +110,10 @@ pub struct RealRow {
     /// Each first grasp's `quality.confidence`, and whether it is force closure on the mesh.
     pub confidences: Vec<(f64, bool)>,
     /// The contacts of each first grasp the planner called force closure that is not on the
-    /// true mesh: the calibration's misses.
+    /// true mesh, each a point and the plan's normal there (as the judge took them): the
+    /// calibration's misses.
     #[serde(default)]
-    pub flagged_misses: Vec<Vec<[f64; 3]>>,
+    pub flagged_misses: Vec<Vec<([f64; 3], [f64; 3])>>,
     /// The jaw: each first grasp's pose and contacts, and what the physics judge made of it
     /// (a simulated Franka hand closing on it and lifting the object 10 cm).
     pub judged: Vec<JudgedPose>,
@@ -400,7 +401,7 @@ pub fn leave_one_real_object_out(
                         row.flagged += 1;
                         row.flagged_true += usize::from(truly);
                         if !truly {
-                            row.flagged_misses.push(contacts.clone());
+                            row.flagged_misses.push(pressed.clone());
                         }
                     }
                 }

@@ -189,7 +189,7 @@ fn a_three_finger_plan_puts_a_set_it_judges_force_closure_before_open_ones_it_ra
     // The operator shows grasps the hand reaches that are not force closure (three
     // contacts on one side).
     let mut examples = Vec::new();
-    while examples.len() < 8 {
+    for _ in 0..8 {
         let cloud = sample_cloud(sphere, 1500, 0.0005, None, &mut rng).input;
         let object = Object::Cloud(cloud);
         let s = surface(&object);
@@ -214,6 +214,7 @@ fn a_three_finger_plan_puts_a_set_it_judges_force_closure_before_open_ones_it_ra
             }
         }
     }
+    assert_eq!(examples.len(), 8, "an open reachable set on each cloud");
     let model = train(&hand, "default", &examples, &TrainingSettings::default()).unwrap();
     let planner = Planner::new(&model, &hand).unwrap();
     // (On a sphere the point filter admits nothing: the relaxed pass plans.)

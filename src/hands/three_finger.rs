@@ -1019,6 +1019,19 @@ mod tests {
         let radius = h.params.pad_radius;
         let beneath = |i: usize| c.points()[i].z + c.normal(i).z * radius < -r;
         let low: Vec<usize> = (0..c.len()).filter(|&i| beneath(i)).collect();
+        // Sets with no pad beneath the table still reach (its top half, say).
+        let high: Vec<usize> = (0..c.len()).filter(|&i| c.points()[i].z > 0.0).collect();
+        let mut reached_standing = 0;
+        for &a in high.iter().step_by(5) {
+            for &b in high.iter().step_by(7) {
+                for &k in high.iter().step_by(11) {
+                    if a != b && b != k && a != k {
+                        reached_standing += usize::from(h.reachable(&standing, &[a, b, k]));
+                    }
+                }
+            }
+        }
+        assert!(reached_standing > 0, "nothing reached on the standing ball");
         let mut reached_free = 0;
         for &a in low.iter().step_by(4) {
             for b in (0..c.len()).step_by(7) {

@@ -321,8 +321,10 @@ pub struct StageCounts {
     pub timed_out: bool,
     /// Whether the grasps come from reachable sets ranked without the set tree's admission:
     /// with `prefer_force_closure`, when none of the admitted sets gave a grasp that is
-    /// robust force closure within `max_lever` and some reachable set did (the
-    /// explanations' `set_rule` may then end in a "bad" leaf).
+    /// robust force closure within `max_lever` and some reachable set did, or, for a hand
+    /// that holds only in force closure, when the admitted sets' best grasp is not force
+    /// closure by the estimated normals and the reachable sets' is (the explanations'
+    /// `set_rule` may then end in a "bad" leaf).
     #[serde(default)]
     pub beyond_tree: bool,
     /// Whether the grasps come from the relaxed pass although the strict one found grasps:
@@ -1062,7 +1064,18 @@ impl<'a> Planner<'a> {
             let (wider, wider_first) = self.hand_configuration(
                 surface, &filtered, &sets.sets, &all, settings, deadline, &tiers,
             );
-            if wider_first > 0 {
+            // Kept with grasps of the first tier, or (a hand that holds only in force
+            // closure) when its best is force closure by the estimated normals and the
+            // admitted sets' best is not.
+            let closes = |g: &[Grasp]| {
+                g.first().is_some_and(|g| {
+                    let set: Vec<usize> = g.contacts.iter().map(|c| c.index).collect();
+                    surface.force_closure(&set, settings.mu)
+                })
+            };
+            if wider_first > 0
+                || (self.hand.needs_force_closure() && closes(&wider) && !closes(&grasps))
+            {
                 grasps = wider;
                 stages.beyond_tree = true;
             }
@@ -1472,8 +1485,8 @@ impl<'a> Planner<'a> {
     /// sequential search (before the deadline); there the first tier is looked for, and a
     /// set whose robust force closure cannot hold ([`Surface::robust_possible`]) is not
     /// tiered — but for a hand that holds only in force closure
-    /// ([`Hand::needs_force_closure`]) every set is, and keeps its tier, so that no set the
-    /// planner judges open goes before one it judges force closure.
+    /// ([`Hand::needs_force_closure`]) every set is until `top_k` sets force closure by the
+    /// estimated normals are known, and those go before the window's open ones.
     #[allow(clippy::too_many_arguments)]
     pub fn hand_configuration(
         &self,
@@ -1511,24 +1524,27 @@ impl<'a> Planner<'a> {
                 .for_each(|slot| slot.0 = Some(tier(slot.1)));
             let mut found = head.iter().filter(|h| h.0 == Some(0)).count();
             // Past the window the first tier is looked for: a set whose robust force closure
-            // cannot hold (a contact's cone narrowed to nothing) is not tiered — but for a
-            // hand that holds only in force closure every set is, and keeps its tier, so
-            // that a set force closure by the estimated normals goes before the window's
-            // that are not (the three-finger hand on a noisy can found none robust, and
-            // answered with one the planner itself judged open).
+            // cannot hold (a contact's cone narrowed to nothing) is not tiered. For a hand
+            // that holds only in force closure, until `top_k` sets force closure by the
+            // estimated normals (tiers 1–3) are known, window and past it, every set is, and
+            // those keep their tier, so that they go before the window's open ones (the
+            // three-finger hand on a noisy can found none robust, and answered with one the
+            // planner itself judged open).
             let closure_hand = self.hand.needs_force_closure();
-            let may_lead = |c: &RankedSet| {
-                closure_hand
-                    || surface.robust_possible(&sets[c.set * n..(c.set + 1) * n], settings.mu)
+            let closes = |t: u8| t < 4;
+            let mut closed = head.iter().filter(|h| h.0.is_some_and(closes)).count();
+            let robust = |c: &RankedSet| {
+                surface.robust_possible(&sets[c.set * n..(c.set + 1) * n], settings.mu)
             };
             'search: for chunk in tail.chunks_mut(TIER_CHUNK) {
                 if found >= settings.top_k || deadline.is_some_and(|d| Instant::now() >= d) {
                     break;
                 }
+                let wide = closure_hand && closed < settings.top_k;
                 chunk
                     .par_iter()
                     .with_min_len(TIER_CHUNK / 8)
-                    .filter(|slot| may_lead(slot.1))
+                    .filter(|slot| wide || robust(slot.1))
                     .for_each(|slot| {
                         tier(slot.1);
                     });
@@ -1536,18 +1552,20 @@ impl<'a> Planner<'a> {
                     if found >= settings.top_k {
                         break 'search;
                     }
-                    if may_lead(slot.1) {
+                    let wide = closure_hand && closed < settings.top_k;
+                    if wide || robust(slot.1) {
                         let t = tier(slot.1);
                         found += usize::from(t == 0);
-                        if t == 0 || closure_hand {
+                        if t == 0 || (wide && closes(t)) {
                             slot.0 = Some(t);
+                            closed += usize::from(closes(t));
                         }
                     }
                 }
             }
             // By tier in rank order: the first tier (window and past it), then the others
-            // (the window's, and past it a closure hand's), then the rest in rank order
-            // (stable).
+            // (the window's, and past it a closure hand's force-closure ones), then the
+            // rest in rank order (stable).
             order.sort_by_key(|slot| slot.0.unwrap_or(u8::MAX));
         }
         let mut first_tier = 0;

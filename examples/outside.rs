@@ -123,10 +123,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     ([p[0], p[1], p[2]], [n[0], n[1], n[2]])
                 })
                 .collect();
-            let pose = &g["configuration"]["pose"];
             let physics = if three {
                 "not simulated (three fingers)".to_string()
             } else {
+                let pose = &g["configuration"]["pose"];
                 let grasp = JawGrasp::from_pose(&nums(&pose["position"]), &nums(&pose["rotation"]))
                     .ok_or("no pose")?;
                 format!(

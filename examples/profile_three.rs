@@ -9,7 +9,7 @@
 //! profiler; `SHEETS=0` trains (and so plans) without thin walls kept apart; `DETAIL=1`
 //! prints each plan's first grasp judged on the mesh, contact by contact.
 use grasp_synth::eval::real::{
-    RealSettings, leave_out, operator_examples_all, row_cloud, row_seed,
+    RealSettings, leave_out, operator_examples_all, pressed, row_cloud, row_seed,
 };
 use grasp_synth::hands::{ParallelJaw, ParallelJawParams, ThreeFinger, ThreeFingerParams};
 use grasp_synth::planning::{Planner, PlannerSettings};
@@ -88,11 +88,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 if std::env::var("DETAIL").is_ok_and(|v| v == "1") {
                     for g in plan.grasps.iter().take(1) {
                         let v3 = |v: &[f64]| grasp_synth::geometry::Vec3::new(v[0], v[1], v[2]);
-                        let points: Vec<([f64; 3], [f64; 3])> = g
-                            .contacts
-                            .iter()
-                            .map(|c| (v3(&c.point).to_array(), v3(&c.normal).to_array()))
-                            .collect();
+                        let points = pressed(g);
                         println!(
                             "    first grasp: flagged {} confidence {:.2}, on the mesh {}",
                             g.quality.force_closure,

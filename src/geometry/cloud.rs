@@ -100,6 +100,11 @@ impl Obstacles {
         self.support.is_none() && self.keep_out.is_empty()
     }
 
+    /// Whether a point lies beyond the support plane or inside a keep-out box.
+    pub fn hit_by_point(&self, p: Vec3) -> bool {
+        self.hit_by_box(p, [Vec3::X, Vec3::Y, Vec3::Z], [0.0; 3])
+    }
+
     /// Whether a box (center `c`, half extents `h` along the unit axes `axes`) crosses the
     /// support plane or overlaps a keep-out box (separating axes).
     pub fn hit_by_box(&self, c: Vec3, axes: [Vec3; 3], h: [f64; 3]) -> bool {

@@ -616,7 +616,7 @@ impl ThreeFinger {
             let tip = self.fingertip(palm, axes, spread, k, joints[k]);
             [base, elbow, tip]
                 .iter()
-                .any(|&q| obstacles.hit_by_box(q, axes, [0.0; 3]))
+                .any(|&q| obstacles.hit_by_point(q))
         })
     }
 
@@ -669,13 +669,7 @@ impl ThreeFinger {
         // box, it cannot get there (under a box standing on a table, say).
         let obstacles = s.obstacles();
         if !obstacles.is_empty()
-            && (0..3).any(|k| {
-                obstacles.hit_by_box(
-                    pts[k] + normals[k] * p.pad_radius,
-                    [Vec3::X, Vec3::Y, Vec3::Z],
-                    [0.0; 3],
-                )
-            })
+            && (0..3).any(|k| obstacles.hit_by_point(pts[k] + normals[k] * p.pad_radius))
         {
             return out;
         }

@@ -394,6 +394,27 @@ impl Surface {
         }
     }
 
+    /// Whether every contact of `cand` is within `radius` (along the surface) of a distinct
+    /// contact of `good` (greedy matching, exact for n = 2).
+    pub(crate) fn near_set(&self, cand: &[usize], good: &[usize], radius: f64) -> bool {
+        let mut used = vec![false; good.len()];
+        cand.iter().all(|&c| {
+            let best = good
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| !used[*k])
+                .map(|(k, &g)| (k, self.surface_distance(c, g)))
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            match best {
+                Some((k, d)) if d <= radius => {
+                    used[k] = true;
+                    true
+                }
+                _ => false,
+            }
+        })
+    }
+
     /// Distance along the surface between two points (2D: the shorter arc; 3D: Euclidean).
     pub fn surface_distance(&self, a: usize, b: usize) -> f64 {
         match self {

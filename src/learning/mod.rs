@@ -5,6 +5,7 @@
 pub mod baselines;
 pub mod c45;
 pub mod dataset;
+pub mod kernel;
 pub mod knn;
 
 pub use c45::{C45Params, DecisionPath, DecisionTree, PathStep, Prediction};

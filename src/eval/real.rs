@@ -454,6 +454,92 @@ pub fn pressed(grasp: &crate::planning::Grasp) -> Vec<([f64; 3], [f64; 3])> {
         .collect()
 }
 
+/// The real-mesh report's physics tables: the jaw's first grasps judged by physics per
+/// mode, and the oracle's search.
+fn physics_section(out: &mut String, report: &RealReport) {
+    // Liftable: the oracle found a lifting grasp, or a planned one lifted it.
+    let liftable = |object: &str| {
+        report
+            .oracle
+            .iter()
+            .any(|o| o.object == object && o.search.graspable())
+            || report
+                .rows
+                .iter()
+                .any(|r| r.object == object && r.lifted() > 0)
+    };
+    out.push_str("\n## Physics\n\nWhat the physics judge made of the jaw's first grasps: a Franka hand (the boxes of `franka_hand.urdf`) placed where the plan says, fingers closed with 70 N, lifted 10 cm in 1 s and held 1 s, the object a V-HACD decomposition of its mesh on the table (friction 0.5, 0.3 kg). `liftable`: the plans on objects that some grasp of the hand lifts (the search below found one, or a planned grasp lifted it), and of those, how many the first grasp lifted and how many got no grasp.\n\n| mode | lifted | dropped | open hand hits the object | hand below the table | no grasp | liftable | lifted of liftable | no grasp, though one lifts |\n|---|---|---|---|---|---|---|---|---|\n");
+    for mode in ["full", "view+com", "view"] {
+        let rows: Vec<&RealRow> = report
+            .rows
+            .iter()
+            .filter(|r| r.hand == "parallel_jaw" && r.mode == mode)
+            .collect();
+        let count = |o: Outcome| {
+            rows.iter()
+                .flat_map(|r| r.judged.iter())
+                .filter(|j| j.outcome == o)
+                .count()
+        };
+        let ungrasped: usize = rows.iter().map(|r| r.plans - r.judged.len()).sum();
+        let can: Vec<&&RealRow> = rows.iter().filter(|r| liftable(&r.object)).collect();
+        let can_plans: usize = can.iter().map(|r| r.plans).sum();
+        let can_lifted: usize = can.iter().map(|r| r.lifted()).sum();
+        let missed: usize = can.iter().map(|r| r.plans - r.judged.len()).sum();
+        out.push_str(&format!(
+            "| {mode} | {} | {} | {} | {} | {ungrasped} | {can_plans} | {can_lifted} ({}) | {missed} |\n",
+            count(Outcome::Lifted),
+            count(Outcome::Dropped),
+            count(Outcome::HitsObject),
+            count(Outcome::HitsTable),
+            percent(can_lifted, can_plans),
+        ));
+    }
+    if !report.oracle.is_empty() {
+        out.push_str("\n## Can the hand lift it at all?\n\nA search that does not use the planner (`sim::oracle`): pairs of points on the true mesh facing each other across less than the opening minus 5 mm (the second normal within the friction cone of μ 0.5), the hand turned about their line in 8 steps at 4 depths, kept when the open hand fits, then simulated as above, the smallest gravity lever first, until one lifts (at most 48, at most 4 per pair; a pose within 5 mm of one simulated, its approach and closing line within 20°, is skipped). `no` means none of them lifted: as far as this search can tell, no grasp of the Franka hand lifts the object.\n\n| object | pairs | poses that fit | simulated | a grasp lifts it |\n|---|---|---|---|---|\n");
+        for o in &report.oracle {
+            out.push_str(&format!(
+                "| {} | {} | {} | {} | {} |\n",
+                o.object,
+                o.search.pairs,
+                o.search.fitting,
+                o.search.simulated,
+                if o.search.graspable() { "yes" } else { "no" }
+            ));
+        }
+    }
+}
+
+/// The real-mesh report's calibration table: first grasps by confidence.
+fn confidence_section(out: &mut String, report: &RealReport) {
+    out.push_str("\n## Confidence\n\nFirst grasps by their `quality.confidence`, and the share of them force closure on the mesh.\n\n| hand | confidence | grasps | force closure |\n|---|---|---|---|\n");
+    let mut hands: Vec<&str> = report.rows.iter().map(|r| r.hand.as_str()).collect();
+    hands.dedup();
+    for hand in hands {
+        for (lo, hi) in [(0.0, 0.25), (0.25, 0.5), (0.5, 0.75), (0.75, 1.01)] {
+            let got: Vec<bool> = report
+                .rows
+                .iter()
+                .filter(|r| r.hand == hand)
+                .flat_map(|r| r.confidences.iter())
+                .filter(|(c, _)| *c >= lo && *c < hi)
+                .map(|&(_, t)| t)
+                .collect();
+            let truly = got.iter().filter(|&&t| t).count();
+            out.push_str(&format!(
+                "| {hand} | {lo:.2}–{:.2} | {} | {} |\n",
+                hi.min(1.0),
+                got.len(),
+                if got.is_empty() {
+                    "—".to_string()
+                } else {
+                    format!("{truly} ({:.0} %)", 100.0 * truly as f64 / got.len() as f64)
+                }
+            ));
+        }
+    }
+}
+
 /// A quantile of times (nearest rank), or 0 for none.
 fn quantile(times: &[f64], q: f64) -> f64 {
     if times.is_empty() {
@@ -548,83 +634,8 @@ pub fn real_markdown(report: &RealReport) -> String {
             ));
         }
     }
-    // Liftable: the oracle found a lifting grasp, or a planned one lifted it.
-    let liftable = |object: &str| {
-        report
-            .oracle
-            .iter()
-            .any(|o| o.object == object && o.search.graspable())
-            || report
-                .rows
-                .iter()
-                .any(|r| r.object == object && r.lifted() > 0)
-    };
-    out.push_str("\n## Physics\n\nWhat the physics judge made of the jaw's first grasps: a Franka hand (the boxes of `franka_hand.urdf`) placed where the plan says, fingers closed with 70 N, lifted 10 cm in 1 s and held 1 s, the object a V-HACD decomposition of its mesh on the table (friction 0.5, 0.3 kg). `liftable`: the plans on objects that some grasp of the hand lifts (the search below found one, or a planned grasp lifted it), and of those, how many the first grasp lifted and how many got no grasp.\n\n| mode | lifted | dropped | open hand hits the object | hand below the table | no grasp | liftable | lifted of liftable | no grasp, though one lifts |\n|---|---|---|---|---|---|---|---|---|\n");
-    for mode in ["full", "view+com", "view"] {
-        let rows: Vec<&RealRow> = report
-            .rows
-            .iter()
-            .filter(|r| r.hand == "parallel_jaw" && r.mode == mode)
-            .collect();
-        let count = |o: Outcome| {
-            rows.iter()
-                .flat_map(|r| r.judged.iter())
-                .filter(|j| j.outcome == o)
-                .count()
-        };
-        let ungrasped: usize = rows.iter().map(|r| r.plans - r.judged.len()).sum();
-        let can: Vec<&&RealRow> = rows.iter().filter(|r| liftable(&r.object)).collect();
-        let can_plans: usize = can.iter().map(|r| r.plans).sum();
-        let can_lifted: usize = can.iter().map(|r| r.lifted()).sum();
-        let missed: usize = can.iter().map(|r| r.plans - r.judged.len()).sum();
-        out.push_str(&format!(
-            "| {mode} | {} | {} | {} | {} | {ungrasped} | {can_plans} | {can_lifted} ({}) | {missed} |\n",
-            count(Outcome::Lifted),
-            count(Outcome::Dropped),
-            count(Outcome::HitsObject),
-            count(Outcome::HitsTable),
-            percent(can_lifted, can_plans),
-        ));
-    }
-    if !report.oracle.is_empty() {
-        out.push_str("\n## Can the hand lift it at all?\n\nA search that does not use the planner (`sim::oracle`): pairs of points on the true mesh facing each other across less than the opening minus 5 mm (the second normal within the friction cone of μ 0.5), the hand turned about their line in 8 steps at 4 depths, kept when the open hand fits, then simulated as above, the smallest gravity lever first, until one lifts (at most 48, at most 4 per pair; a pose within 5 mm of one simulated, its approach and closing line within 20°, is skipped). `no` means none of them lifted: as far as this search can tell, no grasp of the Franka hand lifts the object.\n\n| object | pairs | poses that fit | simulated | a grasp lifts it |\n|---|---|---|---|---|\n");
-        for o in &report.oracle {
-            out.push_str(&format!(
-                "| {} | {} | {} | {} | {} |\n",
-                o.object,
-                o.search.pairs,
-                o.search.fitting,
-                o.search.simulated,
-                if o.search.graspable() { "yes" } else { "no" }
-            ));
-        }
-    }
-    out.push_str("\n## Confidence\n\nFirst grasps by their `quality.confidence`, and the share of them force closure on the mesh.\n\n| hand | confidence | grasps | force closure |\n|---|---|---|---|\n");
-    let mut hands: Vec<&str> = report.rows.iter().map(|r| r.hand.as_str()).collect();
-    hands.dedup();
-    for hand in hands {
-        for (lo, hi) in [(0.0, 0.25), (0.25, 0.5), (0.5, 0.75), (0.75, 1.01)] {
-            let got: Vec<bool> = report
-                .rows
-                .iter()
-                .filter(|r| r.hand == hand)
-                .flat_map(|r| r.confidences.iter())
-                .filter(|(c, _)| *c >= lo && *c < hi)
-                .map(|&(_, t)| t)
-                .collect();
-            let truly = got.iter().filter(|&&t| t).count();
-            out.push_str(&format!(
-                "| {hand} | {lo:.2}–{:.2} | {} | {} |\n",
-                hi.min(1.0),
-                got.len(),
-                if got.is_empty() {
-                    "—".to_string()
-                } else {
-                    format!("{truly} ({:.0} %)", 100.0 * truly as f64 / got.len() as f64)
-                }
-            ));
-        }
-    }
+    physics_section(&mut out, report);
+    confidence_section(&mut out, report);
     out.push_str(&format!("\n{:.0} s in all.\n", report.seconds));
     out
 }

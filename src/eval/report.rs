@@ -160,6 +160,18 @@ pub fn markdown(report: &Report) -> String {
         "Seed {}, {} demonstrations per object, {} cross-validation repetitions, {} leave-one-object-out models per object and mix; {:.0} s. Hand: parallel jaw, 0–8 cm opening, 1 cm pads; μ = 0.5.\n",
         s.seed, s.variants_per_object, s.cv_repetitions, s.loo_repetitions, report.seconds
     );
+    targets(&mut out, report);
+    table_1(&mut out, report);
+    figure_3(&mut out, report);
+    leave_one_object_out(&mut out, report);
+    complexity(&mut out, report);
+    figures_7_and_8(&mut out, report);
+    solids_3d(&mut out, report);
+    out
+}
+
+/// The targets and whether each is met.
+fn targets(out: &mut String, report: &Report) {
     let _ = writeln!(out, "## Targets\n");
     let _ = writeln!(out, "| check | target | measured | met |");
     let _ = writeln!(out, "|---|---|---|---|");
@@ -173,7 +185,11 @@ pub fn markdown(report: &Report) -> String {
             if c.met { "yes" } else { "**no**" }
         );
     }
+}
 
+/// Part 1: Table 1, classifying grasps.
+fn table_1(out: &mut String, report: &Report) {
+    let s = &report.settings;
     let _ = writeln!(out, "\n## 1. Table 1: classifying grasps\n");
     let _ = writeln!(
         out,
@@ -198,7 +214,10 @@ pub fn markdown(report: &Report) -> String {
         out,
         "\nThe paper also reports an MLP (88.70 ± 1.38) and an RBF network (83.19 ± 2.24); they are not run here. CART (Gini, unpruned) is our extra baseline."
     );
+}
 
+/// Part 2: Figure 3, accuracy against training examples.
+fn figure_3(out: &mut String, report: &Report) {
     let _ = writeln!(
         out,
         "\n## 2. Figure 3: accuracy against training examples\n"
@@ -211,7 +230,11 @@ pub fn markdown(report: &Report) -> String {
         let cells: Vec<String> = p.accuracy.iter().map(|&a| pct(a)).collect();
         let _ = writeln!(out, "| {} | {} |", p.examples, cells.join(" | "));
     }
+}
 
+/// Part 3: leave one object out.
+fn leave_one_object_out(out: &mut String, report: &Report) {
+    let s = &report.settings;
     let _ = writeln!(out, "\n## 3. Leave one object out\n");
     let _ = writeln!(
         out,
@@ -220,15 +243,18 @@ pub fn markdown(report: &Report) -> String {
     );
     let (g, gn) = object_successes(&report.loo_geometric, Category::Geometric);
     let _ = writeln!(out, "### Geometric objects only — {g} of {gn} objects\n");
-    loo_table(&mut out, &report.loo_geometric);
+    loo_table(out, &report.loo_geometric);
     let (mg, mgn) = object_successes(&report.loo_mixed, Category::Geometric);
     let (o, on) = object_successes(&report.loo_mixed, Category::Operational);
     let _ = writeln!(
         out,
         "\n### Mixed training — geometric {mg} of {mgn}, operational {o} of {on}\n"
     );
-    loo_table(&mut out, &report.loo_mixed);
+    loo_table(out, &report.loo_mixed);
+}
 
+/// Part 4: complexity, z and z′ per object.
+fn complexity(out: &mut String, report: &Report) {
     let _ = writeln!(out, "\n## 4. Complexity\n");
     let _ = writeln!(
         out,
@@ -290,7 +316,10 @@ pub fn markdown(report: &Report) -> String {
             "\nThis is **short of the paper's 10 to 100 times fewer points**: step 1 keeps a point when the tree gives it a probability of at least 0.3 (`PlannerSettings::point_threshold`), which keeps more points on objects the model never saw; a relaxed plan keeps a quarter of them."
         );
     }
+}
 
+/// Part 5: Figures 7 and 8.
+fn figures_7_and_8(out: &mut String, report: &Report) {
     let _ = writeln!(out, "\n## 5. Figures 7 and 8\n");
     let _ = writeln!(
         out,
@@ -299,7 +328,11 @@ pub fn markdown(report: &Report) -> String {
     for f in &report.figures {
         let _ = writeln!(out, "![{}]({})\n", f.object, f.file);
     }
+}
 
+/// Part 6: 3D, leave one object out.
+fn solids_3d(out: &mut String, report: &Report) {
+    let s = &report.settings;
     let _ = writeln!(out, "\n## 6. 3D: leave one object out\n");
     let _ = writeln!(
         out,
@@ -350,7 +383,6 @@ pub fn markdown(report: &Report) -> String {
         out,
         "\nA single view shows one side: of a box at most three faces, meeting at a corner, no two of which face each other; of a pan its top or its bottom. Few grasps of the visible points alone are force closure; mirrored through the center of mass, the box, cylinder, sphere, ellipsoid and torus are whole again, the mug, pan, bottle and hammer only roughly."
     );
-    out
 }
 
 /// Writes `report.md`, `report.json`, `figure3.svg` and the per-object figures into `dir`

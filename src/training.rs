@@ -1,4 +1,5 @@
-//! Examples → point rows and set rows (DESIGN §1.3) → a serialisable model bundle.
+//! Examples → point rows and set rows (`docs/method.md`, Training rows) → a serialisable
+//! model bundle.
 
 use crate::cancel::Cancel;
 use crate::geometry::{FeatureSettings, GeometryError, Object, Sampling, Surface};
@@ -251,13 +252,6 @@ pub fn train_until(
     settings: &TrainingSettings,
     cancel: &Cancel,
 ) -> Result<ModelBundle, TrainingError> {
-    let go_on = || {
-        if cancel.is_cancelled() {
-            Err(TrainingError::Cancelled)
-        } else {
-            Ok(())
-        }
-    };
     check_settings(settings)?;
     let mut rng = SplitMix64::new(settings.seed);
     let n = hand.fingers();
@@ -266,7 +260,7 @@ pub fn train_until(
         if ex.task != task {
             continue;
         }
-        go_on()?;
+        go_on(cancel)?;
         let (surface, contacts) =
             prepare_example(hand, index, ex, &settings.sampling, &settings.features)?;
         prepared.push((ex, surface, contacts));
@@ -281,172 +275,25 @@ pub fn train_until(
             task: task.to_string(),
         });
     }
-    let patch = hand.contact_patch_radius();
-
-    // Step 1 rows.
-    let local_names = settings.features.local_names();
-    let width = local_names.len();
-    let mut points = Dataset::new(
-        local_names
-            .iter()
-            .map(|n| Attribute::continuous(n.as_str()))
-            .collect(),
-        POINT_CLASSES.iter().map(|s| s.to_string()).collect(),
-    )?;
-    let (mut point_pos, mut point_neg) = (0usize, 0usize);
-    for &g in &good {
-        go_on()?;
-        let (_, surface, contacts) = &prepared[g];
-        let f = surface.local_features();
-        let z = surface.len();
-        let mut state = vec![0u8; z]; // 0 candidate negative, 1 positive, 2 buffer
-        for &c in contacts {
-            for i in surface.neighbourhood(c, 2.0 * patch) {
-                state[i] = state[i].max(2);
-            }
-        }
-        for &c in contacts {
-            for i in surface.neighbourhood(c, patch) {
-                state[i] = 1;
-            }
-        }
-        let positives: Vec<usize> = (0..z).filter(|&i| state[i] == 1).collect();
-        let row = |i: usize| &f[i * width..(i + 1) * width];
-        for &i in &positives {
-            points.push(row(i), 1)?;
-        }
-        point_pos += positives.len();
-        let mut candidates: Vec<usize> = (0..z)
-            .filter(|&i| state[i] == 0)
-            .filter(|&i| {
-                positives.iter().all(|&p| {
-                    let d2: f64 = row(i)
-                        .iter()
-                        .zip(row(p))
-                        .map(|(a, b)| (a - b) * (a - b))
-                        .sum();
-                    d2.sqrt() >= settings.point_ambiguity
-                })
-            })
-            .collect();
-        rng.shuffle(&mut candidates);
-        let keep = ((positives.len() as f64 * settings.point_negative_ratio).round() as usize)
-            .min(candidates.len());
-        for &i in &candidates[..keep] {
-            points.push(row(i), 0)?;
-        }
-        point_neg += keep;
-    }
-
-    // Step 3 rows.
-    let global_names = settings.features.global_names(n);
-    let good_vectors: Vec<Vec<f64>> = good
-        .iter()
-        .map(|&g| prepared[g].1.global_features(&prepared[g].2).values)
-        .collect();
-    let good_ids: Vec<i64> = good.iter().map(|&g| prepared[g].0.id).collect();
-    let mut sets = Dataset::new(
-        global_names
-            .iter()
-            .map(|n| Attribute::continuous(n.as_str()))
-            .collect(),
-        SET_CLASSES.iter().map(|s| s.to_string()).collect(),
-    )?;
-    for v in &good_vectors {
-        sets.push(v, 1)?;
-    }
-    // A set whose contacts all lie within the fingers' contact patches of a good set is the
-    // same grasp (the pads cover both): such neighbours are positive rows too, as the points
-    // of a patch are for step 1. They give the set tree the spread a single row cannot.
-    let mut set_pos = good_vectors.len();
-    for &g in &good {
-        go_on()?;
-        let (_, surface, contacts) = &prepared[g];
-        let patches: Vec<Vec<usize>> = contacts
-            .iter()
-            .map(|&c| surface.neighbourhood(c, patch))
-            .collect();
-        let mut got = 0;
-        for _ in 0..20 * settings.set_patch_positives {
-            if got >= settings.set_patch_positives {
-                break;
-            }
-            let mut cand: Vec<usize> = patches.iter().map(|p| p[rng.below(p.len())]).collect();
-            cand.sort_unstable();
-            cand.dedup();
-            if cand.len() != n || !hand.reachable(surface, &cand) {
-                continue;
-            }
-            sets.push(&surface.global_features(&cand).values, 1)?;
-            got += 1;
-        }
-        set_pos += got;
-    }
-    let mut set_neg = 0usize;
     let bad: Vec<usize> = (0..prepared.len())
         .filter(|&i| prepared[i].0.label == Label::Bad)
         .collect();
-    let bad_vectors: Vec<Vec<f64>> = bad
-        .iter()
-        .map(|&b| prepared[b].1.global_features(&prepared[b].2).values)
-        .collect();
-    for v in &bad_vectors {
-        sets.push(v, 0)?;
-        set_neg += 1;
-    }
-    let wanted = (good.len() as f64 * settings.set_negative_ratio).round() as usize;
-    let random_needed = wanted.saturating_sub(bad.len());
-    // Random reachable sets away from the good contacts, twice as many as needed: some are
-    // dropped below for looking like a good set.
-    let mut candidates: Vec<Vec<f64>> = Vec::new();
-    if random_needed > 0 {
-        let per_example = (2 * random_needed).div_ceil(good.len());
-        for &g in &good {
-            go_on()?;
-            let (_, surface, contacts) = &prepared[g];
-            let mut got = 0;
-            let mut tries = 0;
-            while got < per_example && tries < 400 * per_example {
-                tries += 1;
-                let mut cand: Vec<usize> = (0..n).map(|_| rng.below(surface.len())).collect();
-                cand.sort_unstable();
-                cand.dedup();
-                if cand.len() != n || !hand.reachable(surface, &cand) {
-                    continue;
-                }
-                if surface.near_set(&cand, contacts, 3.0 * patch) {
-                    continue;
-                }
-                candidates.push(surface.global_features(&cand).values);
-                got += 1;
-            }
-        }
-    }
-    // Standardise with every set row (DESIGN §1.2: the training set's mean and deviation),
-    // not only the good ones, whose α hardly vary.
-    let scaling: Vec<Vec<f64>> = good_vectors
-        .iter()
-        .chain(&bad_vectors)
-        .chain(&candidates)
-        .cloned()
-        .collect();
-    let good_sets = KnnStore::fit_with_scaling(&good_vectors, &good_ids, &scaling)?;
-    let mut random_sets = 0usize;
-    for v in &candidates {
-        if random_sets >= random_needed {
-            break;
-        }
-        let nearest = good_sets.nearest(v, 1)?;
-        if nearest
-            .first()
-            .is_some_and(|nb| nb.distance < settings.set_ambiguity)
-        {
-            continue;
-        }
-        sets.push(v, 0)?;
-        random_sets += 1;
-    }
-    set_neg += random_sets;
+    let rows = Rows {
+        hand,
+        prepared: &prepared,
+        good: &good,
+        settings,
+        patch: hand.contact_patch_radius(),
+        cancel,
+    };
+    let (points, point_pos, point_neg) = rows.points(&mut rng)?;
+    let SetRows {
+        sets,
+        good_sets,
+        positives: set_pos,
+        negatives: set_neg,
+        random: random_sets,
+    } = rows.sets(&bad, &mut rng)?;
 
     let stop = || cancel.is_cancelled();
     let fit = |data: &Dataset| match DecisionTree::fit_until(&settings.c45, data, &stop) {
@@ -455,7 +302,7 @@ pub fn train_until(
     };
     let point_tree = fit(&points)?;
     let set_tree = fit(&sets)?;
-    go_on()?;
+    go_on(cancel)?;
     let tree_stats = |t: &DecisionTree, d: &Dataset, pos: usize, neg: usize| TreeStats {
         rows_positive: pos,
         rows_negative: neg,
@@ -490,4 +337,232 @@ pub fn train_until(
         example_joints,
         stats,
     })
+}
+
+/// `Err(Cancelled)` once `cancel` is raised.
+fn go_on(cancel: &Cancel) -> Result<(), TrainingError> {
+    if cancel.is_cancelled() {
+        Err(TrainingError::Cancelled)
+    } else {
+        Ok(())
+    }
+}
+
+/// An example of the task, ready: the example, its surface, its contacts on it.
+type Prepared<'e> = (&'e TrainingExample, Surface, Vec<usize>);
+
+/// What the rows of both trees are drawn from.
+struct Rows<'a> {
+    hand: &'a dyn Hand,
+    prepared: &'a [Prepared<'a>],
+    /// The good examples among `prepared`.
+    good: &'a [usize],
+    settings: &'a TrainingSettings,
+    /// The hand's contact patch radius.
+    patch: f64,
+    cancel: &'a Cancel,
+}
+
+/// The set tree's rows and the k-NN store of the good sets ([`Rows::sets`]).
+struct SetRows {
+    sets: Dataset,
+    good_sets: KnnStore,
+    positives: usize,
+    negatives: usize,
+    /// Random reachable sets among the negatives.
+    random: usize,
+}
+
+impl Rows<'_> {
+    /// Step 1's rows: around each good example's contacts, the points within the patch are
+    /// positive; points outside twice the patch, not within `point_ambiguity` of a positive
+    /// in feature space, drawn at `point_negative_ratio` per positive, negative. Returns the
+    /// rows and their positive and negative counts.
+    fn points(&self, rng: &mut SplitMix64) -> Result<(Dataset, usize, usize), TrainingError> {
+        let local_names = self.settings.features.local_names();
+        let width = local_names.len();
+        let mut points = Dataset::new(
+            local_names
+                .iter()
+                .map(|n| Attribute::continuous(n.as_str()))
+                .collect(),
+            POINT_CLASSES.iter().map(|s| s.to_string()).collect(),
+        )?;
+        let (mut point_pos, mut point_neg) = (0usize, 0usize);
+        for &g in self.good {
+            go_on(self.cancel)?;
+            let (_, surface, contacts) = &self.prepared[g];
+            let f = surface.local_features();
+            let z = surface.len();
+            let mut state = vec![0u8; z]; // 0 candidate negative, 1 positive, 2 buffer
+            for &c in contacts {
+                for i in surface.neighbourhood(c, 2.0 * self.patch) {
+                    state[i] = state[i].max(2);
+                }
+            }
+            for &c in contacts {
+                for i in surface.neighbourhood(c, self.patch) {
+                    state[i] = 1;
+                }
+            }
+            let positives: Vec<usize> = (0..z).filter(|&i| state[i] == 1).collect();
+            let row = |i: usize| &f[i * width..(i + 1) * width];
+            for &i in &positives {
+                points.push(row(i), 1)?;
+            }
+            point_pos += positives.len();
+            let mut candidates: Vec<usize> = (0..z)
+                .filter(|&i| state[i] == 0)
+                .filter(|&i| {
+                    positives.iter().all(|&p| {
+                        let d2: f64 = row(i)
+                            .iter()
+                            .zip(row(p))
+                            .map(|(a, b)| (a - b) * (a - b))
+                            .sum();
+                        d2.sqrt() >= self.settings.point_ambiguity
+                    })
+                })
+                .collect();
+            rng.shuffle(&mut candidates);
+            let keep = ((positives.len() as f64 * self.settings.point_negative_ratio).round()
+                as usize)
+                .min(candidates.len());
+            for &i in &candidates[..keep] {
+                points.push(row(i), 0)?;
+            }
+            point_neg += keep;
+        }
+        Ok((points, point_pos, point_neg))
+    }
+
+    /// Step 3's rows: the good sets and their patch neighbours positive; the `bad` examples'
+    /// sets and random reachable sets away from the good contacts (not within
+    /// `set_ambiguity` of a good set) negative, up to `set_negative_ratio` per good set.
+    fn sets(&self, bad: &[usize], rng: &mut SplitMix64) -> Result<SetRows, TrainingError> {
+        let n = self.hand.fingers();
+        let global_names = self.settings.features.global_names(n);
+        let good_vectors: Vec<Vec<f64>> = self
+            .good
+            .iter()
+            .map(|&g| {
+                self.prepared[g]
+                    .1
+                    .global_features(&self.prepared[g].2)
+                    .values
+            })
+            .collect();
+        let good_ids: Vec<i64> = self.good.iter().map(|&g| self.prepared[g].0.id).collect();
+        let mut sets = Dataset::new(
+            global_names
+                .iter()
+                .map(|n| Attribute::continuous(n.as_str()))
+                .collect(),
+            SET_CLASSES.iter().map(|s| s.to_string()).collect(),
+        )?;
+        for v in &good_vectors {
+            sets.push(v, 1)?;
+        }
+        // A set whose contacts all lie within the fingers' contact patches of a good set is the
+        // same grasp (the pads cover both): such neighbours are positive rows too, as the points
+        // of a patch are for step 1. They give the set tree the spread a single row cannot.
+        let mut set_pos = good_vectors.len();
+        for &g in self.good {
+            go_on(self.cancel)?;
+            let (_, surface, contacts) = &self.prepared[g];
+            let patches: Vec<Vec<usize>> = contacts
+                .iter()
+                .map(|&c| surface.neighbourhood(c, self.patch))
+                .collect();
+            let mut got = 0;
+            for _ in 0..20 * self.settings.set_patch_positives {
+                if got >= self.settings.set_patch_positives {
+                    break;
+                }
+                let mut cand: Vec<usize> = patches.iter().map(|p| p[rng.below(p.len())]).collect();
+                cand.sort_unstable();
+                cand.dedup();
+                if cand.len() != n || !self.hand.reachable(surface, &cand) {
+                    continue;
+                }
+                sets.push(&surface.global_features(&cand).values, 1)?;
+                got += 1;
+            }
+            set_pos += got;
+        }
+        let mut set_neg = 0usize;
+        let bad_vectors: Vec<Vec<f64>> = bad
+            .iter()
+            .map(|&b| {
+                self.prepared[b]
+                    .1
+                    .global_features(&self.prepared[b].2)
+                    .values
+            })
+            .collect();
+        for v in &bad_vectors {
+            sets.push(v, 0)?;
+            set_neg += 1;
+        }
+        let wanted = (self.good.len() as f64 * self.settings.set_negative_ratio).round() as usize;
+        let random_needed = wanted.saturating_sub(bad.len());
+        // Random reachable sets away from the good contacts, twice as many as needed: some are
+        // dropped below for looking like a good set.
+        let mut candidates: Vec<Vec<f64>> = Vec::new();
+        if random_needed > 0 {
+            let per_example = (2 * random_needed).div_ceil(self.good.len());
+            for &g in self.good {
+                go_on(self.cancel)?;
+                let (_, surface, contacts) = &self.prepared[g];
+                let mut got = 0;
+                let mut tries = 0;
+                while got < per_example && tries < 400 * per_example {
+                    tries += 1;
+                    let mut cand: Vec<usize> = (0..n).map(|_| rng.below(surface.len())).collect();
+                    cand.sort_unstable();
+                    cand.dedup();
+                    if cand.len() != n || !self.hand.reachable(surface, &cand) {
+                        continue;
+                    }
+                    if surface.near_set(&cand, contacts, 3.0 * self.patch) {
+                        continue;
+                    }
+                    candidates.push(surface.global_features(&cand).values);
+                    got += 1;
+                }
+            }
+        }
+        // Standardise with every set row (`docs/method.md`, Features: the training rows' mean and deviation),
+        // not only the good ones, whose α hardly vary.
+        let scaling: Vec<Vec<f64>> = good_vectors
+            .iter()
+            .chain(&bad_vectors)
+            .chain(&candidates)
+            .cloned()
+            .collect();
+        let good_sets = KnnStore::fit_with_scaling(&good_vectors, &good_ids, &scaling)?;
+        let mut random_sets = 0usize;
+        for v in &candidates {
+            if random_sets >= random_needed {
+                break;
+            }
+            let nearest = good_sets.nearest(v, 1)?;
+            if nearest
+                .first()
+                .is_some_and(|nb| nb.distance < self.settings.set_ambiguity)
+            {
+                continue;
+            }
+            sets.push(v, 0)?;
+            random_sets += 1;
+        }
+        set_neg += random_sets;
+        Ok(SetRows {
+            sets,
+            good_sets,
+            positives: set_pos,
+            negatives: set_neg,
+            random: random_sets,
+        })
+    }
 }

@@ -1,5 +1,5 @@
 //! Part 6 of `eval` alone (3D leave one object out), for trying planner changes quickly:
-//! `cargo run --release --example eval3d [seed] [--solids]` (`--solids`: the four solids only).
+//! `cargo run --release --features dev-tools --example eval3d [seed] [--solids]` (`--solids`: the four solids only).
 
 use grasp_synth::eval::{EvalSettings, three_d};
 use grasp_synth::rng::SplitMix64;

@@ -2,7 +2,7 @@
 //! filters: 4 training seeds × 7 unseen kinds × 3 random variants (stretched along one axis
 //! by 0.75–1.25) at z = 1,000, each model trained on 40 scripted examples from 11 other kinds.
 //!
-//! `cargo run --release --example experiment` runs the defaults; optional positional
+//! `cargo run --release --features dev-tools --example experiment` runs the defaults; optional positional
 //! arguments override, in order: point_negative_ratio, point_ambiguity, extended features
 //! (0 or 1), set_ambiguity, set_negative_ratio, set_patch_positives, point_threshold.
 //! `VERBOSE=1` prints each miss.

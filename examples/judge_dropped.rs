@@ -1,6 +1,6 @@
 //! Re-judges the jaw grasps the physics judge dropped in a real-mesh report, with more
 //! friction and with a lighter object, to tell a weak hold from a wrong one:
-//! `cargo run --release --example judge_dropped [docs/eval/real-meshes.json]`.
+//! `cargo run --release --features dev-tools --example judge_dropped [docs/eval/real-meshes.json]`.
 
 use grasp_synth::eval::real::RealReport;
 use grasp_synth::sim::mesh::{load_objects, objects_dir};

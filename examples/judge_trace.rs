@@ -1,6 +1,6 @@
 //! How the physics judge saw one grasp of a real-mesh report, every 0.05 s: the object's
 //! center, how far it turned, the opening between the pads.
-//! `cargo run --release --example judge_trace -- lemon [full] [0] [docs/eval/real-meshes.json]`
+//! `cargo run --release --features dev-tools --example judge_trace -- lemon [full] [0] [docs/eval/real-meshes.json]`
 //! (object, mode, which of its judged grasps).
 use grasp_synth::eval::real::RealReport;
 use grasp_synth::sim::mesh::{load_objects, objects_dir};

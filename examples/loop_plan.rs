@@ -1,6 +1,6 @@
 //! Plans the benchmark's shape many times (for profilers: `perf record`, callgrind).
 //!
-//! `cargo run --release --example loop_plan -- 500`
+//! `cargo run --release --features dev-tools --example loop_plan -- 500`
 use grasp_synth::planning::{Planner, PlannerSettings};
 use grasp_synth::sim::{benchmark_scene, full_resolution_training};
 use grasp_synth::training::train;

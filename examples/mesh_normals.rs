@@ -3,7 +3,7 @@
 //! axis (as `grasp-synth eval --real` samples them), downsampled as a plan would. Per object:
 //! the share of normals facing out (within 90° of the true one), the share more than 20°
 //! off, and the median time of `CloudSurface::new` over five clouds.
-//! `cargo run --release --example mesh_normals [noise_mm] [sheets]` (`sheets`: with
+//! `cargo run --release --features dev-tools --example mesh_normals [noise_mm] [sheets]` (`sheets`: with
 //! `FeatureSettings::sheets`).
 
 use grasp_synth::geometry::{CloudSurface, FeatureSettings, Sampling, Vec3};

@@ -1,6 +1,6 @@
 //! How close a single view's mirrored hidden side lies to the true object: per simulated
 //! object, 8 random single views (5,000 points, 0.5 mm noise), the share of mirrored points
-//! within 3 mm of the true surface. `cargo run --release --example mirror [seed]`.
+//! within 3 mm of the true surface. `cargo run --release --features dev-tools --example mirror [seed]`.
 
 use grasp_synth::geometry::{FeatureSettings, Sampling, Surface, Vec3};
 use grasp_synth::rng::SplitMix64;

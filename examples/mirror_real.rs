@@ -3,7 +3,7 @@
 //! view mode, the hidden points within 3 mm of the mesh, their median distance to it, and
 //! the share of the mesh's unseen surface (1,000 samples per view more than 3 mm from a seen
 //! point and 5 mm above the table) that a hidden point lies within 3 mm of.
-//! `cargo run --release --example mirror_real [seed]` (`ONLY=name`: one object;
+//! `cargo run --release --features dev-tools --example mirror_real [seed]` (`ONLY=name`: one object;
 //! `CENTER=1`: also print how far each estimated center is from the mesh's; `HAND=1`: the
 //! three-finger hand's rows' views, the jaw's by default).
 use grasp_synth::eval::real::{RealSettings, row_cloud, row_seed};

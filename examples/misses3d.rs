@@ -2,7 +2,7 @@
 //! for the three-finger hand alone (its own random stream), printing each miss — per
 //! contact its distance to the true surface, the angle between the planner's normal and the
 //! true one, and whether it was seen or mirrored — and for a plan with no grasp its stage
-//! counts. `cargo run --release --example misses3d [seed] [models per object] [objects,…]
+//! counts. `cargo run --release --features dev-tools --example misses3d [seed] [models per object] [objects,…]
 //! [-v]` (`-v`: every plan, not only the misses).
 use grasp_synth::geometry::Vec3;
 use grasp_synth::hands::{Hand, ThreeFinger, ThreeFingerParams};

@@ -2,7 +2,7 @@
 //! cloud of each (the solids ×1.8 as the three-finger hand sees them, then the everyday
 //! objects), 0.5 mm noise, downsampled as a plan would. Prints the median, 90th and 99th
 //! percentile error and how many normals are more than 20° off.
-//! `cargo run --release --example normals [seed]` (seed 3 by default).
+//! `cargo run --release --features dev-tools --example normals [seed]` (seed 3 by default).
 
 use grasp_synth::geometry::{FeatureSettings, Sampling, Surface};
 use grasp_synth::rng::SplitMix64;

@@ -1,6 +1,6 @@
 //! Which real objects a Franka hand can lift at all, by the antipodal search of
 //! `sim::oracle` judged by physics, with the draws of `eval --real` at seed 1: `cargo run
-//! --release --example oracle`.
+//! --release --features dev-tools --example oracle`.
 
 use grasp_synth::rng::SplitMix64;
 use grasp_synth::sim::mesh::{load_objects, objects_dir};

@@ -2,7 +2,7 @@
 //! object the oracle (`sim::oracle`) lifts, the planner's `reachable` at the cloud points
 //! within 3 mm of the lifting pair (true normals), with the parameters changed one at a time:
 //! how many of those point pairs it reaches.
-//! `cargo run --release --example oracle_vs_jaw [objects,…]`.
+//! `cargo run --release --features dev-tools --example oracle_vs_jaw [objects,…]`.
 use grasp_synth::geometry::{CloudInput, FeatureSettings, Sampling, Surface, Vec3};
 use grasp_synth::hands::{Hand, ParallelJaw, ParallelJawParams};
 use grasp_synth::rng::SplitMix64;

@@ -1,6 +1,6 @@
 //! One plan on a 20,000-point cloud with the 3D parallel jaw, stage by stage, beside the
 //! brute-force variant (no point filter) in the same run:
-//! `cargo run --release --example profile_cloud [points] [solid 0-3]`; `TREE=1` prints the
+//! `cargo run --release --features dev-tools --example profile_cloud [points] [solid 0-3]`; `TREE=1` prints the
 //! point tree, `RATIO=r` trains with r negative points per positive (default 5), `EXTENDED=0`
 //! without the extended local features, `HAND=three` with the three-finger hand.
 

@@ -1,6 +1,6 @@
 //! Where a plan spends its time, and what each stage keeps, on a few shapes at z = 1,000.
 //!
-//! `cargo run --release --example profile_plan`
+//! `cargo run --release --features dev-tools --example profile_plan`
 
 use grasp_synth::geometry::ObjectInput;
 use grasp_synth::hands::{ParallelJaw, ParallelJawParams};

@@ -3,7 +3,7 @@
 //! them, so that the models are the eval's), then each named object's rows planned — the
 //! eval's own clouds (`eval::real::row_seed`, the three-finger hand's rows), full clouds,
 //! views with a center and views without — with each plan's stage times and counts.
-//! `cargo run --release --example profile_three -- [names,comma,separated] [plans]`
+//! `cargo run --release --features dev-tools --example profile_three -- [names,comma,separated] [plans]`
 //! (all objects, 2 plans each, by default); `MODES=view` (or `full`, `view+com`, comma
 //! separated) picks the rows; `REPEAT=n` plans each cloud n more times first, for a
 //! profiler; `SHEETS=0` trains (and so plans) without thin walls kept apart; `DETAIL=1`

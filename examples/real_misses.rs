@@ -3,7 +3,7 @@
 //! counts and reason, and the same cloud planned without the point filter. The clouds are
 //! the eval's own (its rows' seeds): `MODES=full,view+com,view` picks which (`full` by
 //! default).
-//! `cargo run --release --example real_misses -- gso_white_bowl,mug [seed]` (`SHEETS=0`:
+//! `cargo run --release --features dev-tools --example real_misses -- gso_white_bowl,mug [seed]` (`SHEETS=0`:
 //! trained and planned without thin walls kept apart, which the eval does by default;
 //! `JUDGE=1`: each first grasp's open hand placed as the physics judge places it, and for
 //! each box that overlaps the decomposition or holds cloud points, whether it overlaps the

@@ -1,5 +1,5 @@
 //! The collision bodies each committed real hand description gives the `urdf` plugin, and
-//! the links it cannot check: `cargo run --release --example urdf_bodies`.
+//! the links it cannot check: `cargo run --release --features dev-tools --example urdf_bodies`.
 // The tests' registrations of the real hands; their test objects are not needed here.
 #[allow(dead_code)]
 #[path = "../tests/common/hands.rs"]

@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 dir=$(mktemp -d)
-cargo run --release -q --example outside -- make "$dir"
+cargo run --release -q --features dev-tools --example outside -- make "$dir"
 ./target/release/grasp-synth serve --bind 127.0.0.1:18411 --database "$dir/db.sqlite" >"$dir/log" 2>&1 &
 pid=$!; trap 'kill $pid' EXIT
 for _ in $(seq 50); do curl -sf localhost:18411/healthz >/dev/null && break; sleep 0.2; done
@@ -22,4 +22,4 @@ echo "{\"stored\":$stored}"
 curl -sf -X POST "localhost:18411/v1/hands/$name/train" -H 'content-type: application/json' -d '{}' | jq -c '{version}'
 curl -s -X POST "localhost:18411/v1/hands/$name/grasps" -H 'content-type: application/json' -d @"$dir/plan.json" > "$dir/answer.json"
 jq -c '{grasps: (.grasps | length), points: .stages.points, mirrored: .stages.mirrored_points, ms: (.timings_us.total / 1000 | floor)}' "$dir/answer.json"
-cargo run --release -q --example outside -- judge "$dir"
+cargo run --release -q --features dev-tools --example outside -- judge "$dir"

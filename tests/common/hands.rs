@@ -1,4 +1,4 @@
-//! The real hand descriptions in `../shared/data/hands/` (copied into `tests/data/hands/`),
+//! The real hand descriptions in `tests/data/hands/` (with their README and licences),
 //! with the palm link and, per finger, the contact point and pad normal in its tip link's
 //! frame that the tests and the benchmark register them with.
 

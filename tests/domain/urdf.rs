@@ -4,7 +4,7 @@
 //! for each hand whose joint values are within limits and whose forward kinematics puts
 //! each contact point on its contact.
 
-#[path = "common/hands.rs"]
+#[path = "../common/hands.rs"]
 mod hands;
 
 use grasp_synth::hands::urdf::Motion;

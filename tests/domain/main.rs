@@ -1,0 +1,10 @@
+//! The domain's integration tests, in one binary (one link instead of six; the HTTP tests are
+//! the other binary, `tests/api/`): the library as a caller uses it, from training to plans,
+//! and the `grasp-synth` command run as a user runs it.
+
+mod clouds;
+mod eval;
+mod generalization;
+mod scara;
+mod three_finger;
+mod urdf;

@@ -2,9 +2,9 @@
 
 use super::AppState;
 use super::error::{ApiError, Problem};
-use super::examples::{ObjectDto, check_points, check_task, load_hand, object_of};
 use super::extract::{Json, Path};
 use super::hands::HandPath;
+use super::object::{ObjectDto, check_points, check_task, load_hand, object_of};
 use crate::planning::{Plan, PlanError, Planner, PlannerSettings};
 use axum::extract::State;
 use serde::{Deserialize, Serialize};

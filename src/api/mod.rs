@@ -7,6 +7,7 @@ pub mod extract;
 pub mod grasps;
 pub mod hands;
 pub mod models;
+pub mod object;
 pub mod server;
 
 use crate::config::Settings;

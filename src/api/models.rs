@@ -1,9 +1,9 @@
 //! `/v1/hands/{name}/train` and `/v1/hands/{name}/models`.
 
 use super::error::{ApiError, Problem};
-use super::examples::{check_task, hand_gone, load_hand};
 use super::extract::{Json, Path};
 use super::hands::HandPath;
+use super::object::{check_task, hand_gone, load_hand};
 use super::{ActiveModel, AppState};
 use crate::storage;
 use crate::training::{ModelBundle, TrainingError, TrainingSettings, TreeStats, train_until};
@@ -49,7 +49,7 @@ pub struct TrainFeatures {
     /// and orient each sheet's normals to its own side, so that a wall a few millimetres thick
     /// does not get one face's normals turned inside out. Default: true for a 3D hand (false
     /// gives faster surfaces: on the real-mesh eval 13–23 ms against 18–42, and the bowl,
-    /// the mug and the ramekin no grasp); a 2D hand refuses true. See the README's "Thin
+    /// the mug and the ramekin no grasp); a 2D hand refuses true. See `docs/3d.md`, "Thin
     /// walls".
     #[serde(default)]
     pub sheets: Option<bool>,

@@ -60,6 +60,8 @@ pub struct Contour {
     perimeter: f64,
     area: f64,
     centroid: Vec2,
+    /// Whether the caller's points were clockwise (what the tests check).
+    #[cfg(test)]
     reversed: bool,
     convex: bool,
     polyline: OnceLock<Polyline>,
@@ -189,6 +191,7 @@ impl Contour {
             perimeter: acc,
             area,
             centroid,
+            #[cfg(test)]
             reversed,
             convex,
             polyline,
@@ -237,6 +240,7 @@ impl Contour {
     }
 
     /// Whether the caller's points were clockwise and had to be reversed.
+    #[cfg(test)]
     pub fn was_reversed(&self) -> bool {
         self.reversed
     }
@@ -273,6 +277,7 @@ impl Contour {
     }
 
     /// The point at arc position `s` (taken modulo the perimeter).
+    #[cfg(test)]
     pub fn point_at_arc(&self, s: f64) -> Vec2 {
         let n = self.points.len();
         let s = s.rem_euclid(self.perimeter);
@@ -359,6 +364,7 @@ impl Contour {
     /// # Errors
     /// [`ContourError::InvalidSampling`] when the spacing is not positive and finite, or gives
     /// fewer than three or more than [`MAX_SAMPLES`] points.
+    #[cfg(test)]
     pub fn resample_spacing(&self, spacing: f64) -> Result<Vec<Vec2>, ContourError> {
         self.resample_count(self.count_for_spacing(spacing)?)
     }

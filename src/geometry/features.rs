@@ -1,5 +1,5 @@
 //! Local features per point (step 1) and global features per contact set (step 3),
-//! as DESIGN §1.1–1.2 define them.
+//! as `docs/method.md` (Features) defines them.
 
 use super::surface::ContourSurface;
 use super::{Vec2, angle_between};
@@ -401,15 +401,26 @@ pub(crate) fn global_begin_2d(
                 }
             }
         }
-        let alphas = &scratch.alphas;
-        scratch.order.sort_by(|&a, &b| {
-            key(alphas, a, mid).cmp(&key(alphas, b, mid)).then_with(|| {
-                (0..scales)
-                    .map(|sc| key(alphas, a, sc).cmp(&key(alphas, b, sc)))
-                    .fold(std::cmp::Ordering::Equal, |o, c| o.then(c))
-            })
-        });
+        canonical_order(&scratch.alphas, scales, mid, &mut scratch.order);
     }
+}
+
+/// The canonical order of a set's contacts, 2D and 3D: ascending α at the middle scale `mid`
+/// rounded to 1e-9 rad, ties broken by the α of each scale in turn, then by position, so
+/// that the feature vector does not depend on how the fingers were numbered. `alphas[k ·
+/// scales + s]` is contact k's α at scale s (all known); `order` gets the positions.
+pub(crate) fn canonical_order(alphas: &[f64], scales: usize, mid: usize, order: &mut Vec<usize>) {
+    let key = |k: usize, s: usize| (alphas[k * scales + s] * 1e9).round() as i64;
+    order.clear();
+    order.extend(0..alphas.len() / scales.max(1));
+    order.sort_by(|&a, &b| {
+        key(a, mid).cmp(&key(b, mid)).then_with(|| {
+            (0..scales)
+                .map(|s| key(a, s).cmp(&key(b, s)))
+                .fold(std::cmp::Ordering::Equal, |o, c| o.then(c))
+                .then(a.cmp(&b))
+        })
+    });
 }
 
 /// Global feature `f` (an index into [`FeatureSettings::global_names`]) of the set started
@@ -554,7 +565,7 @@ mod tests {
         }
     }
 
-    /// The global features as DESIGN §1.2 states them, computed naively: every α by
+    /// The global features as `docs/method.md` (Features) states them, computed naively: every α by
     /// `angle_between`, contacts sorted by α at the middle scale rounded to 1e-9, then by the
     /// other scales.
     fn naive_global(s: &ContourSurface, contacts: &[usize]) -> Vec<f64> {

@@ -6,7 +6,7 @@ use super::contour::{Contour, ContourError, MAX_SAMPLES};
 use super::features::{self, FeatureScratch, FeatureSettings, GlobalFeatures};
 use super::quality::{self, Quality};
 use super::{GeometryError, Vec2};
-use parry2d_f64::query::{PointQuery, Ray, RayCast};
+use parry2d_f64::query::{Ray, RayCast};
 use serde::{Deserialize, Serialize};
 
 /// An object as a caller gives it: a 2D contour in metres and an optional center of mass.
@@ -682,6 +682,7 @@ impl ContourSurface {
     }
 
     /// Outward unit normal at sample `i` smoothed at scale `s` (0-based index into the scales).
+    #[cfg(test)]
     pub fn normal_at_scale(&self, i: usize, s: usize) -> Vec2 {
         self.normals[1 + s][i]
     }
@@ -712,7 +713,9 @@ impl ContourSurface {
     }
 
     /// Distance from `p` to the contour (BVH point projection).
+    #[cfg(test)]
     pub fn distance_to_boundary(&self, p: Vec2) -> f64 {
+        use parry2d_f64::query::PointQuery;
         self.contour.polyline().distance_to_local_point(p, false)
     }
 

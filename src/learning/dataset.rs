@@ -38,11 +38,6 @@ impl Attribute {
         }
     }
 
-    /// Whether the attribute is continuous.
-    pub fn is_continuous(&self) -> bool {
-        matches!(self.kind, AttributeKind::Continuous)
-    }
-
     /// The value names of a discrete attribute (empty for a continuous one).
     pub fn values(&self) -> &[String] {
         match &self.kind {
@@ -402,6 +397,7 @@ impl Dataset {
     }
 
     /// Total case weight of each class.
+    #[cfg(test)]
     pub fn class_weights(&self) -> Vec<f64> {
         let mut totals = vec![0.0; self.classes.len()];
         for (&label, &weight) in self.labels.iter().zip(&self.weights) {
@@ -411,6 +407,7 @@ impl Dataset {
     }
 
     /// Total case weight of all rows.
+    #[cfg(test)]
     pub fn total_weight(&self) -> f64 {
         self.weights.iter().sum()
     }
@@ -438,6 +435,7 @@ impl Dataset {
     ///
     /// # Errors
     /// [`LearningError::RowOutOfRange`] for the first bad index.
+    #[cfg(test)]
     pub fn try_subset(&self, indices: &[usize]) -> Result<Dataset, LearningError> {
         if let Some(&row) = indices.iter().find(|&&i| i >= self.len()) {
             return Err(LearningError::RowOutOfRange {

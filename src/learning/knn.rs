@@ -1,7 +1,7 @@
 //! A k-nearest-neighbour store over standardised feature vectors.
 //!
 //! Brute force: for the few hundred to few thousand 10–20-D vectors a model stores, a linear
-//! scan beats a k-d tree (see STACK.md's measurement).
+//! scan beats a k-d tree.
 
 use super::dataset::LearningError;
 use serde::{Deserialize, Serialize};
@@ -230,6 +230,7 @@ impl KnnStore {
     /// The nearest stored vector, if nearer than `bound`, with the query's components read on
     /// demand from `value` (raw units): it stops reading as soon as no stored vector can come
     /// within `bound`, so a far query costs a few components. `partial` is scratch space.
+    #[cfg(test)]
     pub fn nearest_within(
         &self,
         value: impl FnMut(usize) -> f64,

@@ -194,19 +194,8 @@ impl<'a> Planner<'a> {
         Ok(plan)
     }
 
-    /// Plans grasps on a surface already built with [`Planner::surface`].
-    ///
-    /// # Errors
-    /// [`PlanError::Settings`] for settings out of range.
-    pub fn plan_surface(
-        &self,
-        surface: &Surface,
-        settings: &PlannerSettings,
-    ) -> Result<Plan, PlanError> {
-        self.plan_surface_from(surface, settings, Instant::now())
-    }
-
-    /// [`Planner::plan_surface`] with the deadline counted from `start`.
+    /// The four steps on a surface already built ([`Planner::surface`]), the deadline counted
+    /// from `start`.
     fn plan_surface_from(
         &self,
         surface: &Surface,

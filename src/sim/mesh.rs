@@ -47,6 +47,8 @@ pub struct MeshObject {
     normals: Vec<Vec3>,
     /// Cumulative triangle areas, for area-weighted sampling.
     cumulative: Vec<f64>,
+    /// Whether every edge joins two faces (what the tests check).
+    #[cfg(test)]
     closed: bool,
     mesh: TriMesh,
     center_of_mass: Vec3,
@@ -190,6 +192,7 @@ impl MeshObject {
                 e.1 += if a < b { 1 } else { -1 };
             }
         }
+        #[cfg(test)]
         let closed = edges.values().all(|&(n, _)| n == 2);
         // Every edge used as often in each direction: the triangles bound a volume (a
         // sliver's 4-way edge or a non-manifold seam included), whose centroid the
@@ -223,6 +226,7 @@ impl MeshObject {
             triangles: kept,
             normals,
             cumulative,
+            #[cfg(test)]
             closed,
             mesh,
             center_of_mass,
@@ -231,6 +235,7 @@ impl MeshObject {
     }
 
     /// Whether every edge is shared by exactly two triangles.
+    #[cfg(test)]
     pub fn is_closed(&self) -> bool {
         self.closed
     }
@@ -247,6 +252,7 @@ impl MeshObject {
     }
 
     /// Triangles kept (non-zero area).
+    #[cfg(test)]
     pub fn triangle_count(&self) -> usize {
         self.triangles.len()
     }

@@ -36,7 +36,7 @@ pub fn full_resolution_training() -> crate::training::TrainingSettings {
     }
 }
 
-/// The scene the README's planning figures are measured on (`benches/planning.rs`,
+/// The scene the planning figures of `docs/measured.md` are measured on (`benches/planning.rs`,
 /// `examples/loop_plan.rs`): the example gripper, 40 scripted examples on the ten training
 /// kinds, and a 1,000-point rounded rectangle none of them is.
 pub fn benchmark_scene() -> (ParallelJaw, Vec<TrainingExample>, ObjectInput) {

@@ -191,7 +191,7 @@ async fn a_restarted_server_has_the_same_hands() {
     assert_eq!(got["plugin"], "parallel_jaw");
 }
 
-/// The Franka hand's registration, as in the README's curl example.
+/// The Franka hand's registration, as in the curl example of `docs/hands.md`.
 fn franka(urdf: &str) -> serde_json::Value {
     json!({"name": "panda", "plugin": "urdf", "params": {
         "urdf": urdf,

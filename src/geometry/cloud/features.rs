@@ -4,7 +4,7 @@
 use super::CloudSurface;
 use super::normals::NORMAL_NEIGHBOURS;
 use crate::geometry::Vec3;
-use crate::geometry::features::{FeatureScratch, GlobalFeatures};
+use crate::geometry::features::{FeatureScratch, GlobalFeatures, canonical_order};
 use crate::geometry::quality::Quality;
 use std::sync::OnceLock;
 
@@ -75,17 +75,8 @@ impl CloudSurface {
                 }
             }
         }
-        let mid = self.settings.middle_scale();
-        let key = |k: usize, s: usize| (alphas[k * scales + s] * 1e9).round() as i64;
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|&a, &b| {
-            key(a, mid).cmp(&key(b, mid)).then_with(|| {
-                (0..scales)
-                    .map(|s| key(a, s).cmp(&key(b, s)))
-                    .fold(std::cmp::Ordering::Equal, |o, c| o.then(c))
-                    .then(a.cmp(&b))
-            })
-        });
+        let mut order = Vec::with_capacity(n);
+        canonical_order(&alphas, scales, self.settings.middle_scale(), &mut order);
         scratch.set_eager(d_ref, alphas, cosines, order);
     }
 

@@ -1,5 +1,5 @@
 //! 3D objects as point clouds: validation, voxel downsampling, normals by PCA of the k
-//! nearest neighbours (kiddo), and the local and global features of DESIGN §1.1–1.2 in 3D.
+//! nearest neighbours (kiddo), and the local and global features of `docs/method.md` (Features) in 3D.
 //!
 //! Conventions of the 3D features, beside the 2D ones:
 //! - L, the length the convexity radii are fractions of, is 2R (the diameter of the ball
@@ -262,6 +262,7 @@ impl CloudSurface {
     }
 
     /// Whether the center of mass was estimated from a single view standing on its support.
+    #[cfg(test)]
     pub fn is_center_estimated(&self) -> bool {
         self.center_estimated
     }

@@ -1234,7 +1234,7 @@ fn thin_walls_and_facing_sheets_keep_their_own_sides() {
                     .count();
                 100.0 * out as f64 / s.len() as f64
             };
-            // The README's figures: `cargo test --lib thin_walls -- --nocapture`.
+            // The figures of `docs/3d.md`: `cargo test --lib thin_walls -- --nocapture`.
             eprintln!(
                 "{name}, seed {seed}: {:.1} % of normals outward with sheets, {:.1} % without",
                 outward(&s),

@@ -2,8 +2,9 @@
 //! restriction, MDL-penalised thresholds on continuous attributes, fractional
 //! cases for unknown values, and error-based pruning with subtree raising.
 //!
-//! The behaviour follows `shared/reference/c45-release8.md`; where the summary is
-//! silent the Release 8 sources decide (see the notes on [`DecisionTree::fit`]).
+//! The behaviour is Release 8's: its formulas and check values are the tests in
+//! `c45/tests.rs`; where they are silent the Release 8 sources decide (see the notes on
+//! [`DecisionTree::fit`]).
 //!
 //! # Example
 //! ```
@@ -468,6 +469,7 @@ impl DecisionTree {
     ///
     /// # Errors
     /// [`LearningError::DimensionMismatch`] unless `x.len()` equals the number of attributes.
+    #[cfg(test)]
     pub fn try_predict(&self, x: &[f64]) -> Result<Prediction, LearningError> {
         if x.len() != self.attributes.len() {
             return Err(LearningError::DimensionMismatch {
@@ -481,6 +483,7 @@ impl DecisionTree {
     /// The class of the leaf reached when attribute values are read on demand from `value`
     /// (so that costly features are computed only if a test on the path needs them); `None`
     /// when a value is unknown, for which [`DecisionTree::predict`] mixes branches instead.
+    #[cfg(test)]
     pub fn predict_class_lazy(&self, mut value: impl FnMut(usize) -> f64) -> Option<usize> {
         let mut n = self.root;
         loop {
@@ -613,6 +616,7 @@ impl DecisionTree {
     }
 
     /// The pessimistic (upper-limit) number of errors of the whole tree at its CF.
+    #[cfg(test)]
     pub fn estimated_errors(&self) -> f64 {
         self.nodes
             .iter()

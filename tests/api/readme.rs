@@ -1,17 +1,42 @@
-//! The README's walk-throughs, run as written (with the address of a test server).
+//! The README's and the docs' walk-throughs, run as written (with the address of a test
+//! server).
 
 use crate::helpers::spawn_app;
 
-/// Runs the README's block between `<!-- {marker} -->` and `<!-- /{marker} -->` against a
-/// fresh server, from the repository's root; its standard output.
+/// The text of the first of README.md and `docs/*.md` (in name order) that holds
+/// `<!-- {marker} -->`.
+fn document_with(marker: &str) -> String {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut paths = vec![root.join("README.md")];
+    let mut docs: Vec<_> = std::fs::read_dir(root.join("docs"))
+        .expect("the docs/ directory can be read")
+        .map(|entry| entry.expect("a docs/ entry can be read").path())
+        .filter(|path| path.extension().is_some_and(|ext| ext == "md"))
+        .collect();
+    docs.sort();
+    paths.extend(docs);
+    let opening = format!("<!-- {marker} -->");
+    paths
+        .iter()
+        .map(|path| {
+            std::fs::read_to_string(path)
+                .unwrap_or_else(|e| panic!("{} can be read: {e}", path.display()))
+        })
+        .find(|text| text.contains(&opening))
+        .unwrap_or_else(|| {
+            panic!("no `{opening}` block in README.md or docs/*.md (looked in {paths:?})")
+        })
+}
+
+/// Runs the block between `<!-- {marker} -->` and `<!-- /{marker} -->` of the README or a
+/// docs page against a fresh server, from the repository's root; its standard output.
 async fn run_block(marker: &str) -> String {
-    let readme =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
-    let block = readme
+    let document = document_with(marker);
+    let block = document
         .split(&format!("<!-- {marker} -->"))
         .nth(1)
         .and_then(|rest| rest.split(&format!("<!-- /{marker} -->")).next())
-        .unwrap_or_else(|| panic!("the README has a {marker} block"));
+        .unwrap_or_else(|| panic!("the {marker} block has its closing marker"));
     let script = block.replace("```sh", "").replace("```", "");
     assert!(script.contains("curl"), "the block holds the commands");
     let app = spawn_app().await;

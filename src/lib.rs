@@ -15,7 +15,6 @@ pub struct ReadmeDoctests;
 pub mod api;
 pub mod cancel;
 pub mod config;
-pub mod demo;
 pub mod eval;
 pub mod geometry;
 pub mod hands;

@@ -187,7 +187,7 @@ async fn main() -> anyhow::Result<()> {
         Command::Demo { database } => {
             let pool = grasp_synth::storage::connect(&database).await?;
             grasp_synth::storage::migrate(&pool).await?;
-            match grasp_synth::demo::seed(&pool, 2026).await? {
+            match grasp_synth::api::demo::seed(&pool, 2026).await? {
                 Some(d) => println!(
                     "stored hand '{}' with {} examples and model version {} in {}",
                     d.hand,
@@ -197,7 +197,7 @@ async fn main() -> anyhow::Result<()> {
                 ),
                 None => println!(
                     "hand '{}' exists in {}; left as it is",
-                    grasp_synth::demo::DEMO_HAND,
+                    grasp_synth::api::demo::DEMO_HAND,
                     database.display()
                 ),
             }

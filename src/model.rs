@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 pub const BUNDLE_FORMAT: u32 = 1;
 
 /// Size and training accuracy of one tree.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TreeStats {
     /// Rows it was grown on (positive, negative).
     pub rows_positive: usize,

@@ -19,7 +19,7 @@ pub const SET_CLASSES: [&str; 2] = ["bad", "good"];
 pub const MIN_GOOD_EXAMPLES: usize = 2;
 
 /// Whether an example shows a grasp to imitate or one to avoid.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Label {
     /// A grasp to imitate.

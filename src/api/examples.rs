@@ -1,6 +1,7 @@
 //! `/v1/hands/{name}/examples`: the grasps operators show, one at a time or in batches.
 
 use super::AppState;
+use super::dto::LabelDto;
 use super::error::{ApiError, Problem};
 use super::extract::{Json, Path, Query};
 use super::hands::HandPath;
@@ -8,7 +9,7 @@ use super::object::{ObjectDto, check_points, check_task, hand_gone, load_hand, o
 use crate::geometry::{FeatureSettings, Sampling};
 use crate::hands::Hand;
 use crate::storage::{self, examples::ExampleRow, examples::NewExample};
-use crate::training::{Label, TrainingError, TrainingExample, prepare_example};
+use crate::training::{TrainingError, TrainingExample, prepare_example};
 use axum::body::Bytes;
 use axum::extract::State;
 use axum::http::StatusCode;
@@ -43,7 +44,7 @@ pub struct NewExampleDto {
     pub joints: Option<BTreeMap<String, f64>>,
     /// `good` (default) or `bad`.
     #[serde(default)]
-    pub label: Label,
+    pub label: LabelDto,
     /// Task (default `default`).
     #[serde(default = "default_task")]
     #[schema(default = "default")]
@@ -67,7 +68,7 @@ pub struct ExampleDto {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub joints: Option<BTreeMap<String, f64>>,
     /// Label.
-    pub label: Label,
+    pub label: LabelDto,
     /// Task.
     pub task: String,
     /// Operator.
@@ -84,7 +85,7 @@ impl From<ExampleRow> for ExampleDto {
             object: r.object,
             contacts: r.contacts,
             joints: r.joints,
-            label: r.label,
+            label: r.label.into(),
             task: r.task,
             operator: r.operator,
             created_at: r.created_at,
@@ -132,7 +133,7 @@ fn validate(
         object: object_of(&dto.object, &format!("{prefix}object"))?,
         contacts: dto.contacts.clone(),
         joints: dto.joints.clone(),
-        label: dto.label,
+        label: dto.label.into(),
         task: dto.task.clone(),
     };
     match prepare_example(
@@ -170,7 +171,7 @@ async fn store(
             object: &object,
             contacts: &dto.contacts,
             joints: dto.joints.as_ref(),
-            label: dto.label,
+            label: dto.label.into(),
             task: &dto.task,
             operator: dto.operator.as_deref(),
         };
@@ -219,17 +220,14 @@ fn parse_batch(body: &[u8]) -> Result<Vec<NewExampleDto>, ApiError> {
         .map_err(|e| ApiError::malformed(format!("the body is not UTF-8: {e}")))?;
     if text.trim_start().starts_with('[') {
         // serde's path starts at the array: `[1].contacts[0]`.
-        return axum::Json::<Vec<NewExampleDto>>::from_bytes(body)
-            .map(|axum::Json(v)| v)
-            .map_err(|r| super::extract::rejection_to_error(&r));
+        return super::extract::parse_json(body);
     }
     text.lines()
         .filter(|l| !l.trim().is_empty())
         .enumerate()
         .map(|(i, line)| {
-            axum::Json::<NewExampleDto>::from_bytes(line.as_bytes())
-                .map(|axum::Json(v)| v)
-                .map_err(|r| super::extract::rejection_to_error(&r).within(&format!("[{i}]")))
+            super::extract::parse_json::<NewExampleDto>(line.as_bytes())
+                .map_err(|e| e.within(&format!("[{i}]")))
         })
         .collect()
 }

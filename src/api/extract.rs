@@ -2,7 +2,7 @@
 //! get the problem+json format and name the field.
 
 use super::error::ApiError;
-use axum::extract::rejection::{JsonRejection, PathRejection, QueryRejection};
+use axum::extract::rejection::{PathRejection, QueryRejection};
 use axum::extract::{FromRequest, FromRequestParts, Request};
 use axum::http::request::Parts;
 use serde::de::DeserializeOwned;
@@ -15,11 +15,63 @@ impl<T: DeserializeOwned, S: Send + Sync> FromRequest<S> for Json<T> {
     type Rejection = ApiError;
 
     async fn from_request(req: Request, state: &S) -> Result<Self, Self::Rejection> {
-        match axum::Json::<T>::from_request(req, state).await {
-            Ok(axum::Json(v)) => Ok(Self(v)),
-            Err(rejection) => Err(rejection_to_error(&rejection)),
+        if !json_content_type(req.headers()) {
+            return Err(ApiError::media_type(
+                "Expected request with `Content-Type: application/json`",
+            ));
         }
+        let bytes = axum::body::Bytes::from_request(req, state)
+            .await
+            .map_err(|r| {
+                if r.status() == axum::http::StatusCode::PAYLOAD_TOO_LARGE {
+                    ApiError::too_large(r.body_text())
+                } else {
+                    ApiError::malformed(r.body_text())
+                }
+            })?;
+        parse_json(&bytes).map(Self)
     }
+}
+
+/// Whether the request says its body is JSON: `application/json` or `application/…+json`,
+/// parameters (`; charset=utf-8`) aside.
+fn json_content_type(headers: &axum::http::HeaderMap) -> bool {
+    let Some(value) = headers
+        .get(axum::http::header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+    else {
+        return false;
+    };
+    let essence = value
+        .split(';')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_ascii_lowercase();
+    essence == "application/json"
+        || (essence.starts_with("application/") && essence.ends_with("+json"))
+}
+
+/// Parses a JSON document as `T`, its errors naming serde's path (`object.contour[17][0]`,
+/// tracked by `serde_path_to_error`): wrong types and missing fields 422, syntax errors
+/// (trailing characters too) 400 with the field where parsing stopped.
+pub(crate) fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
+    let mut de = serde_json::Deserializer::from_slice(bytes);
+    let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        let path = (path != ".").then_some(path);
+        let inner = e.into_inner();
+        let reason = inner.to_string();
+        match (inner.classify(), path) {
+            (serde_json::error::Category::Data, Some(path)) => ApiError::validation(path, reason),
+            (serde_json::error::Category::Data, None) => ApiError::validation("body", reason),
+            (_, Some(path)) => ApiError::malformed_at(path, syntax_reason(&reason)),
+            (_, None) => ApiError::malformed(syntax_reason(&reason)),
+        }
+    })?;
+    de.end()
+        .map_err(|e| ApiError::malformed(syntax_reason(&e.to_string())))?;
+    Ok(value)
 }
 
 /// `axum::extract::Path` with problem+json rejections (400 `invalid_parameter` naming the
@@ -143,30 +195,6 @@ fn syntax_reason(reason: &str) -> String {
         format!("not a finite number: {reason}")
     } else {
         reason.to_string()
-    }
-}
-
-/// Maps axum's JSON rejections: wrong types and missing fields are 422 with the field named
-/// (axum reports serde's path), syntax errors 400 (with the field where parsing stopped),
-/// a wrong content type 415, an oversized body 413.
-pub(crate) fn rejection_to_error(rejection: &JsonRejection) -> ApiError {
-    let text = rejection.body_text();
-    match rejection {
-        JsonRejection::JsonDataError(_) => match path_and_reason(&text, "target type: ") {
-            (Some(path), reason) => ApiError::validation(path, reason),
-            (None, reason) => ApiError::validation("body", reason),
-        },
-        JsonRejection::JsonSyntaxError(_) => match path_and_reason(&text, "as JSON: ") {
-            (Some(path), reason) => ApiError::malformed_at(path, syntax_reason(reason)),
-            (None, reason) => ApiError::malformed(syntax_reason(reason)),
-        },
-        JsonRejection::MissingJsonContentType(_) => ApiError::media_type(text),
-        JsonRejection::BytesRejection(_)
-            if rejection.status() == axum::http::StatusCode::PAYLOAD_TOO_LARGE =>
-        {
-            ApiError::too_large(text)
-        }
-        _ => ApiError::malformed(text),
     }
 }
 

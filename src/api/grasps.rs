@@ -1,11 +1,12 @@
 //! `POST /v1/hands/{name}/grasps`: plan with the active model of a task.
 
 use super::AppState;
+use super::dto::PlanDto;
 use super::error::{ApiError, Problem};
 use super::extract::{Json, Path};
 use super::hands::HandPath;
 use super::object::{ObjectDto, check_points, check_task, load_hand, object_of};
-use crate::planning::{Plan, PlanError, Planner, PlannerSettings};
+use crate::planning::{PlanError, Planner, PlannerSettings};
 use axum::extract::State;
 use serde::{Deserialize, Serialize};
 use utoipa_axum::router::OpenApiRouter;
@@ -94,7 +95,7 @@ pub struct GraspResponse {
     pub model_version: i64,
     /// Grasps, stage counts, timings, and a reason when there is no grasp.
     #[serde(flatten)]
-    pub plan: Plan,
+    pub plan: PlanDto,
 }
 
 /// Plans grasps on an object with the active model of a task.
@@ -159,7 +160,7 @@ async fn plan_grasps(
     .map_err(plan_error)?;
     Ok(axum::Json(GraspResponse {
         model_version: version,
-        plan,
+        plan: plan.into(),
     }))
 }
 

@@ -1,9 +1,10 @@
 //! `/v1/plugins` and `/v1/hands`: the kinematics plugins and the hands registered with them.
 
 use super::AppState;
+use super::dto::DimsDto;
 use super::error::{ApiError, Problem};
 use super::extract::{Json, Path};
-use crate::hands::{Dims, HandError};
+use crate::hands::HandError;
 use crate::storage::{self, HandRow};
 use axum::extract::State;
 use axum::http::StatusCode;
@@ -33,7 +34,7 @@ pub struct PluginDto {
     /// What it models.
     pub description: String,
     /// Dimensions it works in.
-    pub dims: Vec<Dims>,
+    pub dims: Vec<DimsDto>,
     /// Fingers of a hand built with the default parameters.
     pub fingers: usize,
     /// Fewest and most fingers its hands can have (`planar_fingers`: 3 to 5).
@@ -68,7 +69,7 @@ pub struct HandDto {
     /// Plugin.
     pub plugin: String,
     /// Dimension it works in.
-    pub dims: Dims,
+    pub dims: DimsDto,
     /// Fingers.
     pub fingers: usize,
     /// Validated parameters, defaults filled in.
@@ -133,7 +134,7 @@ async fn to_dto(state: &AppState, row: HandRow) -> Result<HandDto, ApiError> {
     Ok(HandDto {
         name: row.name,
         plugin: row.plugin,
-        dims: hand.dims(),
+        dims: hand.dims().into(),
         fingers: hand.fingers(),
         params: hand.params(),
         parsed: hand.describe(),
@@ -153,7 +154,7 @@ async fn list_plugins(State(state): State<AppState>) -> axum::Json<Vec<PluginDto
             .map(|p| PluginDto {
                 name: p.name().to_string(),
                 description: p.description().to_string(),
-                dims: p.dims(),
+                dims: p.dims().into_iter().map(Into::into).collect(),
                 fingers: p.fingers(),
                 finger_range: p.finger_range(),
                 params: p.params_schema(),

@@ -1,6 +1,8 @@
 //! The HTTP API (axum): routes, DTOs, problem+json errors. Converts DTOs to domain types and
 //! back; the domain modules know nothing of HTTP.
 
+pub mod demo;
+pub mod dto;
 pub mod error;
 pub mod examples;
 pub mod extract;
@@ -442,14 +444,11 @@ impl Application {
         let pool = crate::storage::connect(&settings.database).await?;
         crate::storage::migrate(&pool).await?;
         if settings.demo {
-            match crate::demo::seed(&pool, DEMO_SEED).await? {
+            match demo::seed(&pool, DEMO_SEED).await? {
                 Some(d) => {
                     tracing::info!(hand = %d.hand, examples = d.examples, model_version = d.model_version, "demo hand stored and trained")
                 }
-                None => tracing::info!(
-                    hand = crate::demo::DEMO_HAND,
-                    "demo hand exists; left as it is"
-                ),
+                None => tracing::info!(hand = demo::DEMO_HAND, "demo hand exists; left as it is"),
             }
         }
         let listener = tokio::net::TcpListener::bind(settings.bind).await?;

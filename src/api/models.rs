@@ -1,12 +1,13 @@
 //! `/v1/hands/{name}/train` and `/v1/hands/{name}/models`.
 
+use super::dto::TreeStatsDto;
 use super::error::{ApiError, Problem};
 use super::extract::{Json, Path};
 use super::hands::HandPath;
 use super::object::{check_task, hand_gone, load_hand};
 use super::{ActiveModel, AppState};
 use crate::storage;
-use crate::training::{ModelBundle, TrainingError, TrainingSettings, TreeStats, train_until};
+use crate::training::{ModelBundle, TrainingError, TrainingSettings, train_until};
 use axum::extract::State;
 use axum::http::StatusCode;
 use serde::{Deserialize, Serialize};
@@ -82,9 +83,9 @@ pub struct ModelDto {
     /// Bad ones.
     pub bad_examples: usize,
     /// Step 1 tree.
-    pub point_tree: TreeStats,
+    pub point_tree: TreeStatsDto,
     /// Step 3 tree.
-    pub set_tree: TreeStats,
+    pub set_tree: TreeStatsDto,
     /// The feature options it was trained with (`POST …/train`'s `features`).
     pub features: ModelFeatures,
     /// Training time, ms (only in the answer to `train`).
@@ -120,8 +121,8 @@ fn dto(row: &storage::models::ModelRow, duration_ms: Option<u64>) -> Result<Mode
         examples: stats.examples,
         good_examples: stats.good_examples,
         bad_examples: stats.bad_examples,
-        point_tree: stats.point_tree,
-        set_tree: stats.set_tree,
+        point_tree: stats.point_tree.into(),
+        set_tree: stats.set_tree.into(),
         features: ModelFeatures {
             sheets: stats.sheets,
         },

@@ -46,7 +46,7 @@ pub struct ObjectDto {
     /// within 3 mm of it are the plane's) and removes its points. A support also bounds the
     /// hidden side mirrored from a single view.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub support: Option<crate::geometry::Support>,
+    pub support: Option<super::dto::SupportDto>,
     /// 3D: boxes no part of the hand may enter, each `[[min x, min y, min z], [max x, max y,
     /// max z]]` in the points' frame (at most 64).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -109,7 +109,7 @@ impl ObjectDto {
                 normals: self.normals.clone(),
                 center_of_mass: com(3)?.map(|c| [c[0], c[1], c[2]]),
                 viewpoint: self.viewpoint,
-                support: self.support,
+                support: self.support.map(Into::into),
                 keep_out: self.keep_out.clone(),
             })),
             (Some(_), Some(_)) => Err((

@@ -16,7 +16,7 @@ use parry3d_f64::math::Vector as Vec3;
 use serde::{Deserialize, Serialize};
 
 /// Quality of a contact set.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Quality {
     /// Whether the contacts can resist any external wrench. In a plan, only when the planner
     /// can vouch for it: in 3D every contact on a seen point (not a mirrored hidden side)

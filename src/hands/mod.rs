@@ -22,7 +22,7 @@ pub use three_finger::{ThreeFinger, ThreeFingerParams, ThreeFingerPlugin};
 pub use urdf::{UrdfHand, UrdfParams, UrdfPlugin};
 
 /// Dimensions a plugin works in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Dims {
     /// 2D contours.
     #[serde(rename = "2d")]
@@ -76,7 +76,7 @@ pub struct JointInfo {
 }
 
 /// Where the hand (palm / grasp frame) is.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Pose {
     /// 2D: `[x, y]`; 3D (and a 2D `urdf` hand, whose palm is above the plane): `[x, y, z]`,
     /// metres.
@@ -87,7 +87,7 @@ pub struct Pose {
 }
 
 /// One way the hand can reach a contact set: a pose and joint values.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Configuration {
     /// Pose of the grasp frame.
     pub pose: Pose,

@@ -7,7 +7,7 @@ use crate::learning::DecisionPath;
 use serde::{Deserialize, Serialize};
 
 /// The four stages, by name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Stage {
     /// Step 1.
@@ -21,7 +21,7 @@ pub enum Stage {
 }
 
 /// A contact of a planned grasp.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Contact {
     /// Index of the point on the resampled surface the planner worked on.
     pub index: usize,
@@ -44,7 +44,7 @@ fn yes() -> bool {
 }
 
 /// Why a grasp was chosen.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Explanation {
     /// For each contact, the point-tree rule that classified it (in a relaxed plan the
     /// point may have been kept for its rank despite a "not valid" leaf).
@@ -68,7 +68,7 @@ pub struct Explanation {
 }
 
 /// One planned grasp.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Grasp {
     /// The contacts, in the hand's finger order.
     pub contacts: Vec<Contact>,
@@ -83,7 +83,7 @@ pub struct Grasp {
 }
 
 /// What each stage counted, as measured.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StageCounts {
     /// z: points on the surface.
     pub points: usize,
@@ -175,7 +175,7 @@ fn one() -> f64 {
 }
 
 /// Microseconds per stage.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct StageTimings {
     /// Surface building and local features.
     pub surface: u64,
@@ -192,7 +192,7 @@ pub struct StageTimings {
 }
 
 /// Which stage left nothing, and why.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EmptyReason {
     /// The stage.
     pub stage: Stage,
@@ -201,7 +201,7 @@ pub struct EmptyReason {
 }
 
 /// The result of a plan.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Plan {
     /// Best first; empty only with a `reason`.
     pub grasps: Vec<Grasp>,

@@ -34,7 +34,7 @@ pub struct CloudInput {
 }
 
 /// The surface a 3D object stands on: `{"plane": [nx, ny, nz, d]}` or `"detect"`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Support {
     /// The plane `n · p + d = 0`, `[nx, ny, nz, d]`; its normal points to the free side,

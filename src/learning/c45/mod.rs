@@ -238,7 +238,7 @@ impl Prediction {
 }
 
 /// One condition met on the way from the root to a leaf.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PathStep {
     /// Name of the attribute tested.
     pub attribute: String,
@@ -249,7 +249,7 @@ pub struct PathStep {
 }
 
 /// The root-to-leaf path a case follows, with the leaf that decides.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DecisionPath {
     /// Conditions from the root down.
     pub steps: Vec<PathStep>,

@@ -1,7 +1,10 @@
 //! The public JSON of plans, models and examples, defined here and converted from the domain
 //! types: renaming a field inside the planner does not change the contract (the OpenAPI
 //! drift test and the API tests would say so). Each DTO keeps its domain type's schema name
-//! (`#[schema(as = …)]`), its fields and their serde attributes.
+//! (`#[schema(as = …)]`), its fields and their serde attributes; each conversion takes the
+//! domain value apart without `..`, so that a field added to a domain type does not compile
+//! until it is added here (or left out on purpose). Plugin parameters (`HandDto.params`) are
+//! the plugins' own JSON, not defined here.
 
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -349,107 +352,171 @@ impl From<crate::planning::Stage> for StageDto {
 
 impl From<crate::planning::Contact> for ContactDto {
     fn from(v: crate::planning::Contact) -> Self {
+        let crate::planning::Contact {
+            index,
+            input_index,
+            point,
+            normal,
+            observed,
+        } = v;
         Self {
-            index: v.index,
-            input_index: v.input_index,
-            point: v.point,
-            normal: v.normal,
-            observed: v.observed,
+            index,
+            input_index,
+            point,
+            normal,
+            observed,
         }
     }
 }
 
 impl From<crate::planning::Explanation> for ExplanationDto {
     fn from(v: crate::planning::Explanation) -> Self {
+        let crate::planning::Explanation {
+            point_rules,
+            point_probabilities,
+            set_rule,
+            nearest_example,
+            distance,
+            features,
+            configurations_considered,
+        } = v;
         Self {
-            point_rules: v.point_rules.into_iter().map(Into::into).collect(),
-            point_probabilities: v.point_probabilities,
-            set_rule: v.set_rule.into(),
-            nearest_example: v.nearest_example,
-            distance: v.distance,
-            features: v.features,
-            configurations_considered: v.configurations_considered,
+            point_rules: point_rules.into_iter().map(Into::into).collect(),
+            point_probabilities,
+            set_rule: set_rule.into(),
+            nearest_example,
+            distance,
+            features,
+            configurations_considered,
         }
     }
 }
 
 impl From<crate::planning::Grasp> for GraspDto {
     fn from(v: crate::planning::Grasp) -> Self {
+        let crate::planning::Grasp {
+            contacts,
+            configuration,
+            distance,
+            quality,
+            explanation,
+        } = v;
         Self {
-            contacts: v.contacts.into_iter().map(Into::into).collect(),
-            configuration: v.configuration.into(),
-            distance: v.distance,
-            quality: v.quality.into(),
-            explanation: v.explanation.into(),
+            contacts: contacts.into_iter().map(Into::into).collect(),
+            configuration: configuration.into(),
+            distance,
+            quality: quality.into(),
+            explanation: explanation.into(),
         }
     }
 }
 
 impl From<crate::planning::StageCounts> for StageCountsDto {
     fn from(v: crate::planning::StageCounts) -> Self {
+        let crate::planning::StageCounts {
+            points,
+            valid_points,
+            candidate_sets,
+            reachable_sets,
+            admitted_sets,
+            mirrored_points,
+            brute_force_sets,
+            filtered_sets,
+            reduction,
+            capped,
+            truncated,
+            timed_out,
+            beyond_tree,
+            relaxed_for_lever,
+            relaxed_for_closure,
+            coverage,
+        } = v;
         Self {
-            points: v.points,
-            valid_points: v.valid_points,
-            candidate_sets: v.candidate_sets,
-            reachable_sets: v.reachable_sets,
-            admitted_sets: v.admitted_sets,
-            mirrored_points: v.mirrored_points,
-            brute_force_sets: v.brute_force_sets,
-            filtered_sets: v.filtered_sets,
-            reduction: v.reduction,
-            capped: v.capped,
-            truncated: v.truncated,
-            timed_out: v.timed_out,
-            beyond_tree: v.beyond_tree,
-            relaxed_for_lever: v.relaxed_for_lever,
-            relaxed_for_closure: v.relaxed_for_closure,
-            coverage: v.coverage,
+            points,
+            valid_points,
+            candidate_sets,
+            reachable_sets,
+            admitted_sets,
+            mirrored_points,
+            brute_force_sets,
+            filtered_sets,
+            reduction,
+            capped,
+            truncated,
+            timed_out,
+            beyond_tree,
+            relaxed_for_lever,
+            relaxed_for_closure,
+            coverage,
         }
     }
 }
 
 impl From<crate::planning::StageTimings> for StageTimingsDto {
     fn from(v: crate::planning::StageTimings) -> Self {
+        let crate::planning::StageTimings {
+            surface,
+            point_filter,
+            set_enumeration,
+            set_selection,
+            hand_configuration,
+            total,
+        } = v;
         Self {
-            surface: v.surface,
-            point_filter: v.point_filter,
-            set_enumeration: v.set_enumeration,
-            set_selection: v.set_selection,
-            hand_configuration: v.hand_configuration,
-            total: v.total,
+            surface,
+            point_filter,
+            set_enumeration,
+            set_selection,
+            hand_configuration,
+            total,
         }
     }
 }
 
 impl From<crate::planning::EmptyReason> for EmptyReasonDto {
     fn from(v: crate::planning::EmptyReason) -> Self {
+        let crate::planning::EmptyReason { stage, reason } = v;
         Self {
-            stage: v.stage.into(),
-            reason: v.reason,
+            stage: stage.into(),
+            reason,
         }
     }
 }
 
 impl From<crate::planning::Plan> for PlanDto {
     fn from(v: crate::planning::Plan) -> Self {
+        let crate::planning::Plan {
+            grasps,
+            stages,
+            timings_us,
+            reason,
+            relaxed,
+            strict_stages,
+        } = v;
         Self {
-            grasps: v.grasps.into_iter().map(Into::into).collect(),
-            stages: v.stages.into(),
-            timings_us: v.timings_us.into(),
-            reason: v.reason.map(Into::into),
-            relaxed: v.relaxed.map(Into::into),
-            strict_stages: v.strict_stages.map(Into::into),
+            grasps: grasps.into_iter().map(Into::into).collect(),
+            stages: stages.into(),
+            timings_us: timings_us.into(),
+            reason: reason.map(Into::into),
+            relaxed: relaxed.map(Into::into),
+            strict_stages: strict_stages.map(Into::into),
         }
     }
 }
 
 impl From<crate::geometry::Quality> for QualityDto {
     fn from(v: crate::geometry::Quality) -> Self {
+        let crate::geometry::Quality {
+            force_closure,
+            epsilon,
+            confidence,
+            lever,
+        } = v;
         Self {
-            force_closure: v.force_closure,
-            epsilon: v.epsilon,
-            confidence: v.confidence,
-            lever: v.lever,
+            force_closure,
+            epsilon,
+            confidence,
+            lever,
         }
     }
 }
@@ -465,18 +532,17 @@ impl From<crate::hands::Dims> for DimsDto {
 
 impl From<crate::hands::Pose> for PoseDto {
     fn from(v: crate::hands::Pose) -> Self {
-        Self {
-            position: v.position,
-            rotation: v.rotation,
-        }
+        let crate::hands::Pose { position, rotation } = v;
+        Self { position, rotation }
     }
 }
 
 impl From<crate::hands::Configuration> for ConfigurationDto {
     fn from(v: crate::hands::Configuration) -> Self {
+        let crate::hands::Configuration { pose, joints } = v;
         Self {
-            pose: v.pose.into(),
-            joints: v.joints,
+            pose: pose.into(),
+            joints,
         }
     }
 }
@@ -519,34 +585,53 @@ impl From<LabelDto> for crate::training::Label {
 
 impl From<crate::learning::PathStep> for PathStepDto {
     fn from(v: crate::learning::PathStep) -> Self {
+        let crate::learning::PathStep {
+            attribute,
+            condition,
+            value,
+        } = v;
         Self {
-            attribute: v.attribute,
-            condition: v.condition,
-            value: v.value,
+            attribute,
+            condition,
+            value,
         }
     }
 }
 
 impl From<crate::learning::DecisionPath> for DecisionPathDto {
     fn from(v: crate::learning::DecisionPath) -> Self {
+        let crate::learning::DecisionPath {
+            steps,
+            class,
+            cases,
+            errors,
+        } = v;
         Self {
-            steps: v.steps.into_iter().map(Into::into).collect(),
-            class: v.class,
-            cases: v.cases,
-            errors: v.errors,
+            steps: steps.into_iter().map(Into::into).collect(),
+            class,
+            cases,
+            errors,
         }
     }
 }
 
 impl From<crate::model::TreeStats> for TreeStatsDto {
     fn from(v: crate::model::TreeStats) -> Self {
+        let crate::model::TreeStats {
+            rows_positive,
+            rows_negative,
+            nodes,
+            leaves,
+            depth,
+            training_accuracy,
+        } = v;
         Self {
-            rows_positive: v.rows_positive,
-            rows_negative: v.rows_negative,
-            nodes: v.nodes,
-            leaves: v.leaves,
-            depth: v.depth,
-            training_accuracy: v.training_accuracy,
+            rows_positive,
+            rows_negative,
+            nodes,
+            leaves,
+            depth,
+            training_accuracy,
         }
     }
 }

@@ -53,13 +53,19 @@ fn json_content_type(headers: &axum::http::HeaderMap) -> bool {
 }
 
 /// Parses a JSON document as `T`, its errors naming serde's path (`object.contour[17][0]`,
-/// tracked by `serde_path_to_error`): wrong types and missing fields 422, syntax errors
-/// (trailing characters too) 400 with the field where parsing stopped.
+/// tracked by `serde_path_to_error`): wrong types and missing fields 422, syntax errors 400
+/// with the field where parsing stopped (none at the top level, nor for trailing
+/// characters).
 pub(crate) fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
     let mut de = serde_json::Deserializer::from_slice(bytes);
     let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-        let path = e.path().to_string();
-        let path = (path != ".").then_some(path);
+        // A path of unknown segments only (the root, or where serde_json looked for the next
+        // key of the top-level object) names no field, as serde_path_to_error's own message.
+        let known = e
+            .path()
+            .iter()
+            .any(|s| !matches!(s, serde_path_to_error::Segment::Unknown));
+        let path = known.then(|| e.path().to_string());
         let inner = e.into_inner();
         let reason = inner.to_string();
         match (inner.classify(), path) {
@@ -200,7 +206,34 @@ fn syntax_reason(reason: &str) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::path_and_reason;
+    use super::{parse_json, path_and_reason};
+
+    #[derive(Debug, serde::Deserialize)]
+    #[allow(dead_code)]
+    struct Body {
+        task: String,
+        inner: Option<std::collections::BTreeMap<String, u32>>,
+    }
+
+    #[test]
+    fn a_syntax_error_at_the_top_level_names_no_field_and_one_inside_names_its_place() {
+        // serde_path_to_error records an unknown segment while serde_json looks for the next
+        // key of the top-level object: a trailing comma, a missing comma, a cut-off body.
+        for body in [
+            &br#"{"task": "x",}"#[..],
+            br#"{"task": "x""#,
+            br#"{"task": "x" "inner": {}}"#,
+        ] {
+            let e = parse_json::<Body>(body).unwrap_err();
+            assert_eq!(e.status(), axum::http::StatusCode::BAD_REQUEST);
+            assert!(format!("{e:?}").contains("errors: []"), "{e:?}");
+        }
+        let e = parse_json::<Body>(br#"{"task": "x", "inner": {"a": 1,}}"#).unwrap_err();
+        assert!(format!("{e:?}").contains("field: \"inner"), "{e:?}");
+        let e = parse_json::<Body>(br#"{"task": 3}"#).unwrap_err();
+        assert_eq!(e.status(), axum::http::StatusCode::UNPROCESSABLE_ENTITY);
+        assert!(format!("{e:?}").contains("field: \"task\""), "{e:?}");
+    }
 
     const AFTER: &str = "target type: ";
 

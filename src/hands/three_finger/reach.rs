@@ -34,6 +34,10 @@ pub(super) struct Screens {
     /// with trigonometry, widened by 1e-7 of the links' length); `None`: at none. A finger
     /// whose contact lies outside has no solution there, whatever its normal.
     pub(super) slices: [Option<(f64, f64)>; 2],
+    /// At each of [`PALM_HEIGHTS`] h, the most a contact may lie from its finger's base,
+    /// squared: a tip reaches at most (l1 + l2)² − h² out from its base in its plane, and a
+    /// contact lies off that plane by at most the pad's radius.
+    pub(super) reach_squared: [f64; 2],
 }
 
 impl Screens {
@@ -52,6 +56,10 @@ impl Screens {
             proximal: (half < PI - 1e-3).then(|| ([middle.cos(), middle.sin()], half.cos())),
             spread: cosines(p.spread_limits[0], p.spread_limits[1]),
             slices: PALM_HEIGHTS.map(|frac| tip_slice(p, frac * (p.link1 + p.link2))),
+            reach_squared: PALM_HEIGHTS.map(|frac| {
+                let reach = p.link1 + p.link2;
+                reach * reach * (1.0 - frac * frac) + p.pad_radius.powi(2)
+            }),
         }
     }
 
@@ -540,18 +548,13 @@ impl ThreeFinger {
         let Turn { order, x, y, t_max } = *turn;
         let [thumb, f1, f2] = order;
         let w = p.finger_separation / 2.0;
-        let reach = p.link1 + p.link2;
-        // At palm height h a tip reaches at most (l1 + l2)² − h² (squared) out from its base
-        // in its plane, and a contact lies off that plane by at most the pad's radius.
-        let reach_heights =
-            PALM_HEIGHTS.map(|frac| reach * reach * (1.0 - frac * frac) + p.pad_radius.powi(2));
         let rho_span = (-p.finger_base, t_max - p.finger_base);
         let margin = 1e-9 * (t_max + p.finger_base);
         std::array::from_fn::<_, 2, _>(|hk| {
             self.screens.slices[hk]
                 .filter(|&(lo, hi)| hi >= rho_span.0 - margin && lo <= rho_span.1 + margin)
                 .and_then(|_| {
-                    let d2 = reach_heights[hk];
+                    let d2 = self.screens.reach_squared[hk];
                     self.reach_along(*pts, thumb, [(f1, w), (f2, -w)], x, y, d2)
                 })
         })

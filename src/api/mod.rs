@@ -436,11 +436,20 @@ pub struct Application {
 }
 
 impl Application {
-    /// Opens and migrates the database and binds the listener.
+    /// Opens and migrates the database and binds the listener, with the built-in plugins.
     ///
     /// # Errors
     /// When the database cannot be opened or migrated, or the address cannot be bound.
     pub async fn build(settings: Settings) -> anyhow::Result<Self> {
+        Self::build_with(settings, Registry::default()).await
+    }
+
+    /// [`Application::build`] with these plugins (the built-ins and one's own, say: see
+    /// `docs/plugins.md`).
+    ///
+    /// # Errors
+    /// When the database cannot be opened or migrated, or the address cannot be bound.
+    pub async fn build_with(settings: Settings, registry: Registry) -> anyhow::Result<Self> {
         let pool = crate::storage::connect(&settings.database).await?;
         crate::storage::migrate(&pool).await?;
         if settings.demo {
@@ -455,7 +464,7 @@ impl Application {
         let header_timeout = settings.header_timeout();
         let state = AppState {
             pool,
-            registry: Arc::new(Registry::default()),
+            registry: Arc::new(registry),
             settings: Arc::new(settings),
             models: Arc::default(),
             hands: Arc::default(),

@@ -1,10 +1,13 @@
 //! Hand kinematics plugins: the trait, the registry, the built-ins.
 //!
-//! A [`HandPlugin`] is a kind of hand (`parallel_jaw`, later `urdf`, …); [`HandPlugin::build`]
+//! A [`HandPlugin`] is a kind of hand (`parallel_jaw`, `urdf`, …); [`HandPlugin::build`]
 //! validates parameters and returns a [`Hand`], the hand model examples and models belong to.
+//! Each built-in is a [`HandParams`] struct and a [`Hand`], made a plugin by [`Plugin`]
+//! (`docs/plugins.md`).
 
 pub mod parallel_jaw;
 pub mod planar_fingers;
+pub mod plugin;
 pub mod scara;
 pub mod three_finger;
 pub mod urdf;
@@ -17,12 +20,13 @@ use std::sync::Arc;
 
 pub use parallel_jaw::{ParallelJaw, ParallelJawParams, ParallelJawPlugin};
 pub use planar_fingers::{PlanarFingers, PlanarFingersParams, PlanarFingersPlugin};
+pub use plugin::{HandParams, Plugin};
 pub use scara::{Scara, ScaraParams, ScaraPlugin};
 pub use three_finger::{ThreeFinger, ThreeFingerParams, ThreeFingerPlugin};
 pub use urdf::{UrdfHand, UrdfParams, UrdfPlugin};
 
 /// Dimensions a plugin works in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, utoipa::ToSchema)]
 pub enum Dims {
     /// 2D contours.
     #[serde(rename = "2d")]
@@ -189,11 +193,11 @@ pub struct Registry {
 impl Default for Registry {
     fn default() -> Self {
         let mut r = Self::empty();
-        r.register(Arc::new(ParallelJawPlugin));
-        r.register(Arc::new(ScaraPlugin));
-        r.register(Arc::new(PlanarFingersPlugin));
-        r.register(Arc::new(ThreeFingerPlugin));
-        r.register(Arc::new(UrdfPlugin));
+        r.register(Arc::new(ParallelJawPlugin::new()));
+        r.register(Arc::new(ScaraPlugin::new()));
+        r.register(Arc::new(PlanarFingersPlugin::new()));
+        r.register(Arc::new(ThreeFingerPlugin::new()));
+        r.register(Arc::new(UrdfPlugin::new()));
         r
     }
 }
@@ -300,44 +304,6 @@ pub fn dims_mismatch(hand: &dyn Hand, object: ObjectRef<'_>) -> Option<GeometryE
     })
 }
 
-/// JSON Schema of a number parameter, with its default when it has one.
-pub(crate) fn schema_number(description: &str, default: Option<f64>) -> serde_json::Value {
-    let mut m = serde_json::json!({"type": "number", "description": description});
-    if let Some(d) = default {
-        m["default"] = d.into();
-    }
-    m
-}
-
-/// JSON Schema of a length parameter (a number ≥ 0).
-pub(crate) fn schema_metres(description: &str, default: Option<f64>) -> serde_json::Value {
-    let mut m = schema_number(description, default);
-    m["minimum"] = 0.0.into();
-    m
-}
-
-/// JSON Schema of a `[a, b]` parameter.
-pub(crate) fn schema_pair(description: &str, default: [f64; 2]) -> serde_json::Value {
-    serde_json::json!({"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2, "description": description, "default": default})
-}
-
-/// The JSON Schema of a plugin's parameters object: `properties`, and the names required.
-pub(crate) fn schema_object(
-    properties: serde_json::Map<String, serde_json::Value>,
-    required: &[&str],
-) -> serde_json::Value {
-    let mut schema = serde_json::json!({
-        "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "type": "object",
-        "additionalProperties": false,
-        "properties": properties,
-    });
-    if !required.is_empty() {
-        schema["required"] = serde_json::json!(required);
-    }
-    schema
-}
-
 /// `[w, x, y, z]` of the rotation whose columns are the given orthonormal axes.
 pub(crate) fn quaternion(
     x: crate::geometry::Vec3,
@@ -370,77 +336,4 @@ pub(crate) fn check_limits(name: &str, [lo, hi]: [f64; 2], bound: f64) -> Result
         )));
     }
     Ok(())
-}
-
-/// Reads the parameters object of a plugin: numbers by name, with defaults, rejecting unknown
-/// fields. Shared by plugins so that every one names fields the same way.
-pub(crate) struct ParamReader<'a> {
-    map: &'a serde_json::Map<String, serde_json::Value>,
-}
-
-impl<'a> ParamReader<'a> {
-    /// Checks `params` is an object whose keys are all in `known`.
-    pub(crate) fn new(params: &'a serde_json::Value, known: &[&str]) -> Result<Self, HandError> {
-        let map = params.as_object().ok_or_else(|| HandError::InvalidParam {
-            field: String::new(),
-            reason: "params must be a JSON object".into(),
-        })?;
-        if let Some(k) = map.keys().find(|k| !known.contains(&k.as_str())) {
-            return Err(HandError::InvalidParam {
-                field: k.clone(),
-                reason: format!("unknown parameter (known: {})", known.join(", ")),
-            });
-        }
-        Ok(Self { map })
-    }
-
-    /// `"2d"` or `"3d"`, `default` when absent.
-    pub(crate) fn dims(&self, name: &str, default: Dims) -> Result<Dims, HandError> {
-        match self.map.get(name) {
-            None => Ok(default),
-            Some(v) => serde_json::from_value(v.clone()).map_err(|_| HandError::InvalidParam {
-                field: name.into(),
-                reason: format!("must be \"2d\" or \"3d\", got {v}"),
-            }),
-        }
-    }
-
-    /// Two finite numbers `[a, b]`, `default` when absent.
-    pub(crate) fn pair(&self, name: &str, default: [f64; 2]) -> Result<[f64; 2], HandError> {
-        let Some(v) = self.map.get(name) else {
-            return Ok(default);
-        };
-        let bad = || HandError::InvalidParam {
-            field: name.into(),
-            reason: format!("must be two finite numbers [a, b], got {v}"),
-        };
-        let items = v.as_array().filter(|a| a.len() == 2).ok_or_else(bad)?;
-        let a = items[0]
-            .as_f64()
-            .filter(|x| x.is_finite())
-            .ok_or_else(bad)?;
-        let b = items[1]
-            .as_f64()
-            .filter(|x| x.is_finite())
-            .ok_or_else(bad)?;
-        Ok([a, b])
-    }
-
-    /// A finite number, `default` when absent (or an error when there is no default).
-    pub(crate) fn number(&self, name: &str, default: Option<f64>) -> Result<f64, HandError> {
-        match self.map.get(name) {
-            None => default.ok_or_else(|| HandError::InvalidParam {
-                field: name.into(),
-                reason: "is required".into(),
-            }),
-            Some(v) => {
-                v.as_f64()
-                    .filter(|x| x.is_finite())
-                    .ok_or_else(|| HandError::InvalidParam {
-                        field: name.into(),
-                        reason: "must be a finite number".into(),
-                    })
-            }
-        }
-    }
 }

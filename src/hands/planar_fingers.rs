@@ -11,8 +11,8 @@
 //! with the object is not tested.
 
 use super::{
-    Configuration, Dims, Hand, HandError, HandPlugin, JointInfo, JointKind, ParamReader, Pose,
-    check_limits, schema_metres, schema_object, schema_pair, within,
+    Configuration, Dims, Hand, HandError, HandParams, JointInfo, JointKind, Pose, check_limits,
+    within,
 };
 use crate::geometry::{Surface, Vec2};
 use serde::{Deserialize, Serialize};
@@ -23,40 +23,44 @@ use std::sync::Arc;
 pub const PALM_ANGLES: usize = 16;
 
 /// Parameters of a planar multi-finger hand, metres and radians.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(default, deny_unknown_fields)]
 pub struct PlanarFingersParams {
-    /// Number of fingers, 3 to 5.
+    /// Number of fingers.
+    #[schema(minimum = 3, maximum = 5)]
     pub fingers: usize,
-    /// Distance between the outermost finger bases.
+    /// Distance between the outermost finger bases, m.
+    #[schema(minimum = 0.0)]
     pub palm_width: f64,
-    /// Distance from the palm to the contacts' centroid.
+    /// Distance from the palm to the contacts' centroid, m.
+    #[schema(minimum = 0.0)]
     pub palm_distance: f64,
-    /// Base-to-middle link.
+    /// Base-to-middle link, m.
+    #[schema(minimum = 0.0)]
     pub link1: f64,
-    /// Middle-to-tip link.
+    /// Middle-to-tip link, m.
+    #[schema(minimum = 0.0)]
     pub link2: f64,
-    /// `[lower, upper]` of each base joint (0 points the finger straight out of the palm).
+    /// [lower, upper] of each base joint, rad (0 points the finger straight out of the palm).
+    #[schema(min_items = 2, max_items = 2)]
     pub base_limits: [f64; 2],
-    /// `[lower, upper]` of each middle joint (positive curls towards the palm's centre line).
+    /// [lower, upper] of each middle joint, rad (positive curls towards the palm's centre
+    /// line).
+    #[schema(min_items = 2, max_items = 2)]
     pub middle_limits: [f64; 2],
-    /// Radius of a fingertip's contact patch.
+    /// Radius of a fingertip's contact patch, m.
+    #[schema(minimum = 0.0)]
     pub pad_radius: f64,
 }
 
-impl PlanarFingersParams {
-    /// Names of the parameters.
-    pub const FIELDS: [&'static str; 8] = [
-        "fingers",
-        "palm_width",
-        "palm_distance",
-        "link1",
-        "link2",
-        "base_limits",
-        "middle_limits",
-        "pad_radius",
-    ];
+impl Default for PlanarFingersParams {
+    fn default() -> Self {
+        Self::EXAMPLE
+    }
+}
 
-    /// A three-finger hand: 6 cm palm, 5 cm links.
+impl PlanarFingersParams {
+    /// A three-finger hand: 6 cm palm, 5 cm links; the defaults.
     pub const EXAMPLE: Self = Self {
         fingers: 3,
         palm_width: 0.06,
@@ -67,34 +71,6 @@ impl PlanarFingersParams {
         middle_limits: [-2.0, 2.0],
         pad_radius: 0.005,
     };
-
-    /// Reads and validates parameters (defaults: [`PlanarFingersParams::EXAMPLE`]).
-    ///
-    /// # Errors
-    /// [`HandError::InvalidParam`] naming the parameter.
-    pub fn from_json(v: &serde_json::Value) -> Result<Self, HandError> {
-        let r = ParamReader::new(v, &Self::FIELDS)?;
-        let e = Self::EXAMPLE;
-        let fingers = r.number("fingers", Some(e.fingers as f64))?;
-        if fingers.fract() != 0.0 || !(3.0..=5.0).contains(&fingers) {
-            return Err(HandError::InvalidParam {
-                field: "fingers".into(),
-                reason: format!("must be 3, 4 or 5, got {fingers}"),
-            });
-        }
-        let p = Self {
-            fingers: fingers as usize,
-            palm_width: r.number("palm_width", Some(e.palm_width))?,
-            palm_distance: r.number("palm_distance", Some(e.palm_distance))?,
-            link1: r.number("link1", Some(e.link1))?,
-            link2: r.number("link2", Some(e.link2))?,
-            base_limits: r.pair("base_limits", e.base_limits)?,
-            middle_limits: r.pair("middle_limits", e.middle_limits)?,
-            pad_radius: r.number("pad_radius", Some(e.pad_radius))?,
-        };
-        p.check()?;
-        Ok(p)
-    }
 
     /// Checks sizes in (0, 1] m (the palm width ≥ 0), limits `lower ≤ upper` within [−π, π].
     ///
@@ -134,52 +110,22 @@ impl PlanarFingersParams {
 }
 
 /// The `planar_fingers` plugin.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct PlanarFingersPlugin;
+pub type PlanarFingersPlugin = super::Plugin<PlanarFingersParams>;
 
-impl HandPlugin for PlanarFingersPlugin {
-    fn name(&self) -> &'static str {
-        "planar_fingers"
+impl HandParams for PlanarFingersParams {
+    const NAME: &'static str = "planar_fingers";
+    const DESCRIPTION: &'static str =
+        "planar hand of 3 to 5 two-link fingers on a palm, in the plane";
+    const DIMS: &'static [Dims] = &[Dims::Two];
+    const FINGERS: usize = Self::EXAMPLE.fingers;
+    const FINGER_RANGE: [usize; 2] = [3, 5];
+
+    fn check(&self) -> Result<(), HandError> {
+        Self::check(self)
     }
 
-    fn description(&self) -> &'static str {
-        "planar hand of 3 to 5 two-link fingers on a palm, in the plane"
-    }
-
-    fn dims(&self) -> Vec<Dims> {
-        vec![Dims::Two]
-    }
-
-    fn fingers(&self) -> usize {
-        PlanarFingersParams::EXAMPLE.fingers
-    }
-
-    fn finger_range(&self) -> [usize; 2] {
-        [3, 5]
-    }
-
-    fn params_schema(&self) -> serde_json::Value {
-        let e = PlanarFingersParams::EXAMPLE;
-        let properties = [
-            ("fingers", serde_json::json!({"type": "integer", "minimum": 3, "maximum": 5, "default": e.fingers, "description": "number of fingers"})),
-            ("palm_width", schema_metres("distance between the outermost finger bases, m", Some(e.palm_width))),
-            ("palm_distance", schema_metres("distance from the palm to the contacts' centroid, m", Some(e.palm_distance))),
-            ("link1", schema_metres("base-to-middle link, m", Some(e.link1))),
-            ("link2", schema_metres("middle-to-tip link, m", Some(e.link2))),
-            ("base_limits", schema_pair("[lower, upper] of each base joint, rad", e.base_limits)),
-            ("middle_limits", schema_pair("[lower, upper] of each middle joint, rad", e.middle_limits)),
-            ("pad_radius", schema_metres("radius of a fingertip's contact patch, m", Some(e.pad_radius))),
-        ]
-        .into_iter()
-        .map(|(k, v)| (k.to_string(), v))
-        .collect();
-        schema_object(properties, &[])
-    }
-
-    fn build(&self, params: &serde_json::Value) -> Result<Arc<dyn Hand>, HandError> {
-        Ok(Arc::new(PlanarFingers::new(
-            PlanarFingersParams::from_json(params)?,
-        )?))
+    fn build(self) -> Result<Arc<dyn Hand>, HandError> {
+        Ok(Arc::new(PlanarFingers::new(self)?))
     }
 }
 
@@ -385,11 +331,12 @@ impl Hand for PlanarFingers {
 mod tests {
     use super::*;
     use crate::geometry::{FeatureSettings, ObjectInput, Sampling};
+    use crate::hands::HandPlugin;
     use serde_json::json;
 
     #[test]
     fn params_are_validated_with_the_field_named() {
-        let err = |v| match PlanarFingersPlugin.build(&v).unwrap_err() {
+        let err = |v| match PlanarFingersPlugin::new().build(&v).unwrap_err() {
             HandError::InvalidParam { field, .. } => field,
             e => panic!("{e}"),
         };
@@ -397,7 +344,9 @@ mod tests {
         assert_eq!(err(json!({"fingers": 3.5})), "fingers");
         assert_eq!(err(json!({"link1": 0.0})), "link1");
         assert_eq!(err(json!({"middle_limits": [1.0, 0.0]})), "middle_limits");
-        let h = PlanarFingersPlugin.build(&json!({"fingers": 4})).unwrap();
+        let h = PlanarFingersPlugin::new()
+            .build(&json!({"fingers": 4}))
+            .unwrap();
         assert_eq!(h.fingers(), 4);
         assert_eq!(h.joints().len(), 8);
     }

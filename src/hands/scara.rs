@@ -10,9 +10,8 @@
 //! wrist weighted most.
 
 use super::{
-    Configuration, Dims, Hand, HandError, HandPlugin, JointInfo, JointKind, ParallelJaw,
-    ParallelJawParams, ParamReader, Pose, check_limits, schema_metres, schema_object, schema_pair,
-    within,
+    Configuration, Dims, Hand, HandError, HandParams, JointInfo, JointKind, ParallelJaw,
+    ParallelJawParams, Pose, check_limits, within,
 };
 use crate::geometry::{Surface, Vec2};
 use serde::{Deserialize, Serialize};
@@ -20,41 +19,52 @@ use std::collections::BTreeMap;
 use std::f64::consts::PI;
 use std::sync::Arc;
 
-/// Parameters of a SCARA arm with a parallel-jaw gripper, metres and radians.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// Parameters of a SCARA arm with a parallel-jaw gripper, metres and radians; `max_aperture`
+/// is required.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(default, deny_unknown_fields)]
 pub struct ScaraParams {
-    /// Shoulder to elbow.
+    /// Shoulder to elbow, m.
+    #[schema(minimum = 0.0)]
     pub link1: f64,
-    /// Elbow to the gripper's centre.
+    /// Elbow to the gripper's centre, m.
+    #[schema(minimum = 0.0)]
     pub link2: f64,
-    /// Where the shoulder is, in the object's frame.
+    /// The shoulder's position [x, y] in the object's frame, m.
+    #[schema(min_items = 2, max_items = 2)]
     pub base: [f64; 2],
-    /// `[lower, upper]` of the shoulder.
+    /// [lower, upper] of the shoulder, rad.
+    #[schema(min_items = 2, max_items = 2)]
     pub shoulder_limits: [f64; 2],
-    /// `[lower, upper]` of the elbow.
+    /// [lower, upper] of the elbow, rad.
+    #[schema(min_items = 2, max_items = 2)]
     pub elbow_limits: [f64; 2],
-    /// `[lower, upper]` of the wrist.
+    /// [lower, upper] of the wrist, rad.
+    #[schema(min_items = 2, max_items = 2)]
     pub wrist_limits: [f64; 2],
-    /// The gripper.
-    pub gripper: ParallelJawParams,
+    /// The gripper's smallest opening between the jaws, m.
+    #[schema(minimum = 0.0)]
+    pub min_aperture: f64,
+    /// The gripper's largest opening between the jaws, m (≤ 10).
+    #[schema(required, default, minimum = 0.0)]
+    pub max_aperture: f64,
+    /// Width of a jaw's pad, m.
+    #[schema(minimum = 0.0)]
+    pub finger_width: f64,
+    /// Free space a jaw needs behind its contact, m.
+    #[schema(minimum = 0.0)]
+    pub finger_depth: f64,
+}
+
+impl Default for ScaraParams {
+    fn default() -> Self {
+        Self::EXAMPLE
+    }
 }
 
 impl ScaraParams {
-    /// Names of the parameters.
-    pub const FIELDS: [&'static str; 10] = [
-        "link1",
-        "link2",
-        "base",
-        "shoulder_limits",
-        "elbow_limits",
-        "wrist_limits",
-        "min_aperture",
-        "max_aperture",
-        "finger_width",
-        "finger_depth",
-    ];
-
-    /// An arm of 30 and 25 cm at the origin carrying the example gripper.
+    /// An arm of 30 and 25 cm at the origin carrying the example gripper: the defaults of
+    /// every parameter but `max_aperture`.
     pub const EXAMPLE: Self = Self {
         link1: 0.3,
         link2: 0.25,
@@ -62,28 +72,21 @@ impl ScaraParams {
         shoulder_limits: [-2.9, 2.9],
         elbow_limits: [-2.6, 2.6],
         wrist_limits: [-PI, PI],
-        gripper: ParallelJawParams::EXAMPLE,
+        min_aperture: ParallelJawParams::EXAMPLE.min_aperture,
+        max_aperture: ParallelJawParams::EXAMPLE.max_aperture,
+        finger_width: ParallelJawParams::EXAMPLE.finger_width,
+        finger_depth: ParallelJawParams::EXAMPLE.finger_depth,
     };
 
-    /// Reads and validates parameters (defaults: those of [`ScaraParams::EXAMPLE`], but
-    /// `max_aperture` is required as for the parallel jaw).
-    ///
-    /// # Errors
-    /// [`HandError::InvalidParam`] naming the parameter.
-    pub fn from_json(v: &serde_json::Value) -> Result<Self, HandError> {
-        let r = ParamReader::new(v, &Self::FIELDS)?;
-        let e = Self::EXAMPLE;
-        let p = Self {
-            link1: r.number("link1", Some(e.link1))?,
-            link2: r.number("link2", Some(e.link2))?,
-            base: r.pair("base", e.base)?,
-            shoulder_limits: r.pair("shoulder_limits", e.shoulder_limits)?,
-            elbow_limits: r.pair("elbow_limits", e.elbow_limits)?,
-            wrist_limits: r.pair("wrist_limits", e.wrist_limits)?,
-            gripper: ParallelJawParams::read_gripper(&r)?,
-        };
-        p.check()?;
-        Ok(p)
+    /// The gripper the arm carries: its four sizes on [`ParallelJawParams::EXAMPLE`] (in 2D).
+    pub fn gripper(&self) -> ParallelJawParams {
+        ParallelJawParams {
+            min_aperture: self.min_aperture,
+            max_aperture: self.max_aperture,
+            finger_width: self.finger_width,
+            finger_depth: self.finger_depth,
+            ..ParallelJawParams::EXAMPLE
+        }
     }
 
     /// Checks links in (0, 10] m, limits `lower ≤ upper` within [−2π, 2π], and the gripper.
@@ -107,68 +110,25 @@ impl ScaraParams {
         ] {
             check_limits(name, limits, 2.0 * PI)?;
         }
-        self.gripper.check()
+        self.gripper().check()
     }
 }
 
 /// The `scara_parallel_jaw` plugin.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct ScaraPlugin;
+pub type ScaraPlugin = super::Plugin<ScaraParams>;
 
-impl HandPlugin for ScaraPlugin {
-    fn name(&self) -> &'static str {
-        "scara_parallel_jaw"
+impl HandParams for ScaraParams {
+    const NAME: &'static str = "scara_parallel_jaw";
+    const DESCRIPTION: &'static str = "SCARA arm (shoulder, elbow, wrist) carrying a two-jaw gripper, in the plane: the paper's simulator";
+    const DIMS: &'static [Dims] = &[Dims::Two];
+    const FINGERS: usize = 2;
+
+    fn check(&self) -> Result<(), HandError> {
+        Self::check(self)
     }
 
-    fn description(&self) -> &'static str {
-        "SCARA arm (shoulder, elbow, wrist) carrying a two-jaw gripper, in the plane: the paper's simulator"
-    }
-
-    fn dims(&self) -> Vec<Dims> {
-        vec![Dims::Two]
-    }
-
-    fn fingers(&self) -> usize {
-        2
-    }
-
-    fn params_schema(&self) -> serde_json::Value {
-        let e = ScaraParams::EXAMPLE;
-        let mut properties: serde_json::Map<String, serde_json::Value> = [
-            (
-                "link1",
-                schema_metres("shoulder to elbow, m", Some(e.link1)),
-            ),
-            (
-                "link2",
-                schema_metres("elbow to the gripper's centre, m", Some(e.link2)),
-            ),
-            (
-                "base",
-                schema_pair("the shoulder's position [x, y], m", e.base),
-            ),
-            (
-                "shoulder_limits",
-                schema_pair("[lower, upper] of the shoulder, rad", e.shoulder_limits),
-            ),
-            (
-                "elbow_limits",
-                schema_pair("[lower, upper] of the elbow, rad", e.elbow_limits),
-            ),
-            (
-                "wrist_limits",
-                schema_pair("[lower, upper] of the wrist, rad", e.wrist_limits),
-            ),
-        ]
-        .into_iter()
-        .map(|(k, v)| (k.to_string(), v))
-        .collect();
-        properties.extend(ParallelJawParams::gripper_schema());
-        schema_object(properties, &["max_aperture"])
-    }
-
-    fn build(&self, params: &serde_json::Value) -> Result<Arc<dyn Hand>, HandError> {
-        Ok(Arc::new(Scara::new(ScaraParams::from_json(params)?)?))
+    fn build(self) -> Result<Arc<dyn Hand>, HandError> {
+        Ok(Arc::new(Scara::new(self)?))
     }
 }
 
@@ -193,7 +153,7 @@ impl Scara {
     pub fn new(params: ScaraParams) -> Result<Self, HandError> {
         params.check()?;
         Ok(Self {
-            jaw: ParallelJaw::new(params.gripper)?,
+            jaw: ParallelJaw::new(params.gripper())?,
             params,
         })
     }
@@ -271,27 +231,15 @@ impl Hand for Scara {
     }
 
     fn params(&self) -> serde_json::Value {
-        let p = &self.params;
-        serde_json::json!({
-            "link1": p.link1,
-            "link2": p.link2,
-            "base": p.base,
-            "shoulder_limits": p.shoulder_limits,
-            "elbow_limits": p.elbow_limits,
-            "wrist_limits": p.wrist_limits,
-            "min_aperture": p.gripper.min_aperture,
-            "max_aperture": p.gripper.max_aperture,
-            "finger_width": p.gripper.finger_width,
-            "finger_depth": p.gripper.finger_depth,
-        })
+        serde_json::to_value(self.params).unwrap_or_default()
     }
 
     fn span(&self) -> f64 {
-        self.params.gripper.max_aperture
+        self.params.max_aperture
     }
 
     fn contact_patch_radius(&self) -> f64 {
-        self.params.gripper.finger_width / 2.0
+        self.params.finger_width / 2.0
     }
 
     fn needs_force_closure(&self) -> bool {
@@ -357,13 +305,14 @@ impl Hand for Scara {
 mod tests {
     use super::*;
     use crate::geometry::{FeatureSettings, ObjectInput, Sampling};
+    use crate::hands::HandPlugin;
     use crate::rng::SplitMix64;
     use crate::sim::{Shape, ShapeKind};
     use serde_json::json;
 
     #[test]
     fn params_are_validated_with_the_field_named() {
-        let err = |v| match ScaraPlugin.build(&v).unwrap_err() {
+        let err = |v| match ScaraPlugin::new().build(&v).unwrap_err() {
             HandError::InvalidParam { field, .. } => field,
             e => panic!("{e}"),
         };
@@ -375,7 +324,9 @@ mod tests {
         );
         assert_eq!(err(json!({"max_aperture": 0.08, "base": [0.0]})), "base");
         assert_eq!(err(json!({"max_aperture": 0.08, "reach": 1})), "reach");
-        let h = ScaraPlugin.build(&json!({"max_aperture": 0.08})).unwrap();
+        let h = ScaraPlugin::new()
+            .build(&json!({"max_aperture": 0.08}))
+            .unwrap();
         assert_eq!(h.params()["link1"], json!(0.3));
     }
 

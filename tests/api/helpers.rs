@@ -102,8 +102,18 @@ pub async fn spawn_app() -> TestApp {
 
 /// Starts a server with these settings.
 pub async fn spawn_with(settings: Settings) -> TestApp {
+    spawn_with_plugins(settings, grasp_synth::hands::Registry::default()).await
+}
+
+/// Starts a server with these settings and these plugins.
+pub async fn spawn_with_plugins(
+    settings: Settings,
+    registry: grasp_synth::hands::Registry,
+) -> TestApp {
     let database = settings.database.clone();
-    let app = Application::build(settings).await.expect("the app builds");
+    let app = Application::build_with(settings, registry)
+        .await
+        .expect("the app builds");
     let address = format!("http://127.0.0.1:{}", app.port());
     tokio::spawn(app.run_until_stopped());
     TestApp {

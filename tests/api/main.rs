@@ -10,6 +10,7 @@ mod hands;
 mod helpers;
 mod openapi;
 mod planning;
+mod plugins;
 mod readme;
 mod rejections;
 mod schemathesis;

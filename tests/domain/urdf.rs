@@ -199,7 +199,7 @@ fn each_malformed_description_is_rejected_naming_the_link_or_joint() {
     use grasp_synth::hands::HandPlugin;
     let mut json = serde_json::to_value(franka.params()).unwrap();
     json["fingertips"] = serde_json::json!(2);
-    match grasp_synth::hands::UrdfPlugin.build(&json) {
+    match grasp_synth::hands::UrdfPlugin::new().build(&json) {
         Err(HandError::InvalidParam { field, .. }) => assert_eq!(field, "fingertips"),
         other => panic!("{other:?}"),
     }

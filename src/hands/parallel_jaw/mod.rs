@@ -25,55 +25,65 @@ mod jaw3d;
 #[cfg(test)]
 mod tests;
 
-use super::{
-    Configuration, Dims, Hand, HandError, HandPlugin, JointInfo, JointKind, ParamReader, Pose,
-    schema_metres, schema_object,
-};
+use super::{Configuration, Dims, Hand, HandError, HandParams, JointInfo, JointKind, Pose};
 use crate::geometry::{ContourSurface, Surface, Vec2};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-/// Parameters of a parallel-jaw gripper, metres.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// Parameters of a parallel-jaw gripper, metres. `max_aperture` is required; the 3D-only
+/// sizes default to the Franka hand's palm.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(default, deny_unknown_fields)]
 pub struct ParallelJawParams {
-    /// Smallest opening between the jaws.
+    /// Smallest opening between the jaws, m.
+    #[schema(minimum = 0.0)]
     pub min_aperture: f64,
-    /// Largest opening between the jaws.
+    /// Largest opening between the jaws, m (≤ 10).
+    #[schema(required, default, minimum = 0.0)]
     pub max_aperture: f64,
-    /// Width of a jaw's pad (its contact patch along the surface).
+    /// Width of a jaw's pad (its contact patch along the surface), m.
+    #[schema(minimum = 0.0)]
     pub finger_width: f64,
-    /// How far a jaw reaches past the contact, away from the object: that much free space is
-    /// needed behind each contact for the jaw to come in.
+    /// Free space a jaw needs behind its contact, away from the object, to come in, m.
+    #[schema(minimum = 0.0)]
     pub finger_depth: f64,
-    /// 3D: the distance along the approach from the contacts (the centres of the pads) back
-    /// to the palm's face, where the fingers join it; an object reaching deeper between the
-    /// jaws than that hits the palm. The pads reach half a `finger_width` beyond the
-    /// contacts, towards the object.
+    /// 3D: from the contacts (the pads' centres) back along the approach to the palm's face,
+    /// where the fingers join it, m; an object reaching deeper between the jaws hits the
+    /// palm. The pads reach half a finger_width beyond the contacts.
+    #[schema(minimum = 0.0)]
     pub finger_length: f64,
-    /// 3D: how much wider than the object the jaws must open to come in around it: a grasp
-    /// is at most `max_aperture − aperture_clearance` wide (a jaw that reaches the object
-    /// only at its full opening would close on it edge first, or not get past it), and
-    /// [`HIDDEN_CLEARANCE`] narrower than that when a contact is on a mirrored hidden side.
-    #[serde(default = "default_aperture_clearance")]
+    /// 3D: how much wider than the object the jaws must open to come in around it, m: a
+    /// grasp is at most max_aperture − this wide (3 mm less with a contact on a mirrored
+    /// hidden side).
+    #[schema(minimum = 0.0)]
     pub aperture_clearance: f64,
-    /// 3D: the palm's size along the closing line (the hand's body the fingers slide on),
-    /// centered between the pads.
-    #[serde(default = "default_palm_width")]
+    /// 3D: the palm's size along the closing line, centered between the pads, m (default:
+    /// the Franka hand's).
+    #[schema(minimum = 0.0)]
     pub palm_width: f64,
-    /// 3D: the palm's size across the closing line and the approach (the pads' width
-    /// direction).
-    #[serde(default = "default_palm_depth")]
+    /// 3D: the palm's size across the closing line and the approach, m (default: the Franka
+    /// hand's).
+    #[schema(minimum = 0.0)]
     pub palm_depth: f64,
-    /// 3D: the palm's size along the approach, from where the fingers join it backwards.
-    #[serde(default = "default_palm_height")]
+    /// 3D: the palm's size along the approach, from where the fingers join it backwards, m
+    /// (default: the Franka hand's).
+    #[schema(minimum = 0.0)]
     pub palm_height: f64,
-    /// 2D (contours) or 3D (clouds).
+    /// Contours (2d) or point clouds (3d).
+    #[schema(inline)]
     pub dims: Dims,
 }
 
+impl Default for ParallelJawParams {
+    fn default() -> Self {
+        Self::EXAMPLE
+    }
+}
+
 impl ParallelJawParams {
-    /// The gripper of the README and the benchmarks: opens 0–8 cm, 1 cm pads, 2 cm deep jaws.
+    /// The gripper of the README and the benchmarks: opens 0–8 cm, 1 cm pads, 2 cm deep jaws;
+    /// its sizes are the defaults of every parameter but `max_aperture`.
     pub const EXAMPLE: Self = Self {
         min_aperture: 0.0,
         max_aperture: 0.08,
@@ -109,79 +119,6 @@ impl ParallelJawParams {
         ..Self::EXAMPLE
     };
 
-    /// Names of the parameters.
-    pub const FIELDS: [&'static str; 10] = [
-        "min_aperture",
-        "max_aperture",
-        "finger_width",
-        "finger_depth",
-        "finger_length",
-        "aperture_clearance",
-        "palm_width",
-        "palm_depth",
-        "palm_height",
-        "dims",
-    ];
-
-    /// Reads and validates parameters from JSON (`min_aperture` defaults to 0, `finger_width`
-    /// to 0.01 m, `finger_depth` to 0.02 m, `finger_length` to 0.04 m, `aperture_clearance`
-    /// to 5 mm, `dims` to `2d`; `max_aperture` is required).
-    ///
-    /// # Errors
-    /// [`HandError::InvalidParam`] naming the parameter.
-    pub fn from_json(v: &serde_json::Value) -> Result<Self, HandError> {
-        let r = ParamReader::new(v, &Self::FIELDS)?;
-        let p = Self {
-            finger_length: r.number("finger_length", Some(0.04))?,
-            aperture_clearance: r.number("aperture_clearance", Some(DEFAULT_APERTURE_CLEARANCE))?,
-            palm_width: r.number("palm_width", Some(FRANKA_PALM[0]))?,
-            palm_depth: r.number("palm_depth", Some(FRANKA_PALM[1]))?,
-            palm_height: r.number("palm_height", Some(FRANKA_PALM[2]))?,
-            dims: r.dims("dims", Dims::Two)?,
-            ..Self::read_gripper(&r)?
-        };
-        p.check()?;
-        Ok(p)
-    }
-
-    /// The four gripper parameters every jaw-carrying plugin takes (`min_aperture`,
-    /// `max_aperture` required, `finger_width`, `finger_depth`), the rest from
-    /// [`ParallelJawParams::EXAMPLE`]; not checked yet.
-    pub(crate) fn read_gripper(r: &ParamReader<'_>) -> Result<Self, HandError> {
-        Ok(Self {
-            min_aperture: r.number("min_aperture", Some(0.0))?,
-            max_aperture: r.number("max_aperture", None)?,
-            finger_width: r.number("finger_width", Some(0.01))?,
-            finger_depth: r.number("finger_depth", Some(0.02))?,
-            ..Self::EXAMPLE
-        })
-    }
-
-    /// JSON Schema properties of those four parameters.
-    pub(crate) fn gripper_schema() -> serde_json::Map<String, serde_json::Value> {
-        [
-            (
-                "min_aperture",
-                schema_metres("smallest opening between the jaws, m", Some(0.0)),
-            ),
-            (
-                "max_aperture",
-                schema_metres("largest opening between the jaws, m (≤ 10)", None),
-            ),
-            (
-                "finger_width",
-                schema_metres("width of a jaw's pad, m", Some(0.01)),
-            ),
-            (
-                "finger_depth",
-                schema_metres("free space a jaw needs behind its contact, m", Some(0.02)),
-            ),
-        ]
-        .into_iter()
-        .map(|(k, v)| (k.to_string(), v))
-        .collect()
-    }
-
     /// Checks ranges: `0 ≤ min_aperture < max_aperture ≤ 10 m`, positive finger sizes.
     ///
     /// # Errors
@@ -191,17 +128,17 @@ impl ParallelJawParams {
             field: field.into(),
             reason,
         };
-        for (name, v) in Self::FIELDS.iter().zip([
-            self.min_aperture,
-            self.max_aperture,
-            self.finger_width,
-            self.finger_depth,
-            self.finger_length,
-            self.aperture_clearance,
-            self.palm_width,
-            self.palm_depth,
-            self.palm_height,
-        ]) {
+        for (name, v) in [
+            ("min_aperture", self.min_aperture),
+            ("max_aperture", self.max_aperture),
+            ("finger_width", self.finger_width),
+            ("finger_depth", self.finger_depth),
+            ("finger_length", self.finger_length),
+            ("aperture_clearance", self.aperture_clearance),
+            ("palm_width", self.palm_width),
+            ("palm_depth", self.palm_depth),
+            ("palm_height", self.palm_height),
+        ] {
             if !v.is_finite() {
                 return Err(bad(name, "must be a finite number".into()));
             }
@@ -275,25 +212,9 @@ impl ParallelJawParams {
 /// 3D: the default [`ParallelJawParams::aperture_clearance`], metres.
 pub const DEFAULT_APERTURE_CLEARANCE: f64 = 0.005;
 
-fn default_aperture_clearance() -> f64 {
-    DEFAULT_APERTURE_CLEARANCE
-}
-
 /// 3D: the default palm (`palm_width`, `palm_depth`, `palm_height`), the Franka hand's:
 /// the bounding box of its body in `franka_hand.urdf`, metres.
 pub const FRANKA_PALM: [f64; 3] = [0.2044, 0.0633, 0.0919];
-
-fn default_palm_width() -> f64 {
-    FRANKA_PALM[0]
-}
-
-fn default_palm_depth() -> f64 {
-    FRANKA_PALM[1]
-}
-
-fn default_palm_height() -> f64 {
-    FRANKA_PALM[2]
-}
 
 /// Below this |cos| between a contact normal and the closing line, the line runs along the
 /// surface rather than into it.
@@ -374,74 +295,21 @@ fn approach_dirs() -> [(f64, f64); APPROACHES] {
 }
 
 /// The `parallel_jaw` plugin.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct ParallelJawPlugin;
+pub type ParallelJawPlugin = super::Plugin<ParallelJawParams>;
 
-impl HandPlugin for ParallelJawPlugin {
-    fn name(&self) -> &'static str {
-        "parallel_jaw"
+impl HandParams for ParallelJawParams {
+    const NAME: &'static str = "parallel_jaw";
+    const DESCRIPTION: &'static str =
+        "two-jaw parallel gripper closing along the line between its two contacts";
+    const DIMS: &'static [Dims] = &[Dims::Two, Dims::Three];
+    const FINGERS: usize = 2;
+
+    fn check(&self) -> Result<(), HandError> {
+        Self::check(self)
     }
 
-    fn description(&self) -> &'static str {
-        "two-jaw parallel gripper closing along the line between its two contacts"
-    }
-
-    fn dims(&self) -> Vec<Dims> {
-        vec![Dims::Two, Dims::Three]
-    }
-
-    fn fingers(&self) -> usize {
-        2
-    }
-
-    fn params_schema(&self) -> serde_json::Value {
-        let mut properties = ParallelJawParams::gripper_schema();
-        properties.insert(
-            "finger_length".into(),
-            schema_metres(
-                "3D: from the contacts (the pads' centres) back along the approach to the palm's face, m; the pads reach half a finger_width beyond the contacts",
-                Some(0.04),
-            ),
-        );
-        for (name, k, what) in [
-            (
-                "palm_width",
-                0,
-                "along the closing line, centered between the pads",
-            ),
-            ("palm_depth", 1, "across the closing line and the approach"),
-            (
-                "palm_height",
-                2,
-                "along the approach, from its face backwards",
-            ),
-        ] {
-            properties.insert(
-                name.into(),
-                schema_metres(
-                    &format!("3D: the palm's size {what}, m (default: the Franka hand's)"),
-                    Some(FRANKA_PALM[k]),
-                ),
-            );
-        }
-        properties.insert(
-            "aperture_clearance".into(),
-            schema_metres(
-                "3D: how much wider than the object the jaws must open (a grasp is at most max_aperture − this wide; 3 mm less with a contact on a mirrored hidden side), m",
-                Some(DEFAULT_APERTURE_CLEARANCE),
-            ),
-        );
-        properties.insert(
-            "dims".into(),
-            serde_json::json!({"type": "string", "enum": ["2d", "3d"], "default": "2d", "description": "contours (2d) or point clouds (3d)"}),
-        );
-        schema_object(properties, &["max_aperture"])
-    }
-
-    fn build(&self, params: &serde_json::Value) -> Result<Arc<dyn Hand>, HandError> {
-        Ok(Arc::new(ParallelJaw::new(ParallelJawParams::from_json(
-            params,
-        )?)?))
+    fn build(self) -> Result<Arc<dyn Hand>, HandError> {
+        Ok(Arc::new(ParallelJaw::new(self)?))
     }
 }
 

@@ -3,11 +3,12 @@ use super::*;
 use crate::geometry::cloud::Cells;
 use crate::geometry::{CloudSurface, Vec3};
 use crate::geometry::{FeatureSettings, ObjectInput, Sampling};
+use crate::hands::HandPlugin;
 use crate::sim::{Shape, ShapeKind};
 use serde_json::json;
 
 fn jaw() -> Arc<dyn Hand> {
-    ParallelJawPlugin
+    ParallelJawPlugin::new()
         .build(&json!({"min_aperture": 0.0, "max_aperture": 0.08, "finger_width": 0.01, "finger_depth": 0.02}))
         .unwrap()
 }
@@ -26,7 +27,7 @@ fn surface(contour: Vec<[f64; 2]>, z: usize) -> Surface {
 
 #[test]
 fn params_are_validated_with_the_field_named() {
-    let err = |v| match ParallelJawPlugin.build(&v).unwrap_err() {
+    let err = |v| match ParallelJawPlugin::new().build(&v).unwrap_err() {
         HandError::InvalidParam { field, .. } => field,
         e => panic!("{e}"),
     };
@@ -45,8 +46,8 @@ fn params_are_validated_with_the_field_named() {
         "finger_depth"
     );
     assert_eq!(err(json!({"max_aperture": 0.05, "colour": 3})), "colour");
-    assert!(ParallelJawPlugin.build(&json!([1, 2])).is_err());
-    let h = ParallelJawPlugin
+    assert!(ParallelJawPlugin::new().build(&json!([1, 2])).is_err());
+    let h = ParallelJawPlugin::new()
         .build(&json!({"max_aperture": 0.05}))
         .unwrap();
     assert_eq!(h.params()["finger_depth"], json!(0.02));
@@ -168,7 +169,7 @@ fn a_segment_leaving_the_object_or_a_blocked_jaw_is_not_reachable() {
     // gap, which is free, so this is reachable; bottom to the arm top is too, but the
     // inner floor to the outer bottom with a 3 cm jaw depth is still free.
     assert!(h.reachable(&s, &[near(0.03, 0.0), near(0.03, 0.015)]));
-    let deep = ParallelJawPlugin
+    let deep = ParallelJawPlugin::new()
         .build(&json!({"max_aperture": 0.08, "finger_depth": 0.05}))
         .unwrap();
     // A 5 cm deep jaw on the inner wall of the left arm hits the right arm.
@@ -254,7 +255,7 @@ fn a_3d_jaw_keeps_its_aperture_clearance() {
     })
     .unwrap();
     assert!(without.reachable(&s, &set));
-    let err = ParallelJawPlugin
+    let err = ParallelJawPlugin::new()
         .build(&json!({"max_aperture": 0.08, "aperture_clearance": 0.09, "dims": "3d"}))
         .unwrap_err();
     assert!(
@@ -263,7 +264,7 @@ fn a_3d_jaw_keeps_its_aperture_clearance() {
     );
     // A 2D jaw does not use it, and keeps accepting what it accepted.
     assert!(
-        ParallelJawPlugin
+        ParallelJawPlugin::new()
             .build(&json!({"max_aperture": 0.004, "aperture_clearance": 0.005}))
             .is_ok()
     );

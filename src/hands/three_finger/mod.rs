@@ -30,8 +30,7 @@ mod reach;
 mod tests;
 
 use super::{
-    Configuration, Dims, Hand, HandError, HandPlugin, JointInfo, JointKind, ParamReader, Pose,
-    check_limits, schema_metres, schema_object, schema_pair,
+    Configuration, Dims, Hand, HandError, HandParams, JointInfo, JointKind, Pose, check_limits,
 };
 use crate::geometry::{Surface, Vec3};
 use reach::Screens;
@@ -50,48 +49,50 @@ pub const PUSH_CONE: f64 = PI / 3.0;
 const SCAN_STEPS: usize = 8;
 
 /// Parameters of the hand, metres and radians.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(default, deny_unknown_fields)]
 pub struct ThreeFingerParams {
-    /// Distance from the palm's centre to the thumb's base and to the line of the fingers'
-    /// bases.
+    /// Palm centre to the thumb's base and to the fingers' base line, m.
+    #[schema(minimum = 0.0)]
     pub finger_base: f64,
-    /// Distance between the two fingers' bases.
+    /// Distance between the two fingers' bases, m.
+    #[schema(minimum = 0.0)]
     pub finger_separation: f64,
-    /// Proximal link.
+    /// Proximal link, m.
+    #[schema(minimum = 0.0)]
     pub link1: f64,
-    /// Distal link.
+    /// Distal link, m.
+    #[schema(minimum = 0.0)]
     pub link2: f64,
-    /// Radius of the palm disc.
+    /// Radius of the palm disc, m.
+    #[schema(minimum = 0.0)]
     pub palm_radius: f64,
-    /// Thickness of the palm behind its face.
+    /// Thickness of the palm behind its face, m.
+    #[schema(minimum = 0.0)]
     pub palm_thickness: f64,
-    /// `[lower, upper]` of the spread joint.
+    /// [lower, upper] of the spread joint, rad.
+    #[schema(min_items = 2, max_items = 2)]
     pub spread_limits: [f64; 2],
-    /// `[lower, upper]` of each proximal joint.
+    /// [lower, upper] of each proximal joint, rad.
+    #[schema(min_items = 2, max_items = 2)]
     pub proximal_limits: [f64; 2],
-    /// `[lower, upper]` of each distal joint.
+    /// [lower, upper] of each distal joint, rad.
+    #[schema(min_items = 2, max_items = 2)]
     pub distal_limits: [f64; 2],
-    /// Radius of a fingertip's contact patch.
+    /// Radius of a fingertip's contact patch, m.
+    #[schema(minimum = 0.0)]
     pub pad_radius: f64,
 }
 
-impl ThreeFingerParams {
-    /// Names of the parameters.
-    pub const FIELDS: [&'static str; 10] = [
-        "finger_base",
-        "finger_separation",
-        "link1",
-        "link2",
-        "palm_radius",
-        "palm_thickness",
-        "spread_limits",
-        "proximal_limits",
-        "distal_limits",
-        "pad_radius",
-    ];
+impl Default for ThreeFingerParams {
+    fn default() -> Self {
+        Self::EXAMPLE
+    }
+}
 
+impl ThreeFingerParams {
     /// Proportions of a Barrett BH8: 7 cm proximal and 5.6 cm distal links, 2.5 cm from the
-    /// palm's centre to the finger bases.
+    /// palm's centre to the finger bases; the defaults.
     pub const EXAMPLE: Self = Self {
         finger_base: 0.025,
         finger_separation: 0.05,
@@ -104,29 +105,6 @@ impl ThreeFingerParams {
         distal_limits: [0.0, 1.6],
         pad_radius: 0.01,
     };
-
-    /// Reads and validates parameters (defaults: [`ThreeFingerParams::EXAMPLE`]).
-    ///
-    /// # Errors
-    /// [`HandError::InvalidParam`] naming the parameter.
-    pub fn from_json(v: &serde_json::Value) -> Result<Self, HandError> {
-        let r = ParamReader::new(v, &Self::FIELDS)?;
-        let e = Self::EXAMPLE;
-        let p = Self {
-            finger_base: r.number("finger_base", Some(e.finger_base))?,
-            finger_separation: r.number("finger_separation", Some(e.finger_separation))?,
-            link1: r.number("link1", Some(e.link1))?,
-            link2: r.number("link2", Some(e.link2))?,
-            palm_radius: r.number("palm_radius", Some(e.palm_radius))?,
-            palm_thickness: r.number("palm_thickness", Some(e.palm_thickness))?,
-            spread_limits: r.pair("spread_limits", e.spread_limits)?,
-            proximal_limits: r.pair("proximal_limits", e.proximal_limits)?,
-            distal_limits: r.pair("distal_limits", e.distal_limits)?,
-            pad_radius: r.number("pad_radius", Some(e.pad_radius))?,
-        };
-        p.check()?;
-        Ok(p)
-    }
 
     /// Checks lengths in (0, 1] m (`finger_base`, `finger_separation` in [0, 1]), limits
     /// ordered within [−π, π].
@@ -174,86 +152,21 @@ impl ThreeFingerParams {
 }
 
 /// The `three_finger` plugin.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct ThreeFingerPlugin;
+pub type ThreeFingerPlugin = super::Plugin<ThreeFingerParams>;
 
-impl HandPlugin for ThreeFingerPlugin {
-    fn name(&self) -> &'static str {
-        "three_finger"
+impl HandParams for ThreeFingerParams {
+    const NAME: &'static str = "three_finger";
+    const DESCRIPTION: &'static str =
+        "Barrett-like 3D hand: a thumb opposing two symmetrically spreading fingers";
+    const DIMS: &'static [Dims] = &[Dims::Three];
+    const FINGERS: usize = 3;
+
+    fn check(&self) -> Result<(), HandError> {
+        Self::check(self)
     }
 
-    fn description(&self) -> &'static str {
-        "Barrett-like 3D hand: a thumb opposing two symmetrically spreading fingers"
-    }
-
-    fn dims(&self) -> Vec<Dims> {
-        vec![Dims::Three]
-    }
-
-    fn fingers(&self) -> usize {
-        3
-    }
-
-    fn params_schema(&self) -> serde_json::Value {
-        let e = ThreeFingerParams::EXAMPLE;
-        let properties = [
-            (
-                "finger_base",
-                schema_metres(
-                    "palm centre to the thumb's base and to the fingers' base line, m",
-                    Some(e.finger_base),
-                ),
-            ),
-            (
-                "finger_separation",
-                schema_metres(
-                    "distance between the two fingers' bases, m",
-                    Some(e.finger_separation),
-                ),
-            ),
-            ("link1", schema_metres("proximal link, m", Some(e.link1))),
-            ("link2", schema_metres("distal link, m", Some(e.link2))),
-            (
-                "palm_radius",
-                schema_metres("radius of the palm disc, m", Some(e.palm_radius)),
-            ),
-            (
-                "palm_thickness",
-                schema_metres("thickness of the palm, m", Some(e.palm_thickness)),
-            ),
-            (
-                "spread_limits",
-                schema_pair("[lower, upper] of the spread joint, rad", e.spread_limits),
-            ),
-            (
-                "proximal_limits",
-                schema_pair(
-                    "[lower, upper] of each proximal joint, rad",
-                    e.proximal_limits,
-                ),
-            ),
-            (
-                "distal_limits",
-                schema_pair("[lower, upper] of each distal joint, rad", e.distal_limits),
-            ),
-            (
-                "pad_radius",
-                schema_metres(
-                    "radius of a fingertip's contact patch, m",
-                    Some(e.pad_radius),
-                ),
-            ),
-        ]
-        .into_iter()
-        .map(|(k, v)| (k.to_string(), v))
-        .collect();
-        schema_object(properties, &[])
-    }
-
-    fn build(&self, params: &serde_json::Value) -> Result<Arc<dyn Hand>, HandError> {
-        Ok(Arc::new(ThreeFinger::new(ThreeFingerParams::from_json(
-            params,
-        )?)?))
+    fn build(self) -> Result<Arc<dyn Hand>, HandError> {
+        Ok(Arc::new(ThreeFinger::new(self)?))
     }
 }
 

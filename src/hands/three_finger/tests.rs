@@ -1,6 +1,7 @@
 use super::reach::*;
 use super::*;
 use crate::geometry::{CloudInput, FeatureSettings, Sampling, Support};
+use crate::hands::HandPlugin;
 use crate::hands::within;
 
 fn hand() -> ThreeFinger {
@@ -95,7 +96,7 @@ fn nearest(s: &Surface, p: Vec3) -> usize {
 
 #[test]
 fn params_are_validated_with_the_field_named() {
-    let err = |v: serde_json::Value| match ThreeFingerPlugin.build(&v) {
+    let err = |v: serde_json::Value| match ThreeFingerPlugin::new().build(&v) {
         Err(HandError::InvalidParam { field, .. }) => field,
         other => panic!("expected an error, got {other:?}"),
     };
@@ -105,7 +106,11 @@ fn params_are_validated_with_the_field_named() {
         "spread_limits"
     );
     assert_eq!(err(serde_json::json!({"palm": 1})), "palm");
-    assert!(ThreeFingerPlugin.build(&serde_json::json!({})).is_ok());
+    assert!(
+        ThreeFingerPlugin::new()
+            .build(&serde_json::json!({}))
+            .is_ok()
+    );
 }
 
 #[test]

@@ -26,9 +26,7 @@ mod kinematics;
 mod model;
 
 use crate::geometry::Surface;
-use crate::hands::{
-    Configuration, Dims, Hand, HandError, HandPlugin, JointInfo, JointKind, Pose, schema_object,
-};
+use crate::hands::{Configuration, Dims, Hand, HandError, HandParams, JointInfo, JointKind, Pose};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -55,36 +53,59 @@ pub const MAX_CHAIN_JOINTS: usize = 16;
 pub const MAX_LIMIT: f64 = 100.0;
 
 /// One finger as the parameters give it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FingerSpec {
     /// The link the contact point is fixed to.
     pub tip_link: String,
-    /// The contact point in that link's frame, metres.
+    /// The contact point in that link's frame, m.
+    #[schema(min_items = 3, max_items = 3)]
     pub contact: [f64; 3],
     /// The pad's outward normal at the contact, in that link's frame (any length but 0).
+    #[schema(min_items = 3, max_items = 3)]
     pub normal: [f64; 3],
 }
 
 /// The plugin's parameters.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct UrdfParams {
-    /// The URDF document.
+    /// The URDF document (XML), at most 1 MiB.
     pub urdf: String,
     /// The link whose pose the arm sets (the configuration's pose is this link's).
     pub palm_link: String,
-    /// The fingers, in the order of a grasp's contacts.
+    /// Per finger, in the order of a grasp's contacts: its fingertip link, the contact point
+    /// and the pad's outward normal in that link's frame.
+    #[schema(inline, min_items = 1, max_items = 5)]
     pub fingers: Vec<FingerSpec>,
-    /// Step 4: a factor on each named joint's weight (others 1).
+    /// Step 4: a factor ≥ 0 on each named joint's weight (others 1).
     #[serde(default)]
+    #[schema(schema_with = joint_weights_schema)]
     pub joint_weights: BTreeMap<String, f64>,
-    /// A contact counts as reached within this distance, metres.
+    /// A contact counts as reached within this distance, m.
     #[serde(default = "default_tolerance")]
+    #[schema(default = default_tolerance, exclusive_minimum = 0.0, maximum = 0.05)]
     pub ik_tolerance: f64,
-    /// `"3d"` (clouds, default) or `"2d"` (contours in the plane z = 0, the palm above it).
+    /// 3d: clouds (the default); 2d: contours in the plane z = 0 with the palm above it.
     #[serde(default = "default_dims")]
+    #[schema(inline, default = default_dims)]
     pub dims: Dims,
+}
+
+/// `joint_weights`: numbers ≥ 0 by joint name.
+fn joint_weights_schema() -> utoipa::openapi::Object {
+    use utoipa::openapi::{ObjectBuilder, Type};
+    ObjectBuilder::new()
+        .schema_type(Type::Object)
+        .additional_properties(Some(
+            ObjectBuilder::new()
+                .schema_type(Type::Number)
+                .minimum(Some(0.0)),
+        ))
+        .description(Some(
+            "Step 4: a factor ≥ 0 on each named joint's weight (others 1).",
+        ))
+        .build()
 }
 
 fn default_tolerance() -> f64 {
@@ -378,62 +399,16 @@ impl Hand for UrdfHand {
 }
 
 /// The `urdf` plugin.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct UrdfPlugin;
+pub type UrdfPlugin = super::Plugin<UrdfParams>;
 
-impl HandPlugin for UrdfPlugin {
-    fn name(&self) -> &'static str {
-        "urdf"
-    }
+impl HandParams for UrdfParams {
+    const NAME: &'static str = "urdf";
+    const DESCRIPTION: &'static str = "Any hand described by a URDF: chains from a palm link to fingertip links, numeric IK over the palm pose and the joints (mimic joints followed)";
+    const DIMS: &'static [Dims] = &[Dims::Three, Dims::Two];
+    const FINGERS: usize = 2;
+    const FINGER_RANGE: [usize; 2] = [1, 5];
 
-    fn description(&self) -> &'static str {
-        "Any hand described by a URDF: chains from a palm link to fingertip links, numeric IK over the palm pose and the joints (mimic joints followed)"
-    }
-
-    fn dims(&self) -> Vec<Dims> {
-        vec![Dims::Three, Dims::Two]
-    }
-
-    fn fingers(&self) -> usize {
-        2
-    }
-
-    fn finger_range(&self) -> [usize; 2] {
-        [1, 5]
-    }
-
-    fn params_schema(&self) -> serde_json::Value {
-        let mut p = serde_json::Map::new();
-        p.insert("urdf".into(), serde_json::json!({"type": "string", "description": "The URDF document (XML), at most 1 MiB"}));
-        p.insert("palm_link".into(), serde_json::json!({"type": "string", "description": "The link whose pose the arm sets"}));
-        p.insert("fingers".into(), serde_json::json!({
-            "type": "array", "minItems": 1, "maxItems": 5,
-            "description": "Per finger, in contact order: its fingertip link, the contact point and the pad's outward normal in that link's frame",
-            "items": {"type": "object", "additionalProperties": false, "required": ["tip_link", "contact", "normal"], "properties": {
-                "tip_link": {"type": "string"},
-                "contact": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
-                "normal": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
-            }}
-        }));
-        p.insert("joint_weights".into(), serde_json::json!({"type": "object", "additionalProperties": {"type": "number", "minimum": 0}, "description": "Step 4: a factor on each named joint's weight (others 1)"}));
-        p.insert("ik_tolerance".into(), serde_json::json!({"type": "number", "exclusiveMinimum": 0, "maximum": 0.05, "default": DEFAULT_IK_TOLERANCE, "description": "A contact counts as reached within this distance, metres"}));
-        p.insert("dims".into(), serde_json::json!({"type": "string", "enum": ["3d", "2d"], "default": "3d", "description": "3d: clouds; 2d: contours in the plane z = 0 with the palm above it"}));
-        schema_object(p, &["urdf", "palm_link", "fingers"])
-    }
-
-    fn build(&self, params: &serde_json::Value) -> Result<Arc<dyn Hand>, HandError> {
-        let parsed: UrdfParams = serde_json::from_value(params.clone()).map_err(|e| {
-            let msg = e.to_string();
-            // serde names the field first: "unknown field `x`, expected …", "missing field
-            // `urdf`", "invalid type … for `dims`" (a finger's own fields come inside).
-            let field = msg
-                .split('`')
-                .nth(1)
-                .filter(|f| !f.is_empty() && f.len() <= 64)
-                .unwrap_or("")
-                .to_string();
-            bad(field, msg)
-        })?;
-        Ok(Arc::new(UrdfHand::new(parsed)?))
+    fn build(self) -> Result<Arc<dyn Hand>, HandError> {
+        Ok(Arc::new(UrdfHand::new(self)?))
     }
 }

@@ -2,7 +2,7 @@
 //! get the problem+json format and name the field.
 
 use super::error::ApiError;
-use axum::extract::rejection::{PathRejection, QueryRejection};
+use axum::extract::rejection::PathRejection;
 use axum::extract::{FromRequest, FromRequestParts, Request};
 use axum::http::request::Parts;
 use serde::de::DeserializeOwned;
@@ -105,11 +105,16 @@ pub struct Query<T>(pub T);
 impl<T: DeserializeOwned, S: Send + Sync> FromRequestParts<S> for Query<T> {
     type Rejection = ApiError;
 
-    async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<Self, Self::Rejection> {
-        match axum::extract::Query::<T>::from_request_parts(parts, state).await {
-            Ok(axum::extract::Query(v)) => Ok(Self(v)),
-            Err(rejection) => Err(query_rejection(&rejection)),
-        }
+    async fn from_request_parts(parts: &mut Parts, _state: &S) -> Result<Self, Self::Rejection> {
+        let query = parts.uri.query().unwrap_or_default();
+        let de = serde_urlencoded::Deserializer::new(form_urlencoded::parse(query.as_bytes()));
+        serde_path_to_error::deserialize(de).map(Self).map_err(|e| {
+            let field = match e.path().to_string() {
+                p if p == "." => "query".to_string(),
+                p => p,
+            };
+            ApiError::bad_parameter(field, e.into_inner().to_string())
+        })
     }
 }
 
@@ -153,44 +158,6 @@ fn not_a(value: &str, expected: &str) -> String {
     format!("'{shown}' is not {kind}")
 }
 
-fn query_rejection(rejection: &QueryRejection) -> ApiError {
-    let text = rejection.body_text();
-    match path_and_reason(&text, "query string: ") {
-        (Some(field), reason) => ApiError::bad_parameter(field, reason),
-        (None, reason) => ApiError::bad_parameter("query", reason),
-    }
-}
-
-/// serde's own messages, which contain ": " themselves (`invalid type: string "x", …`).
-const SERDE_REASONS: [&str; 7] = [
-    "invalid type",
-    "invalid value",
-    "invalid length",
-    "unknown variant",
-    "unknown field",
-    "missing field",
-    "duplicate field",
-];
-
-/// Splits axum's rejection text `"<prefix>: <path>: <reason>"` into the path (serde's, e.g.
-/// `object.contour[17][0]`) and the reason; the path is `None` when serde had none. A path
-/// may hold a space (a map key such as `joints.left finger`), a serde reason may not be
-/// taken for a path.
-fn path_and_reason<'t>(text: &'t str, after: &str) -> (Option<&'t str>, &'t str) {
-    let detail = text.split_once(after).map_or(text, |(_, d)| d);
-    match detail.split_once(": ") {
-        Some((path, reason))
-            if !path.is_empty()
-                && (!path.contains(' ')
-                    || ((path.contains('.') || path.contains('['))
-                        && !SERDE_REASONS.iter().any(|r| path.starts_with(r)))) =>
-        {
-            (Some(path), reason)
-        }
-        _ => (None, detail),
-    }
-}
-
 /// serde_json's syntax messages, with what they mean for a number.
 fn syntax_reason(reason: &str) -> String {
     if reason.starts_with("expected value") {
@@ -206,7 +173,7 @@ fn syntax_reason(reason: &str) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::{parse_json, path_and_reason};
+    use super::parse_json;
 
     #[derive(Debug, serde::Deserialize)]
     #[allow(dead_code)]
@@ -233,27 +200,5 @@ mod tests {
         let e = parse_json::<Body>(br#"{"task": 3}"#).unwrap_err();
         assert_eq!(e.status(), axum::http::StatusCode::UNPROCESSABLE_ENTITY);
         assert!(format!("{e:?}").contains("field: \"task\""), "{e:?}");
-    }
-
-    const AFTER: &str = "target type: ";
-
-    #[test]
-    fn serde_paths_are_split_from_their_reasons() {
-        let at = |path: &str| {
-            format!(
-                "Failed to deserialize the JSON body into the target type: {path}invalid type: string \"x\", expected f64 at line 1 column 9"
-            )
-        };
-        let text = at("object.contour[17][0]: ");
-        assert_eq!(
-            path_and_reason(&text, AFTER).0,
-            Some("object.contour[17][0]")
-        );
-        let text = at("joints.left finger: ");
-        assert_eq!(path_and_reason(&text, AFTER).0, Some("joints.left finger"));
-        let text = at("");
-        let (path, reason) = path_and_reason(&text, AFTER);
-        assert_eq!(path, None);
-        assert!(reason.starts_with("invalid type: string"), "{reason}");
     }
 }

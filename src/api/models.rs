@@ -49,9 +49,8 @@ pub struct TrainFeatures {
     /// faces of a thin wall, two parts across a narrow gap), keep them apart when thinning
     /// and orient each sheet's normals to its own side, so that a wall a few millimetres thick
     /// does not get one face's normals turned inside out. Default: true for a 3D hand (false
-    /// gives faster surfaces: on the real-mesh eval 13–23 ms against 18–42, and the bowl,
-    /// the mug and the ramekin no grasp); a 2D hand refuses true. See `docs/3d.md`, "Thin
-    /// walls".
+    /// gives surfaces faster, and thin-walled objects such as bowls and mugs few grasps or
+    /// none); a 2D hand refuses true. See `docs/3d.md`, "Thin walls".
     #[serde(default)]
     pub sheets: Option<bool>,
 }

@@ -37,7 +37,7 @@ pub struct ObjectDto {
     pub center_of_mass: Option<Vec<f64>>,
     /// 3D, a single view: where the camera was `[x, y, z]`, in the points' frame. Estimated
     /// normals then face it, as every point a camera sees does (a thin wall or two faces
-    /// across a narrow gap can no longer turn them inside out).
+    /// across a narrow gap cannot turn them inside out).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub viewpoint: Option<[f64; 3]>,
     /// 3D: what the object stands on; no part of the hand may cross it.

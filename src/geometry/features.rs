@@ -24,8 +24,7 @@ pub struct FeatureSettings {
     /// default, which the library's 2D and 3D evals keep; the service turns it on for 3D
     /// hands (`POST …/train` unless `{"features": {"sheets": false}}`) and so does the
     /// real-mesh eval: there, with the 3D jaw's square pads, it gives thin-walled objects
-    /// (bowl, mug, ramekin) grasps on full clouds, where its normals cost more (18–42 ms
-    /// per surface against 13–23).
+    /// (bowl, mug, ramekin) grasps on full clouds, at the cost of slower normals.
     #[serde(default)]
     pub sheets: bool,
 }

@@ -144,8 +144,7 @@ pub trait Hand: Send + Sync + std::fmt::Debug {
     /// hold by the contacts' friction cones (and URDF hands of three fingers or more); false
     /// for flat parallel jaws (and two-finger URDF grippers), whose pads hold by
     /// their patches' friction where point contacts would not, and whose operators' choices
-    /// the filter keeps (on the real-mesh eval, looking past the filter for closure gave the
-    /// jaw fewer lifts).
+    /// the filter keeps.
     fn needs_force_closure(&self) -> bool {
         true
     }

@@ -169,10 +169,9 @@ impl JawGrasp {
 }
 
 /// V-HACD's largest concavity of a part, relative to the object's size: 0.002 where parry's
-/// default is 0.01, whose parts filled some of a concave object's inside — on the real-mesh
-/// eval the open hand around the bowl's wall and the mustard bottle's neck overlapped the
-/// decomposition and not the mesh, and were judged collisions (both lift with 0.002). The
-/// decomposition takes 1–2 s per object instead of 0.5–0.8.
+/// default is 0.01, whose parts fill some of a concave object's inside, so that an open hand
+/// around a bowl's wall or a bottle's neck would overlap the decomposition where it clears
+/// the mesh, and be judged a collision. The finer decomposition takes about twice as long.
 pub const JUDGE_CONCAVITY: f64 = 0.002;
 
 /// The open hand's boxes where `grasp` puts it: the palm, then the fingers at −x and +x

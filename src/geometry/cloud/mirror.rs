@@ -453,10 +453,8 @@ impl CloudSurface {
     /// the line of sight, from the estimate moved a quarter ray step back, within three
     /// `clear` of it in half-`clear` steps (on past an end while the cost falls, between the
     /// seen extremes) and then quarter steps, the round candidate among them; a view of
-    /// fewer than [`SEARCH_POINTS`] points or from straight above keeps the two candidates (on the real-mesh eval's views the
-    /// lemon's center 5.0 / 2.5 → 1.3 / 0.0 mm off, the mustard bottle's 9.0 / 3.4 → 2.2 /
-    /// 1.3 mm; `CENTER=1 cargo run --release --features dev-tools --example mirror_real`). Also moves the
-    /// estimate a quarter ray step away from the camera first (see the code).
+    /// fewer than [`SEARCH_POINTS`] points or from straight above keeps the two candidates.
+    /// Also moves the estimate a quarter ray step away from the camera first (see the code).
     pub(super) fn symmetry_axis(
         &self,
         c: Vec3,

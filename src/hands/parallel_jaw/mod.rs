@@ -267,17 +267,14 @@ pub const DEPTHS: [f64; 2] = [0.0, -0.5];
 /// How far (metres) beyond the palm's box, on its sides and its face towards the object, a
 /// cloud point still blocks it (not the support plane or keep-out boxes): a cloud samples a
 /// surface every few millimetres, and a palm face closer than that to the surface may cut it
-/// between samples (the real-mesh eval's physics judge found open palms 0–1 mm into the can
-/// and the bottle with no cloud point inside).
+/// between samples.
 pub const PALM_MARGIN: f64 = 0.001;
 
 /// How much narrower than `max_aperture − aperture_clearance` a 3D jaw's grasp must be when
 /// a contact lies on a one-sided cloud's hidden side (mirrored or hung from the rim: a
 /// single view, or a scan without a viewpoint), metres. The hidden side is a guess within a
-/// few millimetres (on the real-mesh eval's views its points' median distance to the true
-/// mesh is 0.4–3 mm), and an open finger that cleared the guess by 2.5 mm hit the true tuna
-/// can and mug (`eval --real`). The open hand stays centred on the grasp: each finger clears
-/// by 1.5 mm more. A fixed amount: a gripper whose range is under 3 mm above its
+/// few millimetres, and an open finger must clear the true surface, not the guess. The open
+/// hand stays centred on the grasp: each finger clears by 1.5 mm more. A fixed amount: a gripper whose range is under 3 mm above its
 /// `min_aperture` plus clearance reaches no pair with a hidden contact.
 pub const HIDDEN_CLEARANCE: f64 = 0.003;
 

@@ -14,8 +14,39 @@ use std::time::Duration;
 
 pub use hands::HandRow;
 
-/// The migrations in `migrations/`, embedded in the binary.
-pub static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("./migrations");
+/// The migrations in `migrations/`, embedded in the binary, as `sqlx::migrate!` embeds them
+/// (the same versions, descriptions and checksums) but without its proc macro, whose crate
+/// builds a second sqlx and SQLite for the compiler.
+pub static MIGRATOR: std::sync::LazyLock<sqlx::migrate::Migrator> =
+    std::sync::LazyLock::new(|| {
+        use sqlx::migrate::{Migration, MigrationType, Migrator};
+        Migrator::with_migrations(
+            MIGRATIONS
+                .iter()
+                .map(|&(version, description, sql)| {
+                    Migration::new(
+                        version,
+                        description.into(),
+                        MigrationType::Simple,
+                        sqlx::SqlStr::from_static(sql),
+                        false,
+                    )
+                })
+                .collect(),
+        )
+    });
+
+/// `(version, description, SQL)` of each file in `migrations/`, in order, named as sqlx names
+/// them from the file's name (`0002_ids_never_reused.sql`: 2, "ids never reused"). A test
+/// checks this list against the directory.
+const MIGRATIONS: [(i64, &str, &str); 2] = [
+    (1, "init", include_str!("../../migrations/0001_init.sql")),
+    (
+        2,
+        "ids never reused",
+        include_str!("../../migrations/0002_ids_never_reused.sql"),
+    ),
+];
 
 /// Why storage failed.
 #[derive(Debug, thiserror::Error)]
@@ -115,5 +146,32 @@ pub(crate) fn conflict_or(e: sqlx::Error, what: &'static str, key: &str) -> Stor
             key: key.to_string(),
         },
         _ => StorageError::Database(e),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// The embedded list is what sqlx itself reads from `migrations/` (as `sqlx::migrate!`
+    /// did): a file added there and not to the list, or a description that differs, fails;
+    /// a checksum that differs would make databases migrated before refuse to open.
+    #[tokio::test]
+    async fn the_embedded_migrations_are_the_directorys() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("migrations");
+        let read = sqlx::migrate::Migrator::new(dir.as_path())
+            .await
+            .expect("sqlx reads migrations/");
+        let key = |m: &sqlx::migrate::Migration| {
+            (
+                m.version,
+                m.description.to_string(),
+                m.migration_type,
+                m.checksum.to_vec(),
+                m.no_tx,
+            )
+        };
+        let theirs: Vec<_> = read.iter().map(key).collect();
+        let ours: Vec<_> = super::MIGRATOR.iter().map(key).collect();
+        assert_eq!(ours, theirs);
+        assert_eq!(ours.len(), super::MIGRATIONS.len());
     }
 }

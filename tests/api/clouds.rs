@@ -1,7 +1,7 @@
 //! 3D point clouds over HTTP: a 3D parallel jaw registered, cloud examples posted, trained,
 //! and a plan on a cloud it never saw, with a 6-DoF pose.
 
-use crate::helpers::spawn_app;
+use super::helpers::spawn_app;
 use grasp_synth::hands::{ParallelJaw, ParallelJawParams};
 use grasp_synth::rng::SplitMix64;
 use grasp_synth::sim::{SOLIDS, Solid, sample_cloud, scripted_examples_3d};
@@ -11,7 +11,7 @@ use serde_json::{Value, json};
 /// ellipsoid (`per_solid` each, clouds of `points`, at least `least` in all): the batch's
 /// answer.
 async fn jaw3d_taught(
-    app: &crate::helpers::TestApp,
+    app: &super::helpers::TestApp,
     per_solid: usize,
     points: usize,
     least: usize,
@@ -214,7 +214,7 @@ async fn a_3d_model_keeps_sheets_apart_unless_told_not_to_and_plans() {
             &json!({"features": {"sheet": true}}),
         )
         .await;
-    let problem = crate::helpers::problem(r, 422).await;
+    let problem = super::helpers::problem(r, 422).await;
     assert!(problem.to_string().contains("sheet"), "{problem}");
     let models: Value = app
         .get("/v1/hands/jaw3d/models")
@@ -232,7 +232,7 @@ async fn a_3d_model_keeps_sheets_apart_unless_told_not_to_and_plans() {
             &json!({"features": {"sheets": true}}),
         )
         .await;
-    let problem = crate::helpers::problem(r, 422).await;
+    let problem = super::helpers::problem(r, 422).await;
     assert_eq!(
         problem["errors"][0]["field"], "features.sheets",
         "{problem}"

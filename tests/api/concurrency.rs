@@ -1,6 +1,6 @@
 //! Many writers at once: no example lost, no 5xx.
 
-use crate::examples::with_hand;
+use super::examples::with_hand;
 use serde_json::json;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 4)]

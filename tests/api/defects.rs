@@ -4,8 +4,8 @@
 //! pages of unbounded size, connections whose headers never end, a broken stored model
 //! reported as the client's fault.
 
-use crate::helpers::{ChildServer, TestApp, problem, spawn_app, spawn_with, temp_database};
-use crate::planning::{scripted_batch, unseen};
+use super::helpers::{ChildServer, TestApp, problem, spawn_app, spawn_with, temp_database};
+use super::planning::{scripted_batch, unseen};
 use grasp_synth::config::Settings;
 use serde_json::{Value, json};
 use std::sync::Arc;

@@ -1,6 +1,6 @@
 //! `serve --demo`: a new database answers grasp requests at once.
 
-use crate::helpers::{spawn_with, temp_database};
+use super::helpers::{spawn_with, temp_database};
 use grasp_synth::config::Settings;
 use grasp_synth::rng::SplitMix64;
 use grasp_synth::sim::LibraryObject;

@@ -1,6 +1,6 @@
 //! Examples: single, batch (JSON array and NDJSON), paging, and every rejection.
 
-use crate::helpers::{TestApp, problem, spawn_app};
+use super::helpers::{TestApp, problem, spawn_app};
 use serde_json::json;
 
 pub async fn with_hand() -> TestApp {
@@ -190,9 +190,9 @@ async fn deleting_a_hand_deletes_its_examples() {
 
 #[tokio::test]
 async fn objects_over_the_point_limit_are_refused() {
-    let mut settings = grasp_synth::config::Settings::for_tests(crate::helpers::temp_database());
+    let mut settings = grasp_synth::config::Settings::for_tests(super::helpers::temp_database());
     settings.max_points = 6;
-    let app = crate::helpers::spawn_with(settings).await;
+    let app = super::helpers::spawn_with(settings).await;
     app.register_jaw().await;
     let octagon: Vec<[f64; 2]> = (0..8)
         .map(|k| {

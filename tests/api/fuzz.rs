@@ -2,7 +2,7 @@
 //! thousands deep, numbers past f64, long strings, bytes that are not UTF-8. The server never
 //! answers 5xx, every refusal is problem+json, and it still answers afterwards.
 
-use crate::helpers::{TestApp, spawn_app};
+use super::helpers::{TestApp, spawn_app};
 use proptest::prelude::*;
 use std::sync::OnceLock;
 

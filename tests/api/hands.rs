@@ -1,6 +1,6 @@
 //! Health, plugins and hands.
 
-use crate::helpers::{problem, spawn_app, spawn_with, temp_database};
+use super::helpers::{problem, spawn_app, spawn_with, temp_database};
 use grasp_synth::config::Settings;
 use serde_json::json;
 

@@ -1,7 +1,7 @@
 //! The OpenAPI document: committed, served, and true to the routes and bodies.
 
-use crate::helpers::spawn_app;
-use crate::planning::{scripted_batch, unseen};
+use super::helpers::spawn_app;
+use super::planning::{scripted_batch, unseen};
 use serde_json::{Value, json};
 
 const COMMITTED: &str = include_str!("../../openapi/openapi.json");

@@ -1,7 +1,7 @@
 //! Training and planning over HTTP, and a restart that answers the same.
 
-use crate::examples::with_hand;
-use crate::helpers::{problem, spawn_with};
+use super::examples::with_hand;
+use super::helpers::{problem, spawn_with};
 use grasp_synth::config::Settings;
 use grasp_synth::hands::{ParallelJaw, ParallelJawParams};
 use grasp_synth::sim::{ScriptedOperator, Shape, ShapeKind};
@@ -148,7 +148,7 @@ async fn a_bad_object_to_plan_names_the_field() {
 
 #[tokio::test]
 async fn a_request_over_the_timeout_is_503_and_stores_no_model() {
-    let mut settings = Settings::for_tests(crate::helpers::temp_database());
+    let mut settings = Settings::for_tests(super::helpers::temp_database());
     settings.request_timeout = 0.001;
     let app = spawn_with(settings).await;
     // Registering and posting may or may not fit in 1 ms; training 30 examples does not.

@@ -2,7 +2,7 @@
 //! registered beside the built-ins, then described, refused, taught, trained and planned
 //! with over HTTP like any other.
 
-use crate::helpers::{problem, spawn_with_plugins, temp_database};
+use super::helpers::{problem, spawn_with_plugins, temp_database};
 use grasp_synth::config::Settings;
 use grasp_synth::geometry::Surface;
 use grasp_synth::hands::{

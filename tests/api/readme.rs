@@ -1,7 +1,7 @@
 //! The README's and the docs' walk-throughs, run as written (with the address of a test
 //! server).
 
-use crate::helpers::spawn_app;
+use super::helpers::spawn_app;
 
 /// The text of the first of README.md and `docs/*.md` (in name order) that holds
 /// `<!-- {marker} -->`.

@@ -1,8 +1,8 @@
 //! Every rejection of every writing route: its status, its problem+json body, the field it
 //! names, and not one row written (counted in the database file itself).
 
-use crate::helpers::{TestApp, problem, spawn_with, temp_database};
-use crate::planning::{scripted_batch, unseen};
+use super::helpers::{TestApp, problem, spawn_with, temp_database};
+use super::planning::{scripted_batch, unseen};
 use grasp_synth::config::Settings;
 use serde_json::{Value, json};
 
@@ -245,7 +245,7 @@ async fn every_rejection_names_its_field_and_writes_nothing() {
 /// NaN and infinity cannot be written in JSON; the rejection says so and names the number.
 #[tokio::test]
 async fn a_non_finite_coordinate_is_explained() {
-    let app = crate::examples::with_hand().await;
+    let app = super::examples::with_hand().await;
     let r = app
         .post_raw(
             "/v1/hands/jaw/examples",

@@ -6,7 +6,7 @@
 //! variable names the command); where there is none, this test creates it (pip from PyPI)
 //! rather than skip.
 
-use crate::helpers::{spawn_with, temp_database};
+use super::helpers::{spawn_with, temp_database};
 use grasp_synth::config::Settings;
 use std::path::PathBuf;
 

@@ -1,4 +1,5 @@
-//! Integration tests over real HTTP: a server on port 0 with its own temporary database file.
+//! Integration tests over real HTTP (a part of `tests/integration.rs`): a server on port 0 with
+//! its own temporary database file.
 
 mod clouds;
 mod concurrency;

@@ -209,9 +209,59 @@ fn each_malformed_description_is_rejected_naming_the_link_or_joint() {
     assert_eq!(rejected(p).0, "palm_link");
 }
 
+// One test per hand (numeric IK: the slowest tests of the suite, so that the harness's
+// threads share them), in the order of `real_hands`.
 #[test]
-fn each_real_hand_plans_joint_values_within_limits_that_reach_the_contacts() {
-    for (k, real) in real_hands().into_iter().enumerate() {
+fn the_franka_hand_plans_joint_values_within_limits_that_reach_the_contacts() {
+    real_hand_plans_within_limits(0);
+}
+
+#[test]
+fn the_robotiq_2f85_plans_joint_values_within_limits_that_reach_the_contacts() {
+    real_hand_plans_within_limits(1);
+}
+
+#[test]
+fn the_schunk_wsg50_plans_joint_values_within_limits_that_reach_the_contacts() {
+    real_hand_plans_within_limits(2);
+}
+
+#[test]
+fn the_barrett_bh282_plans_joint_values_within_limits_that_reach_the_contacts() {
+    real_hand_plans_within_limits(3);
+}
+
+#[test]
+fn the_allegro_hand_plans_joint_values_within_limits_that_reach_the_contacts() {
+    real_hand_plans_within_limits(4);
+}
+
+#[test]
+fn the_leap_hand_plans_joint_values_within_limits_that_reach_the_contacts() {
+    real_hand_plans_within_limits(5);
+}
+
+#[test]
+fn each_real_hand_has_its_planning_test_above() {
+    let files: Vec<_> = real_hands().iter().map(|h| h.file).collect();
+    assert_eq!(
+        files,
+        [
+            "franka_hand.urdf",
+            "robotiq_2f85.urdf",
+            "schunk_wsg50.urdf",
+            "barrett_bh282.urdf",
+            "allegro_hand_right.urdf",
+            "leap_hand_right.urdf"
+        ]
+    );
+}
+
+/// Real hand `k` of [`real_hands`]: the scripted operator's grasps, a model, a plan whose
+/// joints are within limits and reach the contacts, and on a table no body below it.
+fn real_hand_plans_within_limits(k: usize) {
+    {
+        let real = real_hands().swap_remove(k);
         let hand = UrdfHand::new(real.params()).unwrap();
         let n = hand.fingers();
         let solid = hands::object_for(n);

@@ -71,12 +71,24 @@ impl PlanarFingersParams {
         middle_limits: [-2.0, 2.0],
         pad_radius: 0.005,
     };
+}
+
+/// The `planar_fingers` plugin.
+pub type PlanarFingersPlugin = super::Plugin<PlanarFingersParams>;
+
+impl HandParams for PlanarFingersParams {
+    const NAME: &'static str = "planar_fingers";
+    const DESCRIPTION: &'static str =
+        "planar hand of 3 to 5 two-link fingers on a palm, in the plane";
+    const DIMS: &'static [Dims] = &[Dims::Two];
+    const FINGERS: usize = Self::EXAMPLE.fingers;
+    const FINGER_RANGE: [usize; 2] = [3, 5];
 
     /// Checks sizes in (0, 1] m (the palm width ≥ 0), limits `lower ≤ upper` within [−π, π].
     ///
     /// # Errors
     /// [`HandError::InvalidParam`] naming the parameter.
-    pub fn check(&self) -> Result<(), HandError> {
+    fn check(&self) -> Result<(), HandError> {
         let bad = |field: &str, reason: String| HandError::InvalidParam {
             field: field.into(),
             reason,
@@ -106,22 +118,6 @@ impl PlanarFingersParams {
         check_limits("base_limits", self.base_limits, std::f64::consts::PI)?;
         check_limits("middle_limits", self.middle_limits, std::f64::consts::PI)?;
         Ok(())
-    }
-}
-
-/// The `planar_fingers` plugin.
-pub type PlanarFingersPlugin = super::Plugin<PlanarFingersParams>;
-
-impl HandParams for PlanarFingersParams {
-    const NAME: &'static str = "planar_fingers";
-    const DESCRIPTION: &'static str =
-        "planar hand of 3 to 5 two-link fingers on a palm, in the plane";
-    const DIMS: &'static [Dims] = &[Dims::Two];
-    const FINGERS: usize = Self::EXAMPLE.fingers;
-    const FINGER_RANGE: [usize; 2] = [3, 5];
-
-    fn check(&self) -> Result<(), HandError> {
-        Self::check(self)
     }
 
     fn build(self) -> Result<Arc<dyn Hand>, HandError> {

@@ -88,12 +88,22 @@ impl ScaraParams {
             ..ParallelJawParams::EXAMPLE
         }
     }
+}
+
+/// The `scara_parallel_jaw` plugin.
+pub type ScaraPlugin = super::Plugin<ScaraParams>;
+
+impl HandParams for ScaraParams {
+    const NAME: &'static str = "scara_parallel_jaw";
+    const DESCRIPTION: &'static str = "SCARA arm (shoulder, elbow, wrist) carrying a two-jaw gripper, in the plane: the paper's simulator";
+    const DIMS: &'static [Dims] = &[Dims::Two];
+    const FINGERS: usize = 2;
 
     /// Checks links in (0, 10] m, limits `lower ≤ upper` within [−2π, 2π], and the gripper.
     ///
     /// # Errors
     /// [`HandError::InvalidParam`] naming the parameter.
-    pub fn check(&self) -> Result<(), HandError> {
+    fn check(&self) -> Result<(), HandError> {
         let bad = |field: &str, reason: String| HandError::InvalidParam {
             field: field.into(),
             reason,
@@ -111,20 +121,6 @@ impl ScaraParams {
             check_limits(name, limits, 2.0 * PI)?;
         }
         self.gripper().check()
-    }
-}
-
-/// The `scara_parallel_jaw` plugin.
-pub type ScaraPlugin = super::Plugin<ScaraParams>;
-
-impl HandParams for ScaraParams {
-    const NAME: &'static str = "scara_parallel_jaw";
-    const DESCRIPTION: &'static str = "SCARA arm (shoulder, elbow, wrist) carrying a two-jaw gripper, in the plane: the paper's simulator";
-    const DIMS: &'static [Dims] = &[Dims::Two];
-    const FINGERS: usize = 2;
-
-    fn check(&self) -> Result<(), HandError> {
-        Self::check(self)
     }
 
     fn build(self) -> Result<Arc<dyn Hand>, HandError> {

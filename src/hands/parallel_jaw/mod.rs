@@ -118,95 +118,6 @@ impl ParallelJawParams {
         dims: Dims::Three,
         ..Self::EXAMPLE
     };
-
-    /// Checks ranges: `0 ≤ min_aperture < max_aperture ≤ 10 m`, positive finger sizes.
-    ///
-    /// # Errors
-    /// [`HandError::InvalidParam`] naming the parameter.
-    pub fn check(&self) -> Result<(), HandError> {
-        let bad = |field: &str, reason: String| HandError::InvalidParam {
-            field: field.into(),
-            reason,
-        };
-        for (name, v) in [
-            ("min_aperture", self.min_aperture),
-            ("max_aperture", self.max_aperture),
-            ("finger_width", self.finger_width),
-            ("finger_depth", self.finger_depth),
-            ("finger_length", self.finger_length),
-            ("aperture_clearance", self.aperture_clearance),
-            ("palm_width", self.palm_width),
-            ("palm_depth", self.palm_depth),
-            ("palm_height", self.palm_height),
-        ] {
-            if !v.is_finite() {
-                return Err(bad(name, "must be a finite number".into()));
-            }
-        }
-        if self.min_aperture < 0.0 {
-            return Err(bad(
-                "min_aperture",
-                format!("must be ≥ 0, got {}", self.min_aperture),
-            ));
-        }
-        if !(self.max_aperture > 0.0 && self.max_aperture <= 10.0) {
-            return Err(bad(
-                "max_aperture",
-                format!("must be in (0, 10] m, got {}", self.max_aperture),
-            ));
-        }
-        if self.min_aperture >= self.max_aperture {
-            return Err(bad(
-                "min_aperture",
-                format!(
-                    "must be less than max_aperture ({}), got {}",
-                    self.max_aperture, self.min_aperture
-                ),
-            ));
-        }
-        if !(self.finger_width > 0.0 && self.finger_width <= 1.0) {
-            return Err(bad(
-                "finger_width",
-                format!("must be in (0, 1] m, got {}", self.finger_width),
-            ));
-        }
-        if !(self.finger_depth > 0.0 && self.finger_depth <= 1.0) {
-            return Err(bad(
-                "finger_depth",
-                format!("must be in (0, 1] m, got {}", self.finger_depth),
-            ));
-        }
-        if !(self.finger_length > 0.0 && self.finger_length <= 1.0) {
-            return Err(bad(
-                "finger_length",
-                format!("must be in (0, 1] m, got {}", self.finger_length),
-            ));
-        }
-        for (name, v) in [
-            ("palm_width", self.palm_width),
-            ("palm_depth", self.palm_depth),
-            ("palm_height", self.palm_height),
-        ] {
-            if !(v > 0.0 && v <= 2.0) {
-                return Err(bad(name, format!("must be in (0, 2] m, got {v}")));
-            }
-        }
-        // Only a 3D jaw uses it: a 2D one (and the SCARA arm's) keeps what it accepted.
-        if !(self.aperture_clearance >= 0.0
-            && (self.dims == Dims::Two
-                || self.aperture_clearance < self.max_aperture - self.min_aperture))
-        {
-            return Err(bad(
-                "aperture_clearance",
-                format!(
-                    "must be ≥ 0 and less than max_aperture − min_aperture ({}), got {}",
-                    self.max_aperture - self.min_aperture,
-                    self.aperture_clearance
-                ),
-            ));
-        }
-        Ok(())
-    }
 }
 
 /// 3D: the default [`ParallelJawParams::aperture_clearance`], metres.
@@ -301,8 +212,93 @@ impl HandParams for ParallelJawParams {
     const DIMS: &'static [Dims] = &[Dims::Two, Dims::Three];
     const FINGERS: usize = 2;
 
+    /// Checks ranges: `0 ≤ min_aperture < max_aperture ≤ 10 m`, positive finger sizes.
+    ///
+    /// # Errors
+    /// [`HandError::InvalidParam`] naming the parameter.
     fn check(&self) -> Result<(), HandError> {
-        Self::check(self)
+        let bad = |field: &str, reason: String| HandError::InvalidParam {
+            field: field.into(),
+            reason,
+        };
+        for (name, v) in [
+            ("min_aperture", self.min_aperture),
+            ("max_aperture", self.max_aperture),
+            ("finger_width", self.finger_width),
+            ("finger_depth", self.finger_depth),
+            ("finger_length", self.finger_length),
+            ("aperture_clearance", self.aperture_clearance),
+            ("palm_width", self.palm_width),
+            ("palm_depth", self.palm_depth),
+            ("palm_height", self.palm_height),
+        ] {
+            if !v.is_finite() {
+                return Err(bad(name, "must be a finite number".into()));
+            }
+        }
+        if self.min_aperture < 0.0 {
+            return Err(bad(
+                "min_aperture",
+                format!("must be ≥ 0, got {}", self.min_aperture),
+            ));
+        }
+        if !(self.max_aperture > 0.0 && self.max_aperture <= 10.0) {
+            return Err(bad(
+                "max_aperture",
+                format!("must be in (0, 10] m, got {}", self.max_aperture),
+            ));
+        }
+        if self.min_aperture >= self.max_aperture {
+            return Err(bad(
+                "min_aperture",
+                format!(
+                    "must be less than max_aperture ({}), got {}",
+                    self.max_aperture, self.min_aperture
+                ),
+            ));
+        }
+        if !(self.finger_width > 0.0 && self.finger_width <= 1.0) {
+            return Err(bad(
+                "finger_width",
+                format!("must be in (0, 1] m, got {}", self.finger_width),
+            ));
+        }
+        if !(self.finger_depth > 0.0 && self.finger_depth <= 1.0) {
+            return Err(bad(
+                "finger_depth",
+                format!("must be in (0, 1] m, got {}", self.finger_depth),
+            ));
+        }
+        if !(self.finger_length > 0.0 && self.finger_length <= 1.0) {
+            return Err(bad(
+                "finger_length",
+                format!("must be in (0, 1] m, got {}", self.finger_length),
+            ));
+        }
+        for (name, v) in [
+            ("palm_width", self.palm_width),
+            ("palm_depth", self.palm_depth),
+            ("palm_height", self.palm_height),
+        ] {
+            if !(v > 0.0 && v <= 2.0) {
+                return Err(bad(name, format!("must be in (0, 2] m, got {v}")));
+            }
+        }
+        // Only a 3D jaw uses it: a 2D one (and the SCARA arm's) keeps what it accepted.
+        if !(self.aperture_clearance >= 0.0
+            && (self.dims == Dims::Two
+                || self.aperture_clearance < self.max_aperture - self.min_aperture))
+        {
+            return Err(bad(
+                "aperture_clearance",
+                format!(
+                    "must be ≥ 0 and less than max_aperture − min_aperture ({}), got {}",
+                    self.max_aperture - self.min_aperture,
+                    self.aperture_clearance
+                ),
+            ));
+        }
+        Ok(())
     }
 
     fn build(self) -> Result<Arc<dyn Hand>, HandError> {

@@ -105,13 +105,24 @@ impl ThreeFingerParams {
         distal_limits: [0.0, 1.6],
         pad_radius: 0.01,
     };
+}
+
+/// The `three_finger` plugin.
+pub type ThreeFingerPlugin = super::Plugin<ThreeFingerParams>;
+
+impl HandParams for ThreeFingerParams {
+    const NAME: &'static str = "three_finger";
+    const DESCRIPTION: &'static str =
+        "Barrett-like 3D hand: a thumb opposing two symmetrically spreading fingers";
+    const DIMS: &'static [Dims] = &[Dims::Three];
+    const FINGERS: usize = 3;
 
     /// Checks lengths in (0, 1] m (`finger_base`, `finger_separation` in [0, 1]), limits
     /// ordered within [−π, π].
     ///
     /// # Errors
     /// [`HandError::InvalidParam`] naming the parameter.
-    pub fn check(&self) -> Result<(), HandError> {
+    fn check(&self) -> Result<(), HandError> {
         let bad = |field: &str, reason: String| HandError::InvalidParam {
             field: field.into(),
             reason,
@@ -148,21 +159,6 @@ impl ThreeFingerParams {
         check_limits("proximal_limits", self.proximal_limits, PI)?;
         check_limits("distal_limits", self.distal_limits, PI)?;
         Ok(())
-    }
-}
-
-/// The `three_finger` plugin.
-pub type ThreeFingerPlugin = super::Plugin<ThreeFingerParams>;
-
-impl HandParams for ThreeFingerParams {
-    const NAME: &'static str = "three_finger";
-    const DESCRIPTION: &'static str =
-        "Barrett-like 3D hand: a thumb opposing two symmetrically spreading fingers";
-    const DIMS: &'static [Dims] = &[Dims::Three];
-    const FINGERS: usize = 3;
-
-    fn check(&self) -> Result<(), HandError> {
-        Self::check(self)
     }
 
     fn build(self) -> Result<Arc<dyn Hand>, HandError> {
